@@ -1,0 +1,68 @@
+#include "app/anatomy_summary.h"
+
+#include <Eigen/Geometry>
+#include <cstdio>
+
+namespace endoguide::app {
+
+namespace {
+
+nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+std::string fmt(const Eigen::Vector3d& v) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "(%.1f, %.1f, %.1f)", v.x(), v.y(), v.z());
+  return buf;
+}
+
+}  // namespace
+
+nlohmann::json anatomySummary(const Airway& airway) {
+  const Landmarks& lm = airway.landmarks;
+  Eigen::AlignedBox3d box;
+  for (const Branch& b : airway.centerline.branches)
+    for (std::size_t i = 0; i < b.points.size(); ++i)
+      box.extend(b.points[i] - Eigen::Vector3d::Constant(b.radii[i])).extend(b.points[i] + Eigen::Vector3d::Constant(b.radii[i]));
+  nlohmann::json bronchi = nlohmann::json::array();
+  for (int i = 0; i < 2 && lm.hasCarina; ++i)
+    bronchi.push_back({{"branch", airway.centerline.branches[lm.mainBronchi[i]].id},
+                       {"direction", vec(lm.mainBronchusDirection[i])}});
+  return {
+      {"source", airway.source},
+      {"branches", airway.centerline.branches.size()},
+      {"generations", airway.centerline.generations()},
+      {"bbox_mm", {vec(box.min()), vec(box.max())}},
+      {"entry_mm", vec(lm.entry)},
+      {"trachea_axis", vec(lm.tracheaAxis)},
+      {"carina_mm", vec(lm.carina)},
+      {"carina_ridge_mm", vec(lm.carinaRidge)},
+      {"has_carina", lm.hasCarina},
+      {"main_bronchi", bronchi},
+      {"sdf", {{"spacing_mm", airway.sdf.spacing},
+               {"dims", {airway.sdf.dims.x(), airway.sdf.dims.y(), airway.sdf.dims.z()}},
+               {"band_mm", airway.sdf.band}}},
+      {"mesh", {{"vertices", airway.surface.vertices.size()}, {"triangles", airway.surface.triangles.size()}}},
+      {"build_ms", airway.buildMs},
+  };
+}
+
+std::string anatomySummaryText(const Airway& airway) {
+  const Landmarks& lm = airway.landmarks;
+  const SdfGrid& s = airway.sdf;
+  char buf[1024];
+  std::snprintf(buf, sizeof buf,
+                "anatomy      %s\n"
+                "branches     %zu in %d generations\n"
+                "entry        %s mm\n"
+                "carina       %s mm, ridge %s mm\n"
+                "sdf          %d x %d x %d voxels at %.2f mm\n"
+                "surface      %zu vertices, %zu triangles\n"
+                "built in     %.0f ms\n",
+                airway.source.c_str(), airway.centerline.branches.size(), airway.centerline.generations(),
+                fmt(lm.entry).c_str(), lm.hasCarina ? fmt(lm.carina).c_str() : "none (unbranched)",
+                fmt(lm.carinaRidge).c_str(), s.dims.x(), s.dims.y(), s.dims.z(), s.spacing,
+                airway.surface.vertices.size(), airway.surface.triangles.size(), airway.buildMs);
+  return buf;
+}
+
+}  // namespace endoguide::app
