@@ -57,7 +57,7 @@ Scenario readScenario(const std::string& path) {
   s.baseDir = fs::absolute(path).parent_path();
   s.json = readJsonFile(path);
   s.fields().allowOnly({"name", "description", "anatomy", "endoscope", "start", "route", "model",
-                        "insertion", "target", "biopsy_site", "planning", "render"});
+                        "insertion", "target", "biopsy_site", "needles", "planning", "render"});
   if (!s.json.contains("anatomy")) s.fields().fail("anatomy", "missing");
   return s;
 }
