@@ -1,0 +1,243 @@
+// The anatomy model: SDF against analytic shapes, the real tree's landmarks,
+// routes and the bounding tube, phantoms, bad branch tables.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <random>
+
+#include "model/airway.h"
+#include "model/atomic_file.h"
+#include "model/bounding_tube.h"
+#include "model/branch_table.h"
+#include "model/capsule_sdf.h"
+#include "model/error.h"
+#include "model/phantoms.h"
+#include "model/scenario.h"
+#include "tests/unit/model_test_util.h"
+
+namespace endoguide {
+namespace {
+
+AirwayOptions noSurface(double spacing = 0) {
+  AirwayOptions o;
+  o.buildSurface = false;
+  o.sdfSpacing = spacing;
+  return o;
+}
+
+const Airway& realTree() {
+  static const Airway airway =
+      airwayFromCenterline(readBranchTable(builtinTreePath()), "tree", noSurface(0.75));
+  return airway;
+}
+
+TEST(Sdf, MatchesAnalyticCylinderWithinATenthOfTheSpacing) {
+  TubeParameters p;
+  p.length = 80;
+  p.radius = 6;
+  const Airway tube = straightTube(p, noSurface(0.5));
+  const Capsule exact{{0, 0, 0}, {0, 0, -p.length}, p.radius};
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(-12, 12), z(-p.length - 12, 12);
+  int checked = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const Eigen::Vector3d q(u(rng), u(rng), z(rng));
+    const double d = capsuleDistance(exact, q);
+    if (std::abs(d) > tube.sdf.band - 2 * tube.sdf.spacing) continue;
+    // On the medial axis (the segment) the distance has a kink that
+    // trilinear interpolation rounds off; the wall is far from it.
+    if (d + p.radius < 2 * tube.sdf.spacing) continue;
+    ++checked;
+    ASSERT_NEAR(tube.sdf.value(q), d, 0.1 * tube.sdf.spacing) << q.transpose();
+    if (std::abs(d) > 0.1 * tube.sdf.spacing) EXPECT_EQ(tube.sdf.value(q) < 0, d < 0);
+  }
+  EXPECT_GT(checked, 5000);
+}
+
+TEST(Sdf, GradientPointsOutOfTheLumen) {
+  TubeParameters p;
+  p.radius = 6;
+  const Airway tube = straightTube(p, noSurface(0.5));
+  for (double a = 0; a < 2 * M_PI; a += 0.3) {
+    const Eigen::Vector3d radial(std::cos(a), std::sin(a), 0);
+    const Eigen::Vector3d g = tube.sdf.gradient(radial * 5.0 + Eigen::Vector3d(0, 0, -40));
+    EXPECT_NEAR(g.norm(), 1.0, 0.05);
+    EXPECT_GT(g.normalized().dot(radial), 0.99);
+  }
+}
+
+TEST(Sdf, OutsideTheGridIsOutsideTheLumen) {
+  const Airway tube = straightTube({}, noSurface(1.0));
+  EXPECT_GT(tube.sdf.value({1000, 0, 0}), 0);
+  EXPECT_EQ(tube.sdf.gradient({1000, 0, 0}), Eigen::Vector3d::Zero());
+}
+
+TEST(RealTree, HasItsBranchesGenerationsAndCarinaAtNodeOne) {
+  const Airway& a = realTree();
+  EXPECT_EQ(a.centerline.branches.size(), 3597u);
+  EXPECT_EQ(a.centerline.generations(), 17);
+  // Node 1 (the main carina) is the trachea's end: 150.057, 109.387, 203.7.
+  EXPECT_LT((a.landmarks.carina - Eigen::Vector3d(150.057, 109.387, 203.7)).norm(), 3.0);
+  EXPECT_LT((a.landmarks.entry - Eigen::Vector3d(151.459, 70.12, 321.3)).norm(), 1e-9);
+  ASSERT_TRUE(a.landmarks.hasCarina);
+  EXPECT_EQ(a.centerline.branches[a.landmarks.mainBronchi[0]].id, 1);
+  EXPECT_EQ(a.centerline.branches[a.landmarks.mainBronchi[1]].id, 1686);
+  // The ridge is on the wall, distal of the carina, within a trachea radius.
+  EXPECT_NEAR(a.sdf.value(a.landmarks.carinaRidge), 0.0, a.sdf.spacing);
+  EXPECT_GT((a.landmarks.carinaRidge - a.landmarks.carina).dot(a.landmarks.tracheaAxis), 0);
+  EXPECT_LT((a.landmarks.carinaRidge - a.landmarks.carina).norm(), 16.0);
+  EXPECT_LT(a.sdf.value(a.landmarks.entry), 0);
+}
+
+TEST(RealTree, LandmarksTurnWithTheAnatomy) {
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Eigen::Vector3d(0.2, 1, 0.3).normalized()).toRotationMatrix();
+  const Eigen::Vector3d shift(10, -20, 5);
+  CenterlineGraph g = readBranchTable(builtinTreePath());
+  for (Branch& b : g.branches)
+    for (auto& p : b.points) p = R * p + shift;
+  const Airway turned = airwayFromCenterline(g, "turned", noSurface(0.75));
+  const Landmarks& a = realTree().landmarks;
+  const Landmarks& b = turned.landmarks;
+  EXPECT_LT((R * a.carina + shift - b.carina).norm(), 1e-6);
+  EXPECT_LT((R * a.tracheaAxis - b.tracheaAxis).norm(), 1e-9);
+  for (int i = 0; i < 2; ++i)
+    EXPECT_LT((R * a.mainBronchusDirection[i] - b.mainBronchusDirection[i]).norm(), 1e-9);
+  EXPECT_LT((R * a.carinaRidge + shift - b.carinaRidge).norm(), 1.0);
+}
+
+TEST(RealTree, ScaleScalesEverything) {
+  const CenterlineGraph g1 = readBranchTable(builtinTreePath());
+  const CenterlineGraph g2 = readBranchTable(builtinTreePath(), 1.5);
+  for (std::size_t i = 0; i < g1.branches.size(); i += 97) {
+    EXPECT_NEAR(g2.branches[i].length(), 1.5 * g1.branches[i].length(), 1e-9);
+    EXPECT_NEAR(g2.branches[i].radii[0], 1.5 * g1.branches[i].radii[0], 1e-9);
+  }
+}
+
+TEST(Route, FollowsTheTreeFromTheEntryToTheBranch) {
+  const CenterlineGraph& g = realTree().centerline;
+  const int target = g.indexOfId(5);
+  const Route r = routeToBranch(g, target);
+  EXPECT_EQ(r.branches.front(), 0);
+  EXPECT_EQ(r.branches.back(), target);
+  EXPECT_LT((r.points.front() - g.branches[0].points.front()).norm(), 1e-12);
+  EXPECT_LT((r.points.back() - g.branches[target].points.back()).norm(), 1e-12);
+  for (std::size_t i = 1; i < r.branches.size(); ++i)
+    EXPECT_EQ(g.branches[r.branches[i]].parent, r.branches[i - 1]);
+  // A point beside the branch's middle ends the route at its projection.
+  const Branch& b = g.branches[target];
+  const Eigen::Vector3d mid = 0.5 * (b.points.front() + b.points.back());
+  const Route half = routeToPoint(g, mid);
+  EXPECT_LT((half.points.back() - mid).norm(), 1e-9);
+  EXPECT_NEAR(half.length(), r.length() - 0.5 * b.length(), 1e-6);
+}
+
+TEST(BoundingTube, ContainsItsRouteAndCutsOffSideBranches) {
+  const CenterlineGraph& g = realTree().centerline;
+  const Route route = routeToBranch(g, g.indexOfId(5));
+  const BoundingTube tube(route, 2.0);
+  for (std::size_t i = 0; i + 1 < route.points.size(); ++i)
+    for (double t = 0; t <= 1; t += 0.1) EXPECT_TRUE(tube.contains(route.points[i] + t * (route.points[i + 1] - route.points[i])));
+  for (const TubeRing& ring : tube.rings()) EXPECT_TRUE(tube.contains(ring.center));
+  // The other main bronchus's far end is outside.
+  EXPECT_FALSE(tube.contains(g.branches[g.indexOfId(1686)].points.back()));
+  EXPECT_GT(tube.rings().size(), std::size_t(route.length() / 5.0));
+}
+
+TEST(Phantoms, HaveTheirDocumentedLengths) {
+  const auto corners = mPathCorners();
+  ASSERT_EQ(corners.size(), 8u);
+  Route m;
+  m.points = corners;
+  EXPECT_NEAR(m.length(), 1050.0, 1e-9);
+  const Airway path = mPath(noSurface(2.0));
+  EXPECT_LT(path.sdf.value(corners[3]), -8.0 + 1e-3);  // deep inside (clamped band)
+  EXPECT_GT(path.sdf.value(corners[3] + Eigen::Vector3d(0, 0, 26)), 0);  // above the box
+  TubeParameters p;
+  const Airway bent = bentTube(p, noSurface(1.0));
+  EXPECT_NEAR(bent.centerline.branches[0].length(), 2 * p.length + p.bendRadius * M_PI / 2, 0.1);
+  const Airway straight = straightTube(p, noSurface(1.0));
+  EXPECT_NEAR(straight.centerline.branches[0].length(), p.length, 1e-9);
+  EXPECT_FALSE(straight.landmarks.hasCarina);
+  const CenterlineGraph lung = readBranchTable(builtinTreePath(), lungPhantomScale());
+  EXPECT_NEAR(2 * lung.branches[0].radii[0], 30.0, 1e-9);
+}
+
+using testing::TempDir;
+
+void expectInputError(const std::string& path, const std::string& fragment) {
+  try {
+    readBranchTable(path);
+    FAIL() << "no error for " << path;
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind(path, 0), 0u) << "names the file first: " << e.what();
+  }
+}
+
+TEST(BranchTable, RejectsBadRowsNamingFileAndLine) {
+  TempDir dir;
+  const std::string h = "id,parent,radius_mm,x1,y1,z1,x2,y2,z2\n";
+  expectInputError(dir.file("nan.csv", h + "0,-1,5,0,0,0,0,0,-10\n1,0,nan,0,0,-10,0,5,-20\n"), ":3: field 'radius_mm'");
+  expectInputError(dir.file("neg.csv", h + "0,-1,-5,0,0,0,0,0,-10\n"), ":2: field 'radius_mm'");
+  expectInputError(dir.file("dangling.csv", h + "0,-1,5,0,0,0,0,0,-10\n1,7,3,0,0,-10,0,5,-20\n"), ":3: field 'parent'");
+  expectInputError(dir.file("cycle.csv", h + "0,-1,5,0,0,0,0,0,-10\n1,2,3,0,0,-10,0,5,-20\n2,1,3,0,0,-10,0,5,-20\n"), "cycle");
+  expectInputError(dir.file("header.csv", h), "no branches");
+  expectInputError(dir.file("short.csv", h + "0,-1,5,0,0,0\n"), ":2: expected 9 fields");
+  expectInputError(dir.file("unknown.csv", "a,b,c\n1,2,3\n"), ":1: unknown branch table header");
+  expectInputError(dir.file("dup.csv", h + "0,-1,5,0,0,0,0,0,-10\n0,0,3,0,0,-10,0,5,-20\n"), "duplicate");
+  EXPECT_THROW(readBranchTable(dir.file("ok.csv", h + "0,-1,5,0,0,0,0,0,-10\n"), 0.0), InputError);
+  EXPECT_THROW(readBranchTable((dir.path / "missing.csv").string()), InputError);
+}
+
+TEST(BranchTable, ReadsTheSimpleFormat) {
+  TempDir dir;
+  const auto g = readBranchTable(dir.file("t.csv",
+      "id,parent,radius_mm,x1,y1,z1,x2,y2,z2\n10,-1,8,0,0,0,0,0,-100\n"
+      "12,10,5,0,0,-100,30,0,-140\n11,10,5,0,0,-100,-30,0,-140\n13,12,3,30,0,-140,40,0,-170\n"));
+  ASSERT_EQ(g.branches.size(), 4u);
+  EXPECT_EQ(g.branches[0].id, 10);
+  EXPECT_EQ(g.generations(), 2);
+  EXPECT_EQ(g.branches[g.indexOfId(13)].generation, 2);
+  EXPECT_EQ(g.branches[g.indexOfId(13)].parent, g.indexOfId(12));
+  const Airway a = airwayFromCenterline(g, "t", noSurface(0.5));
+  EXPECT_LT((a.landmarks.carina - Eigen::Vector3d(0, 0, -100)).norm(), 1e-9);
+  // The ridge lies between the bronchi, where the two 5 mm cylinders part.
+  EXPECT_NEAR(a.landmarks.carinaRidge.x(), 0.0, 1e-6);
+  EXPECT_LT(a.landmarks.carinaRidge.z(), -100.0);
+}
+
+TEST(Scenario, NamesTheFieldPathOfBadKeys) {
+  TempDir dir;
+  auto message = [&](const std::string& json) {
+    try {
+      loadScenarioAnatomy(readScenario(dir.file("s.json", json)), noSurface(1.0));
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message(R"({"anatomy": {"phantom": "straight", "colour": 1}})").find("'anatomy.colour': unknown key"), std::string::npos);
+  EXPECT_NE(message(R"({"anatomy": {"phantom": "straight", "radius_mm": "big"}})").find("'anatomy.radius_mm': expected a number"), std::string::npos);
+  EXPECT_NE(message(R"({"anatomy": {"tree": "x.csv", "scale": -1}})").find("'anatomy.scale': must be > 0"), std::string::npos);
+  EXPECT_NE(message(R"({"anatomy": {"phantom": "straight"}, "extra": 2})").find("'extra': unknown key"), std::string::npos);
+  EXPECT_NE(message(R"({"anatomy": {"phantom": "straight", "entry_mm": [100, 0, 0]}})").find("no lumen at the entry"), std::string::npos);
+  EXPECT_NE(message("{\"anatomy\": \n{\"phantom\": }").find(":2: invalid JSON"), std::string::npos);
+  EXPECT_EQ(message(R"({"anatomy": {"phantom": "bent", "radius_mm": 8}})"), "no error");
+}
+
+TEST(AtomicFile, AFailedWriteLeavesNoFile) {
+  TempDir dir;
+  const auto target = dir.path / "out.json";
+  EXPECT_THROW(writeAtomically(target, [](const std::filesystem::path& tmp) {
+                 std::ofstream(tmp) << "half";
+                 throw std::runtime_error("killed");
+               }),
+               std::runtime_error);
+  EXPECT_TRUE(std::filesystem::is_empty(dir.path));
+  writeTextAtomically(target, "{}");
+  EXPECT_TRUE(std::filesystem::exists(target));
+}
+
+}  // namespace
+}  // namespace endoguide
