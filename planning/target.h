@@ -1,0 +1,33 @@
+#pragma once
+// The target domain T^Delta (Section 2.1.1): a point cloud in world mm,
+// from an ellipsoid (the lymph node of Experiment 2.5: 10 x 4 mm, 5000
+// points) or from the inside of a closed lesion mesh.
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "model/triangle_mesh.h"
+
+namespace endoguide {
+
+struct TargetEllipsoid {
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();         // world, mm
+  Eigen::Vector3d semiAxes = Eigen::Vector3d(5, 2, 2);      // along axes' columns, mm
+  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();       // columns: unit principal axes (world)
+  int points = 5000;                                        // |T^Delta|
+  std::uint64_t seed = 1;                                   // sampling seed
+};
+
+// Points uniformly inside the ellipsoid, the same for the same seed on
+// every platform (mt19937_64 with our own conversion to [0, 1)).
+std::vector<Eigen::Vector3d> sampleEllipsoid(const TargetEllipsoid& e);
+
+// Points uniformly inside a closed triangle mesh (inside = odd ray-crossing
+// count). Throws std::invalid_argument if the mesh encloses no volume.
+std::vector<Eigen::Vector3d> sampleInsideMesh(const TriangleMesh& mesh, int points,
+                                              std::uint64_t seed = 1);
+
+// Uniform [0, 1) from a 64-bit generator word, platform-independent.
+inline double unitFromBits(std::uint64_t bits) { return double(bits >> 11) * 0x1.0p-53; }
+
+}  // namespace endoguide

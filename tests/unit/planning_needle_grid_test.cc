@@ -1,0 +1,89 @@
+// The needle grid of Appendix A.3 and the scans CSV.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <random>
+
+#include "planning/needle_grid.h"
+#include "planning/target.h"
+
+namespace endoguide {
+namespace {
+
+TEST(PlanningNeedleGrid, AnchorsAtFloorOfMinimumAndRoundsToNearest) {
+  Scans s;
+  s.viewpoints = 1;
+  s.add(-7.3, 12.6, 3.2, 0);
+  s.add(4.9, 30.0, 9.9, 0);
+  const NeedleGrid g = needleGridFor(s, {});
+  EXPECT_EQ(g.origin, Eigen::Vector3d(-8, 12, 3));
+  // alpha -7.3 -> -8 (0.7 away, -3 is 4.3 away); 4.9 -> 2 (2.9 away) vs 7 (2.1): 7.
+  EXPECT_EQ(g.nearest({-7.3, 12.6, 3.2}), Eigen::Vector3i(0, 0, 0));
+  EXPECT_EQ(g.center(g.nearest({4.9, 30.0, 9.9})), Eigen::Vector3d(7, 32, 9));
+  // Ties go up, as Matlab's interp1 'nearest': -5.5 is halfway between -8 and -3.
+  EXPECT_EQ(g.nearest({-5.5, 12, 3}).x(), 1);
+  // Grid floor(min) : cell : ceil(max) + cell has every nearest point inside.
+  EXPECT_EQ(g.dims.x(), 4);  // -8 -3 2 7
+  for (int a = 0; a < 3; ++a) EXPECT_LT(g.nearest({4.9, 30.0, 9.9})[a], g.dims[a]);
+}
+
+TEST(PlanningNeedleGrid, EveryRowLandsInACellWithinHalfACell) {
+  std::mt19937_64 rng(3);
+  Scans s;
+  s.viewpoints = 50;
+  for (int i = 0; i < 20000; ++i)
+    s.add(360 * unitFromBits(rng()) - 180, 90 * unitFromBits(rng()), 40 * unitFromBits(rng()),
+          int(rng() % 50));
+  const CoverageProblem pr = buildCoverage(s, {4, 3, 1.5});
+  int total = 0;
+  for (int c = 0; c < pr.cells(); ++c) {
+    total += pr.count[c];
+    for (int a = 0; a < 3; ++a) EXPECT_LT(pr.index[c][a], pr.grid.dims[a]);
+    if (c > 0) {
+      EXPECT_LT(pr.grid.linear(pr.index[c - 1]), pr.grid.linear(pr.index[c]));
+    }
+  }
+  EXPECT_LE(total, int(s.rows()));
+  for (std::size_t r = 0; r < s.rows(); r += 97) {
+    const Eigen::Vector3d n(s.alphaDeg[r], s.betaDeg[r], s.dMm[r]);
+    const Eigen::Vector3d c = pr.grid.center(pr.grid.nearest(n));
+    EXPECT_LE(((n - c).cwiseAbs().array() / pr.grid.cell.array()).maxCoeff(), 0.5 + 1e-12);
+  }
+}
+
+TEST(PlanningNeedleGrid, ScansCsvRoundTrips) {
+  Scans s;
+  s.viewpoints = 3;
+  s.add(-12.25, 33.5, 7.125, 0);
+  s.add(179.5, 0.0, 0.5, 2);
+  const auto path = std::filesystem::temp_directory_path() / "endoguide_scans_test.csv";
+  writeScansCsv(s, path);
+  const Scans r = readScansCsv(path.string());
+  std::filesystem::remove(path);
+  EXPECT_EQ(r.viewpoints, 3);
+  EXPECT_EQ(r.alphaDeg, s.alphaDeg);
+  EXPECT_EQ(r.viewpoint, s.viewpoint);
+  EXPECT_EQ(scansCsv(s).substr(0, 34), "alpha_deg,beta_deg,d_mm,viewpoint\n");
+}
+
+TEST(PlanningTarget, EllipsoidSamplesAreInsideAndDeterministic) {
+  TargetEllipsoid e;
+  e.center = {10, -20, 30};
+  e.axes = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  const auto a = sampleEllipsoid(e), b = sampleEllipsoid(e);
+  ASSERT_EQ(a.size(), 5000u);
+  EXPECT_EQ(a, b);
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero(), extent = Eigen::Vector3d::Zero();
+  for (const auto& p : a) {
+    const Eigen::Vector3d local = e.axes.transpose() * (p - e.center);
+    EXPECT_LE(local.cwiseQuotient(e.semiAxes).norm(), 1 + 1e-12);
+    extent = extent.cwiseMax(local.cwiseAbs());
+    mean += p / a.size();
+  }
+  EXPECT_LT((mean - e.center).norm(), 0.1);
+  EXPECT_NEAR(extent.x(), 5, 0.1);  // 10 x 4 mm
+  EXPECT_NEAR(extent.y(), 2, 0.1);
+}
+
+}  // namespace
+}  // namespace endoguide
