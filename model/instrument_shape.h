@@ -14,7 +14,10 @@ struct InstrumentShape {
   std::vector<double> length;                    // (n) link lengths, mm
   std::vector<double> diameter;                  // (n) link diameters, mm
   std::vector<LinkPart> part;                    // (n) which part each link is
-  double energy = 0;                             // deformation energy (Def. 1.4.14), model units
+  double energy = 0;                             // deformation energy (Def. 1.4.10), model units
+  double bendingEnergy = 0;                      // alpha * sum kappa^2 (Def. 1.4.10, 1.4.14)
+  double torsionEnergy = 0;                      // beta * sum tau^2 (Def. 1.4.10, 1.4.14)
+  double minClearance = 0;                       // min over links of -(sdf) - d/2 along the axis, mm
 
   int links() const { return int(worldFromLink.size()); }
   // Frame at the top of the last link (the tip, second sleeve's end).
