@@ -1,0 +1,170 @@
+// Tip alignment (Section 1.4.2): f-bar(F, f(F, t)) = t, Eq. 1.24-1.26 for an
+// axial outlet, and the collision model f_coll in a tube.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "model/endoscope_spec.h"
+#include "model/phantoms.h"
+#include "model/tip_alignment.h"
+
+namespace endoguide {
+namespace {
+
+constexpr double kDeg = M_PI / 180;
+
+EndoscopeSpec gif100() {
+  return readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/endoscopes/olympus-gif-100.json");
+}
+
+double uniform(std::mt19937_64& rng, double lo, double hi) {
+  return lo + (hi - lo) * double(rng() >> 11) * 0x1.0p-53;
+}
+
+Eigen::Isometry3d randomFrame(std::mt19937_64& rng) {
+  Eigen::Quaterniond q(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1));
+  Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
+  f.linear() = q.normalized().toRotationMatrix();
+  f.translation() = Eigen::Vector3d(uniform(rng, -300, 300), uniform(rng, -300, 300), uniform(rng, -300, 300));
+  return f;
+}
+
+TEST(ModelTipAlignment, GeometryOfTheGif100) {
+  const TipGeometry g = tipGeometry(gif100());
+  EXPECT_DOUBLE_EQ(g.centerFromSleeve1, 95 - 49);  // 25 + 35 + 35 - 49
+  EXPECT_DOUBLE_EQ(g.sleeve2BaseFromCenter, 49 - 35);
+  EXPECT_DOUBLE_EQ(g.outlet.z(), 49);  // the outlet at the tip, 49 mm from C
+  // Straight tip: f-bar(F, (0, 0, 0)) is the outlet, the bent sleeve 2 is the straight one.
+  const Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
+  EXPECT_LT((needleTip(g, f, {}) - Eigen::Vector3d(0, -3, 95)).norm(), 1e-12);
+  EXPECT_LT((worldFromBentSleeve2(g, f, 0, 0).translation() - Eigen::Vector3d(0, 0, 60)).norm(), 1e-12);
+  // Bending by +90 deg swings the tip toward +x, around C.
+  EXPECT_LT((worldFromBentSleeve2(g, f, 0, 90) * Eigen::Vector3d(0, 0, 35) - Eigen::Vector3d(49, 0, 46)).norm(), 1e-12);
+}
+
+TEST(ModelTipAlignment, DualInvertsAlignmentOverRandomFramesAndTargets) {
+  std::mt19937_64 rng(42);
+  TipGeometry offset = tipGeometry(gif100());
+  TipGeometry tilted = offset;  // an oblique needle from an off-axis outlet
+  tilted.outlet = Eigen::Vector3d(1.5, -2.5, 47);
+  tilted.direction = Eigen::Vector3d(0.1, -0.05, 1).normalized();
+  int solved = 0;
+  for (const TipGeometry* g : {&offset, &tilted}) {
+    for (int i = 0; i < 20000; ++i) {
+      const Eigen::Isometry3d f = randomFrame(rng);
+      // Targets around the tip, 40..90 mm from C, in every direction.
+      const Eigen::Vector3d dir = Eigen::Vector3d(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1)).normalized();
+      const Eigen::Vector3d t = f * (Eigen::Vector3d(0, 0, g->centerFromSleeve1) + uniform(rng, 40, 90) * dir);
+      const auto n = tipAlignment(*g, f, t);
+      if (!n) continue;
+      ++solved;
+      EXPECT_LT((needleTip(*g, f, *n) - t).norm(), 1e-9) << "target " << t.transpose();
+      EXPECT_GT(n->alphaDeg, -180);
+      EXPECT_LE(n->alphaDeg, 180);
+      EXPECT_GE(n->dMm, 0);
+    }
+  }
+  EXPECT_GT(solved, 30000);  // only targets behind the outlet's reach fail
+}
+
+TEST(ModelTipAlignment, AlignmentInvertsTheDualForBentTips) {
+  std::mt19937_64 rng(7);
+  const TipGeometry g = tipGeometry(gif100());
+  for (int i = 0; i < 5000; ++i) {
+    const Eigen::Isometry3d f = randomFrame(rng);
+    const NeedleParameters n{uniform(rng, -179, 179), uniform(rng, 10, 150), uniform(rng, 0, 40)};
+    const auto m = tipAlignment(g, f, needleTip(g, f, n));
+    ASSERT_TRUE(m);
+    EXPECT_NEAR(m->alphaDeg, n.alphaDeg, 1e-7);
+    EXPECT_NEAR(m->betaDeg, n.betaDeg, 1e-7);
+    EXPECT_NEAR(m->dMm, n.dMm, 1e-9);
+  }
+}
+
+TEST(ModelTipAlignment, AxialOutletIsEquations124To126) {
+  std::mt19937_64 rng(9);
+  TipGeometry g = tipGeometry(gif100());
+  g.outlet = Eigen::Vector3d(0, 0, 49);  // r = 49 mm, the needle along the radius
+  for (int i = 0; i < 5000; ++i) {
+    const Eigen::Isometry3d f = randomFrame(rng);
+    const Eigen::Vector3d t = f * Eigen::Vector3d(uniform(rng, -60, 60), uniform(rng, -60, 60), uniform(rng, 0, 150));
+    // F = F T(z l); t' = F^-1 t; t'' = t' projected into z = 0.
+    const Eigen::Vector3d tp = (f * Eigen::Translation3d(0, 0, g.centerFromSleeve1)).inverse() * t;
+    const Eigen::Vector3d tpp(tp.x(), tp.y(), 0);
+    if (tp.norm() < 49) continue;
+    const double alpha = std::acos(tpp.dot(Eigen::Vector3d::UnitX()) / tpp.norm()) / kDeg;  // (1.24)
+    const double beta = std::acos(tp.dot(Eigen::Vector3d::UnitZ()) / tp.norm()) / kDeg;    // (1.25)
+    const double d = tp.norm() - 49;                                                        // (1.26)
+    const auto n = tipAlignment(g, f, t);
+    ASSERT_TRUE(n);
+    EXPECT_NEAR(std::abs(n->alphaDeg), alpha, 1e-7);  // Eq. 1.24 is unsigned ...
+    EXPECT_EQ(n->alphaDeg >= 0, tp.y() >= 0);          // ... atan2 adds the sign
+    EXPECT_NEAR(n->betaDeg, beta, 1e-7);
+    EXPECT_NEAR(n->dMm, d, 1e-9);
+  }
+}
+
+TEST(ModelTipAlignment, FreeModelHonoursTheBendingRangeAndNeedleLength) {
+  const TipGeometry g = tipGeometry(gif100());
+  const Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
+  EXPECT_TRUE(alignFree(g, f, needleTip(g, f, {30, 80, 10})));
+  EXPECT_FALSE(alignFree(g, f, needleTip(g, f, {30, 100, 10})));  // beyond +90 deg
+  EXPECT_FALSE(alignFree(g, f, needleTip(g, f, {30, 40, 25})));   // beyond the 20 mm needle
+}
+
+TEST(ModelTipAlignment, WheelAngleFollowsTheCalibrationTable) {
+  EndoscopeSpec s = gif100();
+  s.wheelCalibration = {{0, 0}, {30, 20}, {60, 50}, {90, 90}};
+  EXPECT_DOUBLE_EQ(wheelAngleForTip(s, 20), 30);
+  EXPECT_DOUBLE_EQ(wheelAngleForTip(s, 35), 45);
+  EXPECT_DOUBLE_EQ(wheelAngleForTip(s, 70), 75);
+}
+
+// In a straight tube of radius R, with the scope on the axis, the tip's
+// axis touches the wall when C + 49 mm at beta reaches the wall: 49 sin(beta) = R.
+TEST(ModelTipAlignment, CollisionModelStopsTheTipAtTheWall) {
+  AirwayOptions options;
+  options.buildSurface = false;
+  options.sdfSpacing = 0.5;
+  TubeParameters tube;
+  tube.radius = 10;
+  tube.length = 250;
+  const Airway airway = straightTube(tube, options);
+  const TipGeometry g = tipGeometry(gif100());
+  Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
+  f.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();  // z -> -z
+  f.translation() = Eigen::Vector3d(0, 0, -100);
+  const double expected = std::asin(10.0 / 49) / kDeg;  // 11.77 deg
+  for (double margin : {0.0, 2.0}) {
+    CollisionTip tip(g, airway.sdf, f, margin);
+    const double want = std::asin((10.0 - margin) / 49) / kDeg;
+    for (double alpha : {-170.0, -45.0, 0.0, 33.0, 90.0}) {
+      EXPECT_NEAR(tip.freeBendDeg(alpha, +1), want, 1.3) << "alpha " << alpha;
+      EXPECT_NEAR(tip.freeBendDeg(alpha, -1), want, 1.3);
+    }
+  }
+  CollisionTip tip(g, airway.sdf, f, 0);
+  std::mt19937_64 rng(5);
+  int kept = 0, dropped = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const NeedleParameters n{uniform(rng, -180, 180), uniform(rng, 0, 30), uniform(rng, 0, 15)};
+    const Eigen::Vector3d t = needleTip(g, f, n);
+    const auto c = tip.align(t);
+    const auto free = alignFree(g, f, t);
+    ASSERT_TRUE(free);
+    if (c) {
+      ++kept;
+      EXPECT_EQ(c->betaDeg, free->betaDeg);  // f_coll is f_free where the tip fits
+      EXPECT_LE(c->betaDeg, expected + 0.5);
+    } else {
+      ++dropped;
+      EXPECT_GE(free->betaDeg, expected - 1.5);
+    }
+  }
+  EXPECT_GT(kept, 0);
+  EXPECT_GT(dropped, 0);
+}
+
+}  // namespace
+}  // namespace endoguide
