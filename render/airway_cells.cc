@@ -1,0 +1,272 @@
+#include "render/airway_cells.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+namespace endoguide {
+
+namespace {
+
+struct Segment {
+  Eigen::Vector3d a, b;  // mm
+  double ra, rb;         // radii at a and b, mm
+  double arc0;           // arc length of a along its branch, mm
+  int branch;
+};
+
+// Uniform grid of segment candidates for the nearest-capsule query.
+struct SegmentGrid {
+  Eigen::Vector3d origin;
+  double cell = 8;
+  Eigen::Vector3i dims;
+  std::vector<std::vector<int>> bins;
+
+  int binOf(const Eigen::Vector3d& p) const {
+    const Eigen::Vector3i g = ((p - origin) / cell).array().floor().cast<int>();
+    if ((g.array() < 0).any() || (g.array() >= dims.array()).any()) return -1;
+    return g.x() + dims.x() * (g.y() + dims.y() * g.z());
+  }
+};
+
+std::vector<Segment> segmentsOf(const CenterlineGraph& graph) {
+  std::vector<Segment> segs;
+  for (int b = 0; b < int(graph.branches.size()); ++b) {
+    const Branch& br = graph.branches[b];
+    double arc = 0;
+    for (std::size_t i = 0; i + 1 < br.points.size(); ++i) {
+      segs.push_back({br.points[i], br.points[i + 1], br.radii[i], br.radii[i + 1], arc, b});
+      arc += (br.points[i + 1] - br.points[i]).norm();
+    }
+  }
+  return segs;
+}
+
+SegmentGrid buildGrid(const std::vector<Segment>& segs) {
+  Eigen::AlignedBox3d box;
+  double rmax = 0;
+  for (const Segment& s : segs) {
+    box.extend(s.a);
+    box.extend(s.b);
+    rmax = std::max({rmax, s.ra, s.rb});
+  }
+  SegmentGrid g;
+  g.origin = box.min() - Eigen::Vector3d::Constant(2 * rmax + 10);
+  const Eigen::Vector3d extent = box.diagonal() + Eigen::Vector3d::Constant(4 * rmax + 20);
+  g.cell = std::max(4.0, std::cbrt(extent.prod() / 2e6));
+  g.dims = (extent / g.cell).array().ceil().cast<int>().max(1);
+  g.bins.resize(std::size_t(g.dims.prod()));
+  for (int i = 0; i < int(segs.size()); ++i) {
+    const Segment& s = segs[i];
+    const double pad = 1.5 * std::max(s.ra, s.rb) + 3;
+    const Eigen::Vector3d lo = s.a.cwiseMin(s.b).array() - pad, hi = s.a.cwiseMax(s.b).array() + pad;
+    const Eigen::Vector3i l = ((lo - g.origin) / g.cell).array().floor().cast<int>().max(0);
+    const Eigen::Vector3i h = ((hi - g.origin) / g.cell).array().floor().cast<int>().min(g.dims.array() - 1);
+    for (int z = l.z(); z <= h.z(); ++z)
+      for (int y = l.y(); y <= h.y(); ++y)
+        for (int x = l.x(); x <= h.x(); ++x) g.bins[x + g.dims.x() * (y + g.dims.y() * z)].push_back(i);
+  }
+  return g;
+}
+
+// Signed distance from p to the segment's (tapered) capsule surface, and
+// the arc length of p's projection along the branch.
+double capsuleGap(const Segment& s, const Eigen::Vector3d& p, double* arc) {
+  const Eigen::Vector3d ab = s.b - s.a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 0 ? std::clamp((p - s.a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  *arc = s.arc0 + t * std::sqrt(len2);
+  return (p - (s.a + t * ab)).norm() - (s.ra + t * (s.rb - s.ra));
+}
+
+int nearestSegment(const std::vector<Segment>& segs, const std::vector<int>& candidates,
+                   const Eigen::Vector3d& p, double* arc) {
+  int best = -1;
+  double bestGap = std::numeric_limits<double>::infinity(), a;
+  for (int i : candidates) {
+    const double g = capsuleGap(segs[i], p, &a);
+    if (g < bestGap) bestGap = g, best = i, *arc = a;
+  }
+  return best;
+}
+
+// Screen rectangle in normalized device coordinates.
+struct Rect {
+  double x0 = 1, y0 = 1, x1 = -1, y1 = -1;  // empty by default
+  bool empty() const { return x0 >= x1 || y0 >= y1; }
+  static Rect full() { return {-1, -1, 1, 1}; }
+  Rect operator&(const Rect& o) const {
+    return {std::max(x0, o.x0), std::max(y0, o.y0), std::min(x1, o.x1), std::min(y1, o.y1)};
+  }
+};
+
+struct Projector {
+  Eigen::Isometry3d cameraFromWorld;
+  Eigen::Vector2d tanHalf;
+  double nearMm, farMm;
+  bool ortho;
+  double orthoW, orthoH;
+
+  // Conservative screen bounds of a point set: full if it straddles the near plane.
+  template <class Points>
+  Rect bounds(const Points& pts, int n) const {
+    Rect r{1e30, 1e30, -1e30, -1e30};
+    int behind = 0, beyond = 0;
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector3d c = cameraFromWorld * pts[i];
+      if (c.z() < nearMm) { ++behind; continue; }
+      if (c.z() > farMm) ++beyond;
+      const double x = ortho ? c.y() / orthoW : c.y() / c.z() / tanHalf.x();
+      const double y = ortho ? c.x() / orthoH : c.x() / c.z() / tanHalf.y();
+      r.x0 = std::min(r.x0, x), r.x1 = std::max(r.x1, x);
+      r.y0 = std::min(r.y0, y), r.y1 = std::max(r.y1, y);
+    }
+    if (behind == n || beyond == n) return Rect{};
+    if (behind > 0) return Rect::full();
+    return r & Rect::full();
+  }
+
+  Rect box(const Eigen::AlignedBox3f& b) const {
+    std::array<Eigen::Vector3d, 8> c;
+    for (int i = 0; i < 8; ++i) c[i] = b.corner(Eigen::AlignedBox3f::CornerType(i)).cast<double>();
+    return bounds(c, 8);
+  }
+
+  Rect disk(const Portal& p) const {
+    constexpr int kN = 12;
+    const double r = p.radius / std::cos(M_PI / kN);  // the polygon encloses the circle
+    Eigen::Vector3d u = p.normal.unitOrthogonal(), v = p.normal.cross(u);
+    std::array<Eigen::Vector3d, kN> pts;
+    for (int i = 0; i < kN; ++i) {
+      const double a = 2 * M_PI * i / kN;
+      pts[i] = p.center + r * (std::cos(a) * u + std::sin(a) * v);
+    }
+    return bounds(pts, kN);
+  }
+};
+
+Projector projectorFor(const Camera& camera, int width, int height) {
+  Projector p;
+  p.cameraFromWorld = camera.worldFromCamera.inverse();
+  p.tanHalf = tanHalfExtents(camera, width, height);
+  p.nearMm = camera.nearMm;
+  p.farMm = camera.farMm;
+  p.ortho = camera.orthoHeight > 0;
+  p.orthoH = 0.5 * camera.orthoHeight;
+  p.orthoW = p.orthoH * width / height;
+  return p;
+}
+
+}  // namespace
+
+AirwayCells partitionAirway(const TriangleMesh& mesh, const CenterlineGraph& graph,
+                            double chunkLength) {
+  AirwayCells cells;
+  cells.graph = &graph;
+  const int nb = int(graph.branches.size());
+  const std::vector<Segment> segs = segmentsOf(graph);
+  std::vector<int> all(segs.size());
+  for (int i = 0; i < int(all.size()); ++i) all[i] = i;
+  const SegmentGrid grid = buildGrid(segs);
+
+  // Chunk numbering: branch b owns chunks [offset[b], offset[b + 1]).
+  std::vector<int> offset(nb + 1, 0);
+  for (int b = 0; b < nb; ++b)
+    offset[b + 1] = offset[b] + 1 + int(graph.branches[b].length() / chunkLength);
+  const int m = int(mesh.triangles.size());
+  std::vector<int> chunkOf(m);
+  for (int t = 0; t < m; ++t) {
+    const Eigen::Vector3i& tri = mesh.triangles[t];
+    const Eigen::Vector3d c =
+        ((mesh.vertices[tri[0]] + mesh.vertices[tri[1]] + mesh.vertices[tri[2]]) / 3).cast<double>();
+    const int bin = grid.binOf(c);
+    double arc = 0;
+    int s = bin >= 0 && !grid.bins[bin].empty() ? nearestSegment(segs, grid.bins[bin], c, &arc) : -1;
+    if (s < 0) s = nearestSegment(segs, all, c, &arc);
+    const int b = segs[s].branch;
+    chunkOf[t] = std::min(offset[b] + int(arc / chunkLength), offset[b + 1] - 1);
+  }
+  // Counting sort of the triangles by chunk.
+  std::vector<std::uint32_t> start(offset[nb] + 1, 0);
+  for (int t = 0; t < m; ++t) ++start[chunkOf[t] + 1];
+  for (int k = 0; k < offset[nb]; ++k) start[k + 1] += start[k];
+  cells.indices.resize(3 * std::size_t(m));
+  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+  for (int t = 0; t < m; ++t) {
+    const std::uint32_t slot = fill[chunkOf[t]]++;
+    for (int j = 0; j < 3; ++j) cells.indices[3 * std::size_t(slot) + j] = mesh.triangles[t][j];
+  }
+  cells.cellFirstChunk.assign(nb + 1, 0);
+  for (int b = 0; b < nb; ++b) {
+    cells.cellFirstChunk[b] = int(cells.chunks.size());
+    for (int k = offset[b]; k < offset[b + 1]; ++k) {
+      if (start[k + 1] == start[k]) continue;
+      AirwayChunk ch;
+      ch.cell = b;
+      ch.firstIndex = 3 * start[k];
+      ch.indexCount = 3 * (start[k + 1] - start[k]);
+      for (std::uint32_t i = ch.firstIndex; i < ch.firstIndex + ch.indexCount; ++i)
+        ch.bounds.extend(mesh.vertices[cells.indices[i]]);
+      cells.chunks.push_back(ch);
+    }
+  }
+  cells.cellFirstChunk[nb] = int(cells.chunks.size());
+
+  cells.cellPortals.assign(nb, {});
+  for (int b = 0; b < nb; ++b) {
+    const Branch& br = graph.branches[b];
+    if (br.parent < 0) continue;
+    const Branch& parent = graph.branches[br.parent];
+    Portal p;
+    p.parent = br.parent;
+    p.child = b;
+    p.center = br.points.front();
+    p.normal = (br.points[1] - br.points[0]).normalized();
+    // The junction's rounded joints bulge beyond the child's radius.
+    p.radius = 1.25 * std::max(br.radii.front(), 0.5 * parent.radii.back()) + 1.0;
+    cells.cellPortals[b].push_back(int(cells.portals.size()));
+    cells.cellPortals[br.parent].push_back(int(cells.portals.size()));
+    cells.portals.push_back(p);
+  }
+  return cells;
+}
+
+void frustumChunks(const AirwayCells& cells, const Camera& camera, int width, int height,
+                   std::vector<int>& chunks) {
+  const Projector proj = projectorFor(camera, width, height);
+  for (int k = 0; k < int(cells.chunks.size()); ++k)
+    if (!proj.box(cells.chunks[k].bounds).empty()) chunks.push_back(k);
+}
+
+void visibleChunks(const AirwayCells& cells, const Camera& camera, int width, int height,
+                   std::vector<int>& chunks) {
+  double distance = 0;
+  const int start = cells.graph->nearestBranch(camera.position(), &distance);
+  if (start < 0 || camera.orthoHeight > 0) return frustumChunks(cells, camera, width, height, chunks);
+  const Branch& b = cells.graph->branches[start];
+  const double rmax = *std::max_element(b.radii.begin(), b.radii.end());
+  if (distance > 1.5 * rmax + 2) return frustumChunks(cells, camera, width, height, chunks);
+
+  const Projector proj = projectorFor(camera, width, height);
+  struct Item {
+    int cell, from;
+    Rect rect;
+  };
+  std::vector<Item> stack{{start, -1, Rect::full()}};
+  while (!stack.empty()) {
+    const Item it = stack.back();
+    stack.pop_back();
+    for (int k = cells.cellFirstChunk[it.cell]; k < cells.cellFirstChunk[it.cell + 1]; ++k)
+      if (!(proj.box(cells.chunks[k].bounds) & it.rect).empty()) chunks.push_back(k);
+    for (int pi : cells.cellPortals[it.cell]) {
+      const Portal& p = cells.portals[pi];
+      const int next = p.parent == it.cell ? p.child : p.parent;
+      if (next == it.from) continue;
+      const Rect r = proj.disk(p) & it.rect;
+      if (!r.empty()) stack.push_back({next, it.cell, r});
+    }
+  }
+}
+
+}  // namespace endoguide

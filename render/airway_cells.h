@@ -1,0 +1,57 @@
+#pragma once
+// Culling the airway surface for views from inside it. The mesh is cut into
+// cells, one per centerline branch (each triangle goes to the branch whose
+// capsule surface it lies on), and each cell into chunks along the branch.
+// Cells meet at portals: a disk at the start of every non-root branch. From
+// a camera inside the lumen a cell can be visible only through the chain of
+// portals that leads to it, so a walk over the tree that narrows the screen
+// rectangle portal by portal finds the chunks to draw (portal culling).
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <vector>
+
+#include "model/centerline.h"
+#include "model/triangle_mesh.h"
+#include "render/camera.h"
+
+namespace endoguide {
+
+struct AirwayChunk {
+  int cell = 0;                     // branch index
+  std::uint32_t firstIndex = 0;     // offset into AirwayCells::indices
+  std::uint32_t indexCount = 0;     // 3 x triangles
+  Eigen::AlignedBox3f bounds;       // mm
+};
+
+struct Portal {
+  int parent = 0, child = 0;        // the two cells it joins (branch indices)
+  Eigen::Vector3d center, normal;   // mm; unit, into the child
+  double radius = 0;                // mm, generous: the lumen cross-section fits inside
+};
+
+struct AirwayCells {
+  std::vector<std::uint32_t> indices;   // (3 m) triangle vertex indices, grouped by chunk
+  std::vector<AirwayChunk> chunks;      // grouped by cell
+  std::vector<int> cellFirstChunk;      // (cells + 1) chunks of cell c: [first[c], first[c + 1])
+  std::vector<Portal> portals;          // one per non-root branch
+  std::vector<std::vector<int>> cellPortals;  // (cells) portals touching each cell
+  const CenterlineGraph* graph = nullptr;     // not owned
+
+  int cells() const { return int(cellFirstChunk.size()) - 1; }
+};
+
+// Partitions the mesh; `chunkLength` mm of centerline per chunk.
+AirwayCells partitionAirway(const TriangleMesh& mesh, const CenterlineGraph& graph,
+                            double chunkLength = 15);
+
+// Chunks that may be visible from the camera (portal culling for cameras
+// inside the lumen; frustum culling only if the camera is outside every
+// cell's reach). Appends to `chunks`.
+void visibleChunks(const AirwayCells& cells, const Camera& camera, int width, int height,
+                   std::vector<int>& chunks);
+
+// Every chunk whose bounds intersect the view frustum (for external views).
+void frustumChunks(const AirwayCells& cells, const Camera& camera, int width, int height,
+                   std::vector<int>& chunks);
+
+}  // namespace endoguide

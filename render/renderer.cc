@@ -1,0 +1,490 @@
+#include "render/renderer.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "model/error.h"
+#include "render/distortion.h"
+#include "render/gl_context.h"
+#include "render/gl_resources.h"
+
+namespace endoguide {
+
+namespace {
+
+// Lit per vertex (the mesh is finer than the pixels it covers): mode 0
+// tissue under the headlight (or a light at the camera without falloff);
+// mode 1 translucent, multiplied into the picture (order free).
+const char* kAirwayVs = R"(#version 450 core
+layout(location = 0) in vec3 pos;
+layout(location = 1) in vec3 nrm;
+uniform mat4 viewProj;
+uniform vec3 eye;
+uniform vec3 viewDir;
+uniform int ortho;
+uniform int mode;
+uniform int headlight;
+uniform float lightDistance;
+out vec3 vcolor;
+void main() {
+  gl_Position = viewProj * vec4(pos, 1);
+  vec3 l = ortho == 1 ? -viewDir : eye - pos;
+  float d = length(l);
+  float ndl = abs(dot(nrm, l)) / max(d, 1e-6);
+  if (mode == 0) {
+    vec3 tissue = vec3(0.92, 0.50, 0.44);
+    float fall = headlight == 1 ? min(lightDistance * lightDistance / (d * d), 2.0) : 1.0;
+    float ambient = headlight == 1 ? 0.0 : 0.15;
+    vec3 c = (tissue * (ambient + 0.85 * ndl) + vec3(0.22) * pow(ndl, 24.0)) * fall;
+    c = vec3(1.0) - exp(-1.4 * c);
+    vcolor = pow(c, vec3(1.0 / 2.2));
+  } else {
+    float rim = 1.0 - ndl;
+    float a = 0.05 + 0.6 * rim * rim * rim;
+    vcolor = mix(vec3(1.0), vec3(0.78, 0.42, 0.40), a);
+  }
+})";
+
+const char* kAirwayFs = R"(#version 450 core
+in vec3 vcolor;
+out vec4 color;
+void main() { color = vec4(vcolor, 1.0); })";
+
+const char* kInstanceVs = R"(#version 450 core
+layout(location = 0) in vec3 pos;
+layout(location = 1) in vec3 nrm;
+layout(location = 2) in mat4 model;
+layout(location = 6) in vec4 icolor;
+layout(location = 7) in vec4 params;
+uniform mat4 viewProj;
+out vec3 wpos;
+out vec3 wnrm;
+out vec3 lpos;
+out vec3 lnrm;
+out vec4 vcolor;
+out vec4 vparams;
+void main() {
+  vec4 w = model * vec4(pos, 1);
+  wpos = w.xyz;
+  wnrm = mat3(model) * nrm;
+  lpos = pos;
+  lnrm = nrm;
+  vcolor = icolor;
+  vparams = params;
+  gl_Position = viewProj * w;
+})";
+
+// params.x > 0: the white line along the link's local +x side.
+const char* kInstanceFs = R"(#version 450 core
+in vec3 wpos;
+in vec3 wnrm;
+in vec3 lpos;
+in vec3 lnrm;
+in vec4 vcolor;
+in vec4 vparams;
+uniform vec3 eye;
+uniform vec3 viewDir;
+uniform int ortho;
+uniform int headlight;
+uniform float lightDistance;
+uniform float alphaScale;
+out vec4 color;
+void main() {
+  vec3 n = normalize(wnrm);
+  vec3 l = ortho == 1 ? -viewDir : eye - wpos;
+  float d = length(l);
+  l /= max(d, 1e-6);
+  float ndl = abs(dot(n, l));
+  vec3 base = vcolor.rgb;
+  if (vparams.x > 0.0 && abs(lnrm.z) < 0.5 && lpos.x > 0.0 && abs(lpos.y) < 0.2) base = vec3(1.0);
+  float fall = headlight == 1 ? min(lightDistance * lightDistance / (d * d), 6.0) : 1.0;
+  vec3 c = (base * (0.25 + 0.75 * ndl) + vec3(0.3) * pow(ndl, 40.0)) * fall;
+  color = vec4(min(c, vec3(1.0)), vcolor.a * alphaScale);
+})";
+
+const char* kLineVs = R"(#version 450 core
+layout(location = 0) in vec3 pos;
+uniform mat4 viewProj;
+void main() { gl_Position = viewProj * vec4(pos, 1); })";
+
+const char* kLineFs = R"(#version 450 core
+uniform vec4 lineColor;
+out vec4 color;
+void main() { color = lineColor; })";
+
+struct Instance {
+  float model[16];
+  float color[4];
+  float params[4];
+};
+
+struct UnitMesh {
+  GlVertexArray vao;
+  GlBuffer vertices, indices;
+  int indexCount = 0;
+};
+
+void uploadUnitMesh(UnitMesh& m, const std::vector<float>& verts, const std::vector<GLuint>& idx,
+                    GLuint instanceBuffer) {
+  glBindVertexArray(m.vao.id);
+  glBindBuffer(GL_ARRAY_BUFFER, m.vertices.id);
+  glBufferData(GL_ARRAY_BUFFER, verts.size() * sizeof(float), verts.data(), GL_STATIC_DRAW);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
+  glEnableVertexAttribArray(1);
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<void*>(12));
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, m.indices.id);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, idx.size() * sizeof(GLuint), idx.data(), GL_STATIC_DRAW);
+  m.indexCount = int(idx.size());
+  glBindBuffer(GL_ARRAY_BUFFER, instanceBuffer);
+  for (int c = 0; c < 6; ++c) {
+    const int loc = 2 + c;
+    glEnableVertexAttribArray(loc);
+    glVertexAttribPointer(loc, 4, GL_FLOAT, GL_FALSE, sizeof(Instance),
+                          reinterpret_cast<void*>(std::size_t(16 * c)));
+    glVertexAttribDivisor(loc, 1);
+  }
+  glBindVertexArray(0);
+}
+
+// Radius 1, z from 0 to 1, with caps.
+void cylinderMesh(std::vector<float>& v, std::vector<GLuint>& idx) {
+  const int n = 24;
+  auto add = [&](float x, float y, float z, float nx, float ny, float nz) {
+    v.insert(v.end(), {x, y, z, nx, ny, nz});
+    return GLuint(v.size() / 6 - 1);
+  };
+  for (int i = 0; i <= n; ++i) {
+    const float a = 2 * float(M_PI) * i / n, c = std::cos(a), s = std::sin(a);
+    add(c, s, 0, c, s, 0);
+    add(c, s, 1, c, s, 0);
+  }
+  for (int i = 0; i < n; ++i) idx.insert(idx.end(), {GLuint(2 * i), GLuint(2 * i + 2), GLuint(2 * i + 1),
+                                                     GLuint(2 * i + 1), GLuint(2 * i + 2), GLuint(2 * i + 3)});
+  for (int cap = 0; cap < 2; ++cap) {
+    const float z = float(cap), nz = cap ? 1.f : -1.f;
+    const GLuint center = add(0, 0, z, 0, 0, nz);
+    for (int i = 0; i <= n; ++i) {
+      const float a = 2 * float(M_PI) * i / n;
+      add(std::cos(a), std::sin(a), z, 0, 0, nz);
+    }
+    for (int i = 0; i < n; ++i) idx.insert(idx.end(), {center, center + 1 + i, center + 2 + i});
+  }
+}
+
+void sphereMesh(std::vector<float>& v, std::vector<GLuint>& idx) {
+  const int stacks = 16, slices = 24;
+  for (int i = 0; i <= stacks; ++i) {
+    const float t = float(M_PI) * i / stacks;
+    for (int j = 0; j <= slices; ++j) {
+      const float p = 2 * float(M_PI) * j / slices;
+      const float x = std::sin(t) * std::cos(p), y = std::sin(t) * std::sin(p), z = std::cos(t);
+      v.insert(v.end(), {x, y, z, x, y, z});
+    }
+  }
+  for (int i = 0; i < stacks; ++i)
+    for (int j = 0; j < slices; ++j) {
+      const GLuint a = i * (slices + 1) + j, b = a + slices + 1;
+      idx.insert(idx.end(), {a, b, a + 1, a + 1, b, b + 1});
+    }
+}
+
+Instance instanceOf(const Eigen::Isometry3d& frame, const Eigen::Vector3d& scale,
+                    const Eigen::Vector3f& color, float alpha, bool stripe) {
+  Instance in;
+  Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
+  m.topLeftCorner<3, 3>() = (frame.linear() * scale.asDiagonal()).cast<float>();
+  m.topRightCorner<3, 1>() = frame.translation().cast<float>();
+  std::copy(m.data(), m.data() + 16, in.model);
+  in.color[0] = color.x(), in.color[1] = color.y(), in.color[2] = color.z(), in.color[3] = alpha;
+  in.params[0] = stripe ? 1.f : 0.f, in.params[1] = in.params[2] = in.params[3] = 0;
+  return in;
+}
+
+void addShape(const InstrumentShape& s, float diameterScale, const Eigen::Vector3f* color,
+              float alpha, bool stripe, std::vector<Instance>& out) {
+  for (int i = 0; i < s.links(); ++i) {
+    const double r = 0.5 * s.diameter[i] * diameterScale;
+    out.push_back(instanceOf(s.worldFromLink[i], {r, r, s.length[i]},
+                             color ? *color : partColor(s.part[i]), alpha, stripe));
+  }
+}
+
+}  // namespace
+
+struct Renderer::Impl {
+  GlProgram airway{kAirwayVs, kAirwayFs};
+  GlProgram instance{kInstanceVs, kInstanceFs};
+  GlProgram line{kLineVs, kLineFs};
+  GlBuffer instances;
+  UnitMesh cylinder, sphere;
+  GlVertexArray lineVao;
+  GlBuffer lineVertices;
+  GLuint fbo = 0, colorRb = 0, depthRb = 0;           // single-sampled, read back
+  GLuint msFbo = 0, msColorRb = 0, msDepthRb = 0;     // multisampled, resolved into fbo
+  int msSamples = 0;
+  std::vector<int> chunks;
+  std::vector<GLsizei> counts;
+  std::vector<const void*> offsets;
+  cv::Mat bgra;
+  std::vector<float> depthBuffer;
+
+  Impl(int w, int h) {
+    std::vector<float> v;
+    std::vector<GLuint> idx;
+    cylinderMesh(v, idx);
+    uploadUnitMesh(cylinder, v, idx, instances.id);
+    v.clear(), idx.clear();
+    sphereMesh(v, idx);
+    uploadUnitMesh(sphere, v, idx, instances.id);
+    glBindVertexArray(lineVao.id);
+    glBindBuffer(GL_ARRAY_BUFFER, lineVertices.id);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 3 * sizeof(float), nullptr);
+    glBindVertexArray(0);
+    makeFramebuffer(fbo, colorRb, depthRb, w, h, 0);
+    checkGl("creating the renderer");
+  }
+
+  ~Impl() {
+    glDeleteFramebuffers(1, &fbo);
+    glDeleteRenderbuffers(1, &colorRb);
+    glDeleteRenderbuffers(1, &depthRb);
+    if (msFbo) {
+      glDeleteFramebuffers(1, &msFbo);
+      glDeleteRenderbuffers(1, &msColorRb);
+      glDeleteRenderbuffers(1, &msDepthRb);
+    }
+  }
+
+  static void makeFramebuffer(GLuint& f, GLuint& c, GLuint& d, int w, int h, int samples) {
+    glGenFramebuffers(1, &f);
+    glBindFramebuffer(GL_FRAMEBUFFER, f);
+    glGenRenderbuffers(1, &c);
+    glBindRenderbuffer(GL_RENDERBUFFER, c);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_RGBA8, w, h);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, c);
+    glGenRenderbuffers(1, &d);
+    glBindRenderbuffer(GL_RENDERBUFFER, d);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT32F, w, h);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, d);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw std::runtime_error("OpenGL framebuffer incomplete");
+  }
+
+  void drawInstances(const UnitMesh& mesh, const std::vector<Instance>& list) {
+    if (list.empty()) return;
+    glBindBuffer(GL_ARRAY_BUFFER, instances.id);
+    glBufferData(GL_ARRAY_BUFFER, list.size() * sizeof(Instance), list.data(), GL_STREAM_DRAW);
+    glBindVertexArray(mesh.vao.id);
+    glDrawElementsInstanced(GL_TRIANGLES, mesh.indexCount, GL_UNSIGNED_INT, nullptr, GLsizei(list.size()));
+  }
+
+  void drawLines(const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector4f& color,
+                 const Eigen::Matrix4f& viewProj) {
+    if (pts.empty()) return;
+    glUseProgram(line.id());
+    glUniformMatrix4fv(line.uniform("viewProj"), 1, GL_FALSE, viewProj.data());
+    glUniform4fv(line.uniform("lineColor"), 1, color.data());
+    glBindBuffer(GL_ARRAY_BUFFER, lineVertices.id);
+    glBufferData(GL_ARRAY_BUFFER, pts.size() * sizeof(Eigen::Vector3f), pts.data(), GL_STREAM_DRAW);
+    glBindVertexArray(lineVao.id);
+    glDrawArrays(GL_LINES, 0, GLsizei(pts.size()));
+  }
+
+  void setLighting(GLuint prog, const Camera& cam, const ViewStyle& style,
+                   const Eigen::Matrix4f& viewProj) {
+    glUseProgram(prog);
+    glUniformMatrix4fv(glGetUniformLocation(prog, "viewProj"), 1, GL_FALSE, viewProj.data());
+    const Eigen::Vector3f eye = cam.position().cast<float>(), dir = cam.forward().cast<float>();
+    glUniform3fv(glGetUniformLocation(prog, "eye"), 1, eye.data());
+    glUniform3fv(glGetUniformLocation(prog, "viewDir"), 1, dir.data());
+    glUniform1i(glGetUniformLocation(prog, "ortho"), cam.orthoHeight > 0);
+    glUniform1i(glGetUniformLocation(prog, "headlight"), style.headlight);
+    glUniform1f(glGetUniformLocation(prog, "lightDistance"), float(style.lightDistance));
+  }
+
+  // The visible chunks as one multi-draw, adjacent index ranges merged.
+  int drawAirway(const RenderAirway& ra, const Camera& cam, int w, int h, bool cull, bool portals) {
+    RenderAirway::Gpu& gpu = ra.gpu();
+    const AirwayCells& cells = ra.cells();
+    chunks.clear();
+    if (!cull) {
+      for (int k = 0; k < int(cells.chunks.size()); ++k) chunks.push_back(k);
+    } else if (portals) {
+      visibleChunks(cells, cam, w, h, chunks);
+    } else {
+      frustumChunks(cells, cam, w, h, chunks);
+    }
+    std::sort(chunks.begin(), chunks.end());
+    chunks.erase(std::unique(chunks.begin(), chunks.end()), chunks.end());
+    counts.clear(), offsets.clear();
+    int triangles = 0;
+    std::uint32_t end = ~0u;
+    for (int k : chunks) {
+      const AirwayChunk& c = cells.chunks[k];
+      triangles += int(c.indexCount / 3);
+      if (c.firstIndex == end) {
+        counts.back() += GLsizei(c.indexCount);
+      } else {
+        counts.push_back(GLsizei(c.indexCount));
+        offsets.push_back(reinterpret_cast<const void*>(std::size_t(c.firstIndex) * 4));
+      }
+      end = c.firstIndex + c.indexCount;
+    }
+    glBindVertexArray(gpu.vao.id);
+    glMultiDrawElements(GL_TRIANGLES, counts.data(), GL_UNSIGNED_INT, offsets.data(), GLsizei(counts.size()));
+    return triangles;
+  }
+};
+
+Renderer::Renderer(int width, int height) : width_(width), height_(height) {
+  if (width <= 0 || height <= 0 || width > kMaxImageSize || height > kMaxImageSize)
+    throw inputError("--size", 0, std::to_string(width) + "x" + std::to_string(height) +
+                                      ": each side must be 1.." + std::to_string(kMaxImageSize) + " pixels");
+  GlContext::shared();
+  impl_ = std::make_unique<Impl>(width, height);
+}
+
+Renderer::~Renderer() = default;
+
+Frame Renderer::render(const Scene& scene, const Camera& camera, const ViewStyle& style, bool withDepth) {
+  Impl& im = *impl_;
+  const int w = width_, h = height_;
+  if (style.samples > 0 && im.msSamples != style.samples) {
+    if (im.msFbo) {
+      glDeleteFramebuffers(1, &im.msFbo);
+      glDeleteRenderbuffers(1, &im.msColorRb);
+      glDeleteRenderbuffers(1, &im.msDepthRb);
+    }
+    Impl::makeFramebuffer(im.msFbo, im.msColorRb, im.msDepthRb, w, h, style.samples);
+    im.msSamples = style.samples;
+  }
+  const bool ms = style.samples > 0;
+  glBindFramebuffer(GL_FRAMEBUFFER, ms ? im.msFbo : im.fbo);
+  glViewport(0, 0, w, h);
+  glClearColor(style.background.x(), style.background.y(), style.background.z(), 1);
+  glClearDepth(1.0);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  glDepthMask(GL_TRUE);
+  glDisable(GL_BLEND);
+  glFrontFace(GL_CW);  // rows are flipped: counter-clockwise in the world is clockwise on screen
+  const Eigen::Matrix4f viewProj = projectionMatrix(camera, w, h) * viewMatrix(camera);
+  const bool ortho = camera.orthoHeight > 0;
+  Frame frame;
+
+  // Opaque airway: from inside, the walls' inner (back) faces face the camera.
+  if (scene.airway && style.airway == AirwayStyle::Tissue) {
+    im.setLighting(im.airway.id(), camera, style, viewProj);
+    glUniform1i(im.airway.uniform("mode"), 0);
+    glEnable(GL_CULL_FACE);
+    glCullFace(ortho ? GL_BACK : GL_FRONT);
+    frame.triangles = im.drawAirway(*scene.airway, camera, w, h, culling, !ortho);
+    glDisable(GL_CULL_FACE);
+  }
+
+  // Opaque instruments, tentacles, lesion.
+  std::vector<Instance> cyl, sph;
+  for (const InstrumentShape& s : scene.instrument) addShape(s, 1, nullptr, 1, style.instrumentStripe, cyl);
+  const Eigen::Vector3f grey(0.55f, 0.55f, 0.6f), lesionColor(0.85f, 0.15f, 0.85f);
+  for (const InstrumentShape& s : scene.tentacles) addShape(s, 0.35f, &grey, 1, false, cyl);
+  if (scene.lesion) {
+    const double r = scene.lesion->radius;
+    Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
+    f.translation() = scene.lesion->center;
+    sph.push_back(instanceOf(f, {r, r, r}, lesionColor, 1, false));
+  }
+  im.setLighting(im.instance.id(), camera, style, viewProj);
+  glUniform1f(im.instance.uniform("alphaScale"), 1.0f);
+  im.drawInstances(im.cylinder, cyl);
+  im.drawInstances(im.sphere, sph);
+
+  if (scene.airway && style.airway == AirwayStyle::Contours) {
+    const RenderAirway::Gpu& gpu = scene.airway->gpu();
+    glUseProgram(im.line.id());
+    glUniformMatrix4fv(im.line.uniform("viewProj"), 1, GL_FALSE, viewProj.data());
+    const Eigen::Vector4f c(0.25f, 0.25f, 0.3f, 1);
+    glUniform4fv(im.line.uniform("lineColor"), 1, c.data());
+    glBindVertexArray(gpu.contourVao.id);
+    glDrawArrays(GL_LINES, 0, gpu.contourCount);
+  }
+  if (!scene.rings.empty()) {
+    std::vector<Eigen::Vector3f> pts;
+    for (const TubeRing& ring : scene.rings) {
+      const Eigen::Vector3d u = ring.normal.unitOrthogonal(), v = ring.normal.cross(u);
+      const int n = 40;
+      for (int i = 0; i < n; ++i)
+        for (int j : {i, i + 1}) {
+          const double a = 2 * M_PI * j / n;
+          pts.push_back((ring.center + ring.radius * (std::cos(a) * u + std::sin(a) * v)).cast<float>());
+        }
+    }
+    im.drawLines(pts, {0.1f, 0.55f, 0.85f, 1}, viewProj);
+  }
+
+  // Translucent layers: no depth writes.
+  glDepthMask(GL_FALSE);
+  glEnable(GL_BLEND);
+  if (!scene.workspace.empty()) {
+    std::vector<Instance> ws;
+    for (const InstrumentShape& s : scene.workspace) addShape(s, 1, nullptr, 0.15f, false, ws);
+    im.setLighting(im.instance.id(), camera, style, viewProj);
+    glUniform1f(im.instance.uniform("alphaScale"), 1.0f);
+    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    im.drawInstances(im.cylinder, ws);
+  }
+  if (scene.airway && style.airway == AirwayStyle::Translucent) {
+    im.setLighting(im.airway.id(), camera, style, viewProj);
+    glUniform1i(im.airway.uniform("mode"), 1);
+    glBlendFunc(GL_ZERO, GL_SRC_COLOR);
+    frame.triangles = im.drawAirway(*scene.airway, camera, w, h, culling, false);
+  }
+  if (style.xray && scene.lesion) {  // the hidden part of the lesion, through the wall
+    im.setLighting(im.instance.id(), camera, style, viewProj);
+    glUniform1f(im.instance.uniform("alphaScale"), 0.55f);
+    glUniform1i(im.instance.uniform("headlight"), 0);
+    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    glDepthFunc(GL_GREATER);
+    im.drawInstances(im.sphere, sph);
+    glDepthFunc(GL_LESS);
+  }
+  glDepthMask(GL_TRUE);
+  glDisable(GL_BLEND);
+
+  if (ms) {
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, im.msFbo);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, im.fbo);
+    glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+  }
+  glBindFramebuffer(GL_FRAMEBUFFER, im.fbo);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  im.bgra.create(h, w, CV_8UC4);
+  glReadPixels(0, 0, w, h, GL_BGRA, GL_UNSIGNED_BYTE, im.bgra.data);
+  cv::cvtColor(im.bgra, frame.color, cv::COLOR_BGRA2BGR);
+  if (withDepth) {
+    frame.depth.create(h, w, CV_32F);
+    glReadPixels(0, 0, w, h, GL_DEPTH_COMPONENT, GL_FLOAT, frame.depth.data);
+    const double n = camera.nearMm, f = camera.farMm;
+    for (int y = 0; y < h; ++y) {
+      float* row = frame.depth.ptr<float>(y);
+      for (int x = 0; x < w; ++x) {
+        const double d = row[x];
+        if (d >= 1.0) { row[x] = std::numeric_limits<float>::infinity(); continue; }
+        row[x] = float(ortho ? n + d * (f - n) : 2 * n * f / (f + n - (2 * d - 1) * (f - n)));
+      }
+    }
+  }
+  checkGl("rendering");
+  if (camera.distortion > 0) {
+    frame.color = applyDistortion(frame.color, camera, false);
+    if (withDepth) frame.depth = applyDistortion(frame.depth, camera, true);
+  }
+  return frame;
+}
+
+}  // namespace endoguide

@@ -1,0 +1,103 @@
+#include "render/scene.h"
+
+#include <cmath>
+
+#include "render/gl_context.h"
+#include "render/gl_resources.h"
+
+namespace endoguide {
+
+RenderAirway::RenderAirway(const Airway& airway, double contourStep)
+    : airway_(airway),
+      cells_(partitionAirway(airway.surface, airway.centerline)),
+      contours_(sliceContours(airway.surface, contourStep)) {}
+
+RenderAirway::~RenderAirway() = default;
+
+RenderAirway::Gpu& RenderAirway::gpu() const {
+  if (gpu_) return *gpu_;
+  GlContext::shared();
+  gpu_ = std::make_unique<Gpu>();
+  const TriangleMesh& mesh = airway_.surface;
+  TriangleMesh withNormals;
+  const TriangleMesh* m = &mesh;
+  if (mesh.normals.size() != mesh.vertices.size()) {
+    withNormals = mesh;
+    computeVertexNormals(withNormals);
+    m = &withNormals;
+  }
+  std::vector<float> interleaved(6 * m->vertices.size());
+  for (std::size_t i = 0; i < m->vertices.size(); ++i) {
+    for (int j = 0; j < 3; ++j) interleaved[6 * i + j] = m->vertices[i][j];
+    for (int j = 0; j < 3; ++j) interleaved[6 * i + 3 + j] = m->normals[i][j];
+  }
+  glBindVertexArray(gpu_->vao.id);
+  glBindBuffer(GL_ARRAY_BUFFER, gpu_->vertices.id);
+  glBufferData(GL_ARRAY_BUFFER, interleaved.size() * sizeof(float), interleaved.data(), GL_STATIC_DRAW);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
+  glEnableVertexAttribArray(1);
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
+                        reinterpret_cast<void*>(3 * sizeof(float)));
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, gpu_->indices.id);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, cells_.indices.size() * sizeof(std::uint32_t),
+               cells_.indices.data(), GL_STATIC_DRAW);
+  glBindVertexArray(gpu_->contourVao.id);
+  glBindBuffer(GL_ARRAY_BUFFER, gpu_->contourVertices.id);
+  glBufferData(GL_ARRAY_BUFFER, contours_.size() * sizeof(Eigen::Vector3f), contours_.data(),
+               GL_STATIC_DRAW);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(Eigen::Vector3f), nullptr);
+  gpu_->contourCount = int(contours_.size());
+  glBindVertexArray(0);
+  checkGl("uploading the airway");
+  return *gpu_;
+}
+
+std::vector<Eigen::Vector3f> sliceContours(const TriangleMesh& mesh, double step) {
+  std::vector<Eigen::Vector3f> lines;
+  if (!(step > 0)) return lines;
+  for (const Eigen::Vector3i& t : mesh.triangles) {
+    const Eigen::Vector3f& a = mesh.vertices[t[0]];
+    const Eigen::Vector3f& b = mesh.vertices[t[1]];
+    const Eigen::Vector3f& c = mesh.vertices[t[2]];
+    const double lo = std::min({a.z(), b.z(), c.z()}), hi = std::max({a.z(), b.z(), c.z()});
+    for (double k = std::ceil(lo / step); k * step < hi; ++k) {
+      const float z = float(k * step);
+      Eigen::Vector3f hit[2];
+      int n = 0;
+      const Eigen::Vector3f* v[3] = {&a, &b, &c};
+      for (int e = 0; e < 3 && n < 2; ++e) {
+        const Eigen::Vector3f& p = *v[e];
+        const Eigen::Vector3f& q = *v[(e + 1) % 3];
+        if ((p.z() < z) == (q.z() < z)) continue;
+        hit[n++] = p + (q - p) * ((z - p.z()) / (q.z() - p.z()));
+      }
+      if (n == 2) lines.push_back(hit[0]), lines.push_back(hit[1]);
+    }
+  }
+  return lines;
+}
+
+ViewStyle tipViewStyle() { return ViewStyle{}; }
+
+ViewStyle externalViewStyle() {
+  ViewStyle s;
+  s.airway = AirwayStyle::Translucent;
+  s.headlight = false;
+  s.background = Eigen::Vector3f::Ones();
+  s.samples = 4;
+  return s;
+}
+
+Eigen::Vector3f partColor(LinkPart part) {
+  switch (part) {
+    case LinkPart::Shaft: return {0.15f, 0.35f, 0.95f};
+    case LinkPart::Sleeve1: return {0.90f, 0.12f, 0.10f};
+    case LinkPart::Bending: return {0.98f, 0.85f, 0.10f};
+    case LinkPart::Sleeve2: return {0.10f, 0.75f, 0.20f};
+  }
+  return {1, 1, 1};
+}
+
+}  // namespace endoguide

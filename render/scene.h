@@ -1,0 +1,78 @@
+#pragma once
+// What a picture shows: the airway, the instrument (links as cylinders
+// coloured by part, Figure 1.25), a workspace overlay (Figure 1.28),
+// tentacles (Figure 1.27), bounding-tube rings (Figure 1.29) and the target
+// lesion, plus how it is drawn.
+#include <Eigen/Core>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "model/airway.h"
+#include "model/bounding_tube.h"
+#include "model/instrument_shape.h"
+#include "render/airway_cells.h"
+
+namespace endoguide {
+
+// The airway prepared for drawing: culling cells, slice contours, and (on
+// first draw) its GPU buffers. Build once per airway; the Airway must outlive it.
+class RenderAirway {
+ public:
+  explicit RenderAirway(const Airway& airway, double contourStep = 3.0);
+  ~RenderAirway();
+  RenderAirway(const RenderAirway&) = delete;
+  RenderAirway& operator=(const RenderAirway&) = delete;
+
+  const Airway& airway() const { return airway_; }
+  const AirwayCells& cells() const { return cells_; }
+  const std::vector<Eigen::Vector3f>& contours() const { return contours_; }  // (2 k) line end points, mm
+  int triangles() const { return int(airway_.surface.triangles.size()); }
+
+  struct Gpu;                       // GL objects, created lazily in the shared context
+  Gpu& gpu() const;
+
+ private:
+  const Airway& airway_;
+  AirwayCells cells_;
+  std::vector<Eigen::Vector3f> contours_;
+  mutable std::unique_ptr<Gpu> gpu_;
+};
+
+// Slice contours: the mesh cut by the planes z = k * step (world z, the CT
+// slice axis), as line segments (Figure 1.25's style).
+std::vector<Eigen::Vector3f> sliceContours(const TriangleMesh& mesh, double step);
+
+struct Lesion {
+  Eigen::Vector3d center;  // mm
+  double radius = 5;       // mm
+};
+
+enum class AirwayStyle { Tissue, Translucent, Contours, Hidden };
+
+struct ViewStyle {
+  AirwayStyle airway = AirwayStyle::Tissue;
+  bool xray = false;               // show the lesion through the wall
+  bool headlight = true;           // light at the camera with inverse-square falloff (tip views)
+  double lightDistance = 15;       // headlight: full brightness at this distance, mm
+  bool instrumentStripe = true;    // the white line on every link (torsion, Figure 1.25)
+  Eigen::Vector3f background = Eigen::Vector3f::Zero();  // RGB in [0, 1]
+  int samples = 0;                 // multisampling (0 = off)
+};
+
+ViewStyle tipViewStyle();        // tissue, headlight, black background
+ViewStyle externalViewStyle();   // translucent airway, white background, 4x multisampling
+
+struct Scene {
+  const RenderAirway* airway = nullptr;         // not owned; may be null
+  std::vector<InstrumentShape> instrument;      // opaque, coloured by part
+  std::vector<InstrumentShape> workspace;       // translucent overlay (p shapes)
+  std::vector<InstrumentShape> tentacles;       // thin grey chains
+  std::vector<TubeRing> rings;                  // bounding-tube rings
+  std::optional<Lesion> lesion;
+};
+
+// RGB colour of a link part: shaft blue, sleeve 1 red, bending yellow, sleeve 2 green.
+Eigen::Vector3f partColor(LinkPart part);
+
+}  // namespace endoguide
