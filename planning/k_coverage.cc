@@ -53,8 +53,8 @@ std::vector<int> undominatedCells(const CoverageProblem& pr) {
 // on (gains only shrink as cells are added: coverage is submodular).
 class Search {
  public:
-  Search(const CoverageProblem& pr, int k, std::int64_t maxNodes, int stopAt)
-      : pr_(pr), k_(k), maxNodes_(maxNodes), stopAt_(stopAt),
+  Search(const CoverageProblem& pr, int k, std::int64_t maxWork, int stopAt)
+      : pr_(pr), k_(k), maxWork_(maxWork), stopAt_(stopAt),
         covered_(std::size_t(k + 1) * pr.words, 0), picks_(k) {}
 
   void run(const std::vector<int>& candidates, int lowerBound) {
@@ -69,7 +69,9 @@ class Search {
   };
 
   void node(int depth, const std::vector<int>& candidates, int coveredCount) {
-    if (++nodes_ > maxNodes_) {
+    ++nodes_;
+    work_ += std::int64_t(candidates.size());
+    if (work_ > maxWork_) {
       budgetHit_ = true;
       return;
     }
@@ -108,13 +110,13 @@ class Search {
   bool done() const { return budgetHit_ || best_.covered >= stopAt_; }
 
  public:
-  std::int64_t nodes_ = 0;
+  std::int64_t nodes_ = 0, work_ = 0;  // nodes visited; candidate gains evaluated
   bool budgetHit_ = false;
 
  private:
   const CoverageProblem& pr_;
   int k_;
-  std::int64_t maxNodes_;
+  std::int64_t maxWork_;
   int stopAt_;
   std::vector<Word> covered_;  // ((k + 1) * words) covered set per depth
   std::vector<int> picks_;     // (k) cells on the current path
@@ -170,11 +172,11 @@ CoverageSolution greedyKCoverage(const CoverageProblem& pr, int k) {
   return greedyUntil(pr, k, pr.viewpoints + 1);
 }
 
-CoverageSolution exactKCoverage(const CoverageProblem& pr, int k, std::int64_t maxNodes) {
+CoverageSolution exactKCoverage(const CoverageProblem& pr, int k, std::int64_t budget) {
   CoverageSolution greedy = greedyKCoverage(pr, k);
   const int all = coverableViewpoints(pr);
   if (greedy.covered >= all) return greedy;  // nothing can beat covering everything
-  Search search(pr, k, maxNodes, all);
+  Search search(pr, k, budget, all);
   search.run(undominatedCells(pr), greedy.covered);
   CoverageSolution s = search.best().cells.empty() ? greedy : search.best();
   finishSolution(pr, s);
@@ -183,17 +185,19 @@ CoverageSolution exactKCoverage(const CoverageProblem& pr, int k, std::int64_t m
   return s;
 }
 
-CoverageSolution minimumSetCover(const CoverageProblem& pr, int target, std::int64_t maxNodes) {
+CoverageSolution minimumSetCover(const CoverageProblem& pr, int target, std::int64_t budget) {
   if (target > coverableViewpoints(pr))
     throw std::invalid_argument("set cover: the target exceeds the coverable viewpoints");
   if (target <= 0) return CoverageSolution{};
   CoverageSolution best = greedyUntil(pr, std::max(1, pr.cells()), target);
   const std::vector<int> candidates = undominatedCells(pr);
   best.optimal = true;
+  std::int64_t work = 0;
   for (int m = int(best.cells.size()) - 1; m >= 1; --m) {
-    Search search(pr, m, maxNodes - best.nodes, target);
+    Search search(pr, m, budget - work, target);
     search.run(candidates, target - 1);
     best.nodes += search.nodes_;
+    work += search.work_;
     if (search.best().cells.empty()) {  // no m cells reach the target
       best.optimal = !search.budgetHit_;
       break;

@@ -27,16 +27,19 @@ CoverageSolution greedyUntil(const CoverageProblem& problem, int k, int target);
 
 // The exact maximum k-coverage, by branch and bound over the cells not
 // dominated by another cell (a subset of another V_j never helps), started
-// from the greedy solution. `maxNodes` bounds the search; when it is
-// reached the best solution so far is returned with optimal = false.
+// from the greedy solution. `budget` bounds the work (candidate gains
+// evaluated, each O(|P| / 64); 1e8 take about 2 s here): when it runs out the
+// best solution so far is returned with optimal = false.
 CoverageSolution exactKCoverage(const CoverageProblem& problem, int k,
-                                std::int64_t maxNodes = 50'000'000);
+                                std::int64_t budget = 100'000'000);
 
 // The smallest set of cells covering at least `target` viewpoints: greedy
-// for an upper bound m, then exact searches show whether m - 1 suffice.
-// Throws std::invalid_argument if `target` exceeds what all cells cover.
+// for an upper bound m, then exact searches for m - 1, m - 2, ... cells
+// until none reaches the target (optimal) or the budget runs out (optimal =
+// false: the greedy's or the last improved count). Throws
+// std::invalid_argument if `target` exceeds what all cells cover.
 CoverageSolution minimumSetCover(const CoverageProblem& problem, int target,
-                                 std::int64_t maxNodes = 50'000'000);
+                                 std::int64_t budget = 100'000'000);
 
 // Viewpoints covered by the union of all cells (the best any strategy can do).
 int coverableViewpoints(const CoverageProblem& problem);

@@ -9,11 +9,33 @@
 
 namespace endoguide {
 
+namespace {
+
+// floor() for values well inside int's range, without the libm call the
+// x86-64 baseline makes of std::floor (binning calls it 3 times per row).
+inline int floorToInt(double v) {
+  const int i = int(v);
+  return i - (v < i);
+}
+
+}  // namespace
+
 Eigen::Vector3i NeedleGrid::nearest(const Eigen::Vector3d& n) const {
   Eigen::Vector3i i;
-  for (int a = 0; a < 3; ++a) i[a] = int(std::floor((n[a] - origin[a]) / cell[a] + 0.5));
+  for (int a = 0; a < 3; ++a) i[a] = floorToInt((n[a] - origin[a]) / cell[a] + 0.5);
   return i;
 }
+
+namespace {
+
+// Min and max in a form the compiler vectorizes (minpd / maxpd).
+std::pair<double, double> range(const std::vector<double>& v) {
+  double lo = v[0], hi = v[0];
+  for (double x : v) lo = x < lo ? x : lo, hi = x > hi ? x : hi;
+  return {lo, hi};
+}
+
+}  // namespace
 
 NeedleGrid needleGridFor(const Scans& scans, const NeedleCellSize& cellSize) {
   if (scans.rows() == 0) throw std::logic_error("needleGridFor: no scans");
@@ -23,11 +45,11 @@ NeedleGrid needleGridFor(const Scans& scans, const NeedleCellSize& cellSize) {
   NeedleGrid g;
   g.cell = cell;
   for (int a = 0; a < 3; ++a) {
-    const auto [lo, hi] = std::minmax_element(axes[a]->begin(), axes[a]->end());
-    g.origin[a] = std::floor(*lo);
+    const auto [lo, hi] = range(*axes[a]);
+    g.origin[a] = std::floor(lo);
     // Grid floor(min) : cell : ceil(max) + cell (Appendix A.3); the nearest
     // point of max is at most one past ceil(max).
-    g.dims[a] = int(std::floor((std::ceil(*hi) - g.origin[a]) / cell[a])) + 2;
+    g.dims[a] = int(std::floor((std::ceil(hi) - g.origin[a]) / cell[a])) + 2;
   }
   return g;
 }
@@ -64,11 +86,16 @@ CoverageProblem buildCoverage(const Scans& scans, const NeedleCellSize& cellSize
   CellNumbers numbers(std::int64_t(g.dims.x()) * g.dims.y() * g.dims.z());
   std::vector<std::int64_t> linear;
   std::vector<std::uint64_t> bits;
+  const double* alpha = scans.alphaDeg.data();
+  const double* beta = scans.betaDeg.data();
+  const double* d = scans.dMm.data();
+  const std::int64_t nx = g.dims.x(), nxy = nx * g.dims.y();
   for (std::size_t r = 0; r < scans.rows(); ++r) {
     const int p = scans.viewpoint[r];
     if (p < 0 || p >= scans.viewpoints) throw std::logic_error("buildCoverage: viewpoint out of range");
-    const Eigen::Vector3i i = g.nearest({scans.alphaDeg[r], scans.betaDeg[r], scans.dMm[r]});
-    const std::int64_t lin = g.linear(i);
+    const std::int64_t lin = floorToInt((alpha[r] - g.origin.x()) / g.cell.x() + 0.5) +
+                             nx * floorToInt((beta[r] - g.origin.y()) / g.cell.y() + 0.5) +
+                             nxy * floorToInt((d[r] - g.origin.z()) / g.cell.z() + 0.5);
     int& c = numbers[lin];
     if (c < 0) {
       c = int(linear.size());

@@ -1,0 +1,118 @@
+// The k-needle strategy on the dissertation's instance size (Experiment
+// 2.5): 283 candidate positions x 5000 target points, cells 5 x 5 x 2.
+// The dissertation's Matlab Algorithm 2.1 took about two minutes.
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "model/endoscope_spec.h"
+#include "model/tip_alignment.h"
+#include "planning/k_coverage.h"
+#include "planning/needle_grid.h"
+#include "planning/needle_scans.h"
+#include "planning/target.h"
+
+namespace endoguide {
+namespace {
+
+struct Instance {
+  TipGeometry tip;
+  std::vector<Eigen::Isometry3d> frames;
+  std::vector<Eigen::Vector3d> targets;
+  Scans scans;
+  CoverageProblem problem;
+};
+
+// A workspace-like spread of first-sleeve frames (a few mm, a few degrees)
+// and a 10 x 4 mm ellipsoid beside the tip, reached with 20-60 deg of bend.
+const Instance& instance() {
+  static const Instance inst = [] {
+    Instance in;
+    in.tip = tipGeometry(readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/endoscopes/olympus-gif-100.json"));
+    std::mt19937_64 rng(2002);
+    auto u = [&](double s) { return s * (2 * unitFromBits(rng()) - 1); };
+    for (int p = 0; p < 283; ++p) {
+      Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
+      f.linear() = (Eigen::AngleAxisd(u(0.25), Eigen::Vector3d::UnitZ()) *
+                    Eigen::AngleAxisd(u(0.08), Eigen::Vector3d::UnitX()) *
+                    Eigen::AngleAxisd(u(0.08), Eigen::Vector3d::UnitY())).toRotationMatrix();
+      f.translation() = Eigen::Vector3d(u(3), u(3), u(4));
+      in.frames.push_back(f);
+    }
+    TargetEllipsoid e;
+    e.center = Eigen::Vector3d(0, 0, in.tip.centerFromSleeve1) + Eigen::Vector3d(32, 6, 42);
+    e.axes = Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    in.targets = sampleEllipsoid(e);
+    ScanOptions o;
+    o.model = TipModel::Free;
+    in.scans = scanTargets(in.tip, in.frames, in.targets, nullptr, o);
+    in.problem = buildCoverage(in.scans, {});
+    return in;
+  }();
+  return inst;
+}
+
+void BM_Scans283x5000(benchmark::State& state) {
+  const Instance& in = instance();
+  ScanOptions o;
+  o.model = TipModel::Free;
+  o.threads = int(state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(scanTargets(in.tip, in.frames, in.targets, nullptr, o));
+  state.counters["rows"] = double(in.scans.rows());
+}
+BENCHMARK(BM_Scans283x5000)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
+// Algorithm 2.1 in full: bin the rows I into N^Delta (lines 1-8), then the greedy needles.
+void BM_KcpGreedyFromScans(benchmark::State& state) {
+  const Instance& in = instance();
+  CoverageSolution s;
+  for (auto _ : state) {
+    const CoverageProblem pr = buildCoverage(in.scans, {});
+    s = greedyKCoverage(pr, 1000);
+    benchmark::DoNotOptimize(s);
+  }
+  state.counters["cells"] = in.problem.cells();
+  state.counters["needles_to_100pct"] = double(s.cells.size());
+}
+BENCHMARK(BM_KcpGreedyFromScans)->Unit(benchmark::kMillisecond);
+
+// Lines 10-25 only: the greedy over the binned cells.
+void BM_KcpGreedyOnCells(benchmark::State& state) {
+  const Instance& in = instance();
+  for (auto _ : state) benchmark::DoNotOptimize(greedyKCoverage(in.problem, int(state.range(0))));
+}
+BENCHMARK(BM_KcpGreedyOnCells)->Arg(3)->Arg(6)->Unit(benchmark::kMicrosecond);
+
+void BM_KcpExact(benchmark::State& state) {
+  const Instance& in = instance();
+  const int k = int(state.range(0));
+  CoverageSolution exact, greedy = greedyKCoverage(in.problem, k);
+  for (auto _ : state) {
+    exact = exactKCoverage(in.problem, k);
+    benchmark::DoNotOptimize(exact);
+  }
+  state.counters["greedy"] = greedy.covered;
+  state.counters["exact"] = exact.covered;
+  state.counters["optimal"] = exact.optimal;
+  state.counters["nodes"] = double(exact.nodes);
+}
+BENCHMARK(BM_KcpExact)->Arg(2)->Arg(3)->Arg(4)->Unit(benchmark::kMillisecond);
+
+void BM_SetCover99(benchmark::State& state) {
+  const Instance& in = instance();
+  const int target = int(std::ceil(0.99 * in.problem.viewpoints));
+  CoverageSolution s;
+  for (auto _ : state) {
+    s = minimumSetCover(in.problem, target);
+    benchmark::DoNotOptimize(s);
+  }
+  state.counters["needles"] = double(s.cells.size());
+  state.counters["greedy_needles"] = double(greedyUntil(in.problem, 1000, target).cells.size());
+  state.counters["optimal"] = s.optimal;
+}
+BENCHMARK(BM_SetCover99)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace endoguide
+
+BENCHMARK_MAIN();
