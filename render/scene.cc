@@ -1,5 +1,6 @@
 #include "render/scene.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "render/gl_context.h"
@@ -7,10 +8,33 @@
 
 namespace endoguide {
 
+namespace {
+
+// True if most triangles wind counter-clockwise seen from outside the lumen
+// (their normals follow the SDF's gradient), as TriangleMesh promises; a
+// vote over a sample, so a few odd triangles cannot flip the answer.
+bool windsOutward(const TriangleMesh& mesh, const SdfGrid& sdf) {
+  const std::size_t m = mesh.triangles.size(), step = std::max<std::size_t>(1, m / 2000);
+  long votes = 0;
+  for (std::size_t t = 0; t < m; t += step) {
+    const Eigen::Vector3i& tri = mesh.triangles[t];
+    const Eigen::Vector3f a = mesh.vertices[tri[0]], b = mesh.vertices[tri[1]], c = mesh.vertices[tri[2]];
+    const Eigen::Vector3d n = (b - a).cross(c - a).cast<double>();
+    const double g = n.dot(sdf.gradient(((a + b + c) / 3).cast<double>()));
+    votes += g > 0 ? 1 : g < 0 ? -1 : 0;
+  }
+  return votes >= 0;
+}
+
+}  // namespace
+
 RenderAirway::RenderAirway(const Airway& airway, double contourStep)
     : airway_(airway),
       cells_(partitionAirway(airway.surface, airway.centerline)),
-      contours_(sliceContours(airway.surface, contourStep)) {}
+      contours_(sliceContours(airway.surface, contourStep)) {
+  if (!airway.sdf.values.empty() && !windsOutward(airway.surface, airway.sdf))
+    for (std::size_t i = 0; i + 2 < cells_.indices.size(); i += 3) std::swap(cells_.indices[i + 1], cells_.indices[i + 2]);
+}
 
 RenderAirway::~RenderAirway() = default;
 
