@@ -12,5 +12,7 @@ using Action = std::function<void()>;
 // Adds the subcommand to `cli`; the returned action runs it after parsing.
 Action addInspectCommand(CLI::App& cli);
 Action addDemoCommand(CLI::App& cli);
+Action addSegmentCommand(CLI::App& cli);
+Action addSyntheticCtCommand(CLI::App& cli);
 
 }  // namespace endoguide::app

@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   };
   add(app::addInspectCommand);
   add(app::addDemoCommand);
+  add(app::addSegmentCommand);
+  add(app::addSyntheticCtCommand);
   try {
     cli.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

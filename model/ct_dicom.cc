@@ -156,8 +156,8 @@ void writeSlice(const CtVolume& ct, int k, const std::string& study, const std::
   image.SetSpacing(1, ct.spacing.y());
   image.SetSpacing(2, ct.spacing.z());
   const Eigen::Vector3d o = ct.world(Eigen::Vector3d(0, 0, k));
-  const double origin[3] = {o.x(), o.y(), o.z()};
-  image.SetOrigin(origin);
+  // One by one: SetOrigin(double[3]) keeps only NumberOfDimensions (2) values.
+  for (unsigned a = 0; a < 3; ++a) image.SetOrigin(a, o[a]);
   const double cosines[6] = {ct.direction(0, 0), ct.direction(1, 0), ct.direction(2, 0),
                              ct.direction(0, 1), ct.direction(1, 1), ct.direction(2, 1)};
   image.SetDirectionCosines(cosines);

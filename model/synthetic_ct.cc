@@ -61,28 +61,28 @@ double unionDistance(const std::vector<Capsule>& caps, const Eigen::Vector3d& p)
   return d;
 }
 
-// A lesion centre in the lung beside the first lobar bronchus (generation 2),
-// as far from every other airway as the directions around it allow.
+// A lesion centre in the lung beside a segmental bronchus (generation 3, else
+// the deepest there is): the first one, in branch order, with 3 mm of lung
+// between the lesion and every airway wall and the mediastinum.
 Eigen::Vector3d placeLesion(const CenterlineGraph& tree, const std::vector<Capsule>& outer,
                             const std::vector<Capsule>& tissue, double radius) {
-  int best = -1;
-  for (std::size_t i = 0; i < tree.branches.size(); ++i)
-    if (tree.branches[i].generation == 2) { best = int(i); break; }
-  if (best < 0) best = int(tree.branches.size()) - 1;
-  const Branch& b = tree.branches[std::size_t(best)];
-  const Eigen::Vector3d mid = 0.5 * (b.points.front() + b.points.back());
-  const Eigen::Vector3d axis = b.direction();
-  const Eigen::Vector3d u = axis.unitOrthogonal(), v = axis.cross(u);
-  Eigen::Vector3d bestCenter = mid;
+  const int generation = std::min(3, tree.generations());
+  Eigen::Vector3d bestCenter = tree.branches.back().points.back();
   double bestClearance = -1e30;
-  for (int k = 0; k < 24; ++k) {
-    const double a = 2 * M_PI * k / 24;
-    const Eigen::Vector3d dir = std::cos(a) * u + std::sin(a) * v;
-    // Just clear of this bronchus' wall: 3 mm of lung between them.
-    const double offset = b.radii.front() * 1.3 + 0.3 + 3 + radius;
-    const Eigen::Vector3d c = mid + offset * dir;
-    const double clearance = std::min(unionDistance(outer, c), unionDistance(tissue, c)) - radius;
-    if (clearance > bestClearance) bestClearance = clearance, bestCenter = c;
+  for (const Branch& b : tree.branches) {
+    if (b.generation != generation) continue;
+    const Eigen::Vector3d mid = 0.5 * (b.points.front() + b.points.back());
+    const Eigen::Vector3d axis = b.direction();
+    const Eigen::Vector3d u = axis.unitOrthogonal(), v = axis.cross(u);
+    for (int k = 0; k < 24; ++k) {
+      const double a = 2 * M_PI * k / 24;
+      // Just clear of this bronchus' wall: 3 mm of lung between them.
+      const double offset = b.radii.front() * 1.3 + 0.3 + 3 + radius;
+      const Eigen::Vector3d c = mid + offset * (std::cos(a) * u + std::sin(a) * v);
+      const double clearance = std::min(unionDistance(outer, c), unionDistance(tissue, c)) - radius;
+      if (clearance >= 2.9) return c;
+      if (clearance > bestClearance) bestClearance = clearance, bestCenter = c;
+    }
   }
   return bestCenter;
 }
