@@ -11,6 +11,7 @@
 #include <chrono>
 
 #include "model/ct_distance.h"
+#include "model/ct_io.h"
 #include "model/error.h"
 #include "model/lumen_centerline.h"
 #include "model/surface_from_sdf.h"
@@ -146,6 +147,14 @@ CtAirway airwayFromCt(const CtVolume& ct, const CtAirwayOptions& o) {
   out.airway = finishAirway(std::move(sdf), std::move(graph), std::move(surface), ct.source, airwayOptions);
   out.airway.buildMs = msSince(start);
   return out;
+}
+
+Airway loadCtAnatomy(const std::string& path, const std::optional<Eigen::Vector3d>& seed,
+                     const AirwayOptions& options) {
+  CtAirwayOptions o;
+  o.seed = seed;
+  o.airway = options;
+  return airwayFromCt(readCtVolume(path), o).airway;
 }
 
 }  // namespace endoguide

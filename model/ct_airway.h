@@ -33,6 +33,11 @@ struct CtAirway {
 
 CtAirway airwayFromCt(const CtVolume& ct, const CtAirwayOptions& options = {});
 
+// The Airway of a CT file or DICOM directory (the scenario anatomy source
+// "ct"); `seed` (mm) overrides the automatic trachea seed.
+Airway loadCtAnatomy(const std::string& path, const std::optional<Eigen::Vector3d>& seed,
+                     const AirwayOptions& options);
+
 // Windowed-sinc smoothing (`iterations`, 0 = none) then quadric decimation
 // removing `reduction` of the triangles (VTK).
 TriangleMesh smoothAndDecimate(const TriangleMesh& mesh, int iterations, double reduction);

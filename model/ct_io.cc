@@ -266,7 +266,7 @@ CtVolume readMetaImage(const std::string& path) {
 bool isCtPath(const std::string& path) {
   const std::string p = lower(path);
   if (fs::is_directory(path)) return true;
-  for (const char* ext : {".nii", ".nii.gz", ".nrrd", ".nhdr", ".mha", ".mhd", ".dcm"})
+  for (const char* ext : {".nii", ".nii.gz", ".nrrd", ".nhdr", ".mha", ".mhd"})
     if (endsWith(p, ext)) return true;
   return false;
 }

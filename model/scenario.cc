@@ -3,6 +3,8 @@
 #include <algorithm>
 
 #include "model/branch_table.h"
+#include "model/ct_airway.h"
+#include "model/ct_io.h"
 #include "model/error.h"
 #include "model/mesh_airway.h"
 #include "model/phantoms.h"
@@ -69,6 +71,11 @@ Airway loadScenarioAnatomy(const Scenario& scenario, AirwayOptions options, doub
   const int sources = int(a.has("tree")) + int(a.has("mesh")) + int(a.has("phantom")) + int(a.has("ct"));
   if (sources != 1) a.fail("tree", "exactly one of 'tree', 'mesh', 'phantom', 'ct' is needed");
   if (a.has("phantom")) return loadPhantom(a, options);
+  if (a.has("ct")) {
+    a.allowOnly({"ct", "seed_mm", "entry_mm", "sdf_spacing_mm"});
+    const auto seed = a.has("seed_mm") ? std::optional(a.vector3("seed_mm")) : std::nullopt;
+    return loadCtAnatomy(scenario.resolve(a.string("ct")), seed, options);
+  }
   a.allowOnly({"tree", "mesh", "scale", "entry_mm", "sdf_spacing_mm"});
   const double s = scale > 0 ? scale : a.positive("scale", 1.0);
   if (a.has("tree")) return loadTree(scenario.resolve(a.string("tree")), s, options);
@@ -80,6 +87,7 @@ Airway loadAnatomyFile(const std::string& path, AirwayOptions options, double sc
   if (!(scale >= 0)) throw inputError(path, 0, "field 'scale': must be > 0");
   const std::string ext = lowerExtension(path);
   if (ext == ".json") return loadScenarioAnatomy(readScenario(path), options, scale);
+  if (isCtPath(path)) return loadCtAnatomy(path, std::nullopt, options);
   if (ext == ".csv") return loadTree(path, scale > 0 ? scale : 1.0, options);
   return loadMesh(path, scale > 0 ? scale : 1.0, options);
 }
