@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   };
   add(app::addInspectCommand);
   add(app::addDemoCommand);
+  add(app::addSimulateCommand);
+  add(app::addInsertCommand);
   add(app::addSegmentCommand);
   add(app::addSyntheticCtCommand);
   try {

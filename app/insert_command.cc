@@ -1,0 +1,79 @@
+// endoguide insert: an insertion simulation over a depth range (Table 1.3).
+// Extension point: the renderer adds its outputs (e.g. --video) in
+// writeOutputs(), which gets every step's shapes.
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+
+#include "app/commands.h"
+#include "model/atomic_file.h"
+#include "model/error.h"
+#include "model/instrument_json.h"
+#include "model/scenario.h"
+
+namespace endoguide::app {
+
+namespace {
+
+struct InsertOptions {
+  std::string scenario, out;
+  double from = 0, to = 0, step = 0;
+  int threads = -1;
+};
+
+double pick(const CLI::Option* option, double value, const std::optional<double>& fallback,
+            const std::string& scenario, const char* name) {
+  if (option->count()) {
+    if (!(value > 0 && std::isfinite(value)))
+      throw inputError(scenario, 0, std::string("option '") + name + "': must be > 0");
+    return value;
+  }
+  if (fallback) return *fallback;
+  throw inputError(scenario, 0, std::string("option '") + name + "': required (or insertion." +
+                                    (name + 2) + "_mm in the scenario)");
+}
+
+// Everything computed; only now the files are written.
+void writeOutputs(const InsertOptions& o, const InsertionResult& r, const InstrumentScenario& is) {
+  std::filesystem::create_directories(o.out);
+  const std::filesystem::path path = std::filesystem::path(o.out) / "insertion.json";
+  writeTextAtomically(path, insertionToJson(r, is.params, is.spec).dump(1) + "\n");
+  std::cout << "wrote " << path.string() << "\n";
+}
+
+}  // namespace
+
+Action addInsertCommand(CLI::App& cli) {
+  auto o = std::make_shared<InsertOptions>();
+  CLI::App* sub = cli.add_subcommand("insert", "Simulate an insertion over a depth range; report where the scope gets stuck");
+  sub->add_option("scenario", o->scenario, "SCENARIO.json")->required();
+  CLI::Option* from = sub->add_option("--from", o->from, "first depth, mm (default: insertion.from_mm)");
+  CLI::Option* to = sub->add_option("--to", o->to, "last depth, mm (default: insertion.to_mm)");
+  CLI::Option* step = sub->add_option("--step", o->step, "step, mm (default: insertion.step_mm)");
+  sub->add_option("--threads", o->threads, "worker threads (0 = all cores)");
+  sub->add_option("--out", o->out, "output directory (insertion.json)")->required();
+  return [o, from, to, step] {
+    const Scenario scenario = readScenario(o->scenario);
+    AirwayOptions options;
+    options.buildSurface = false;
+    const Airway airway = loadScenarioAnatomy(scenario, options);
+    InstrumentScenario is = readInstrumentScenario(scenario, airway);
+    if (o->threads >= 0) is.params.threads = o->threads;
+    const double a = pick(from, o->from, is.fromMm, o->scenario, "--from");
+    const double b = pick(to, o->to, is.toMm, o->scenario, "--to");
+    const double s = pick(step, o->step, is.stepMm, o->scenario, "--step");
+    if (b < a) throw inputError(o->scenario, 0, "option '--to': must be >= --from");
+    if (b > is.spec.shaftLength)
+      throw inputError(o->scenario, 0, "option '--to': beyond the instrument's working length of " +
+                                           std::to_string(is.spec.shaftLength) + " mm");
+    const InsertionResult r = simulateInsertion(airway, is.spec, is.params, a, b, s, is.start,
+                                                is.tube ? &*is.tube : nullptr);
+    std::cout << is.spec.name << ": " << r.steps.size() << " steps " << a << " -> " << b << " mm in "
+              << r.totalMs << " ms, " << r.recursiveCalls << " recursive calls; last reachable "
+              << r.lastReachableMm << " mm" << (r.stuck ? ", stuck at " + std::to_string(r.stuckAtMm) + " mm" : "")
+              << "\n";
+    writeOutputs(*o, r, is);
+  };
+}
+
+}  // namespace endoguide::app

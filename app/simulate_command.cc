@@ -1,0 +1,64 @@
+// endoguide simulate: the instrument's shapes at one insertion depth (FST / ~FST).
+#include <cmath>
+#include <iostream>
+
+#include "app/commands.h"
+#include "model/atomic_file.h"
+#include "model/error.h"
+#include "model/instrument_json.h"
+#include "model/instrument_vtp.h"
+#include "model/scenario.h"
+
+namespace endoguide::app {
+
+Action addSimulateCommand(CLI::App& cli) {
+  struct Options {
+    std::string scenario, out, vtp;
+    double depth = 0;
+    bool exact = false;
+    int p = 0, threads = -1;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* sub = cli.add_subcommand("simulate", "Simulate the endoscope at an insertion depth: its shapes of lowest energy");
+  sub->add_option("scenario", o->scenario, "SCENARIO.json (anatomy, endoscope, start, route, model)")->required();
+  CLI::Option* depth = sub->add_option("--depth", o->depth, "insertion depth, mm (default: insertion.depth_mm)");
+  sub->add_flag("--exact", o->exact, "exact FST (Alg. 1.3) instead of ~FST");
+  CLI::Option* p = sub->add_option("--p", o->p, "selectivity: number of shapes (the workspace)");
+  sub->add_option("--threads", o->threads, "worker threads (0 = all cores; results do not depend on it)");
+  sub->add_option("--out", o->out, "write the shapes as JSON")->required();
+  sub->add_option("--vtp", o->vtp, "also write the shapes as VTK PolyData (.vtp)");
+  return [o, depth, p] {
+    const Scenario scenario = readScenario(o->scenario);
+    AirwayOptions options;
+    options.buildSurface = false;
+    const Airway airway = loadScenarioAnatomy(scenario, options);
+    InstrumentScenario is = readInstrumentScenario(scenario, airway);
+    if (o->exact) is.params.method = ModelMethod::Exact;
+    if (p->count()) {
+      if (o->p < 1) throw inputError(o->scenario, 0, "option '--p': must be >= 1");
+      is.params.p = o->p;
+      is.params.pLastSegment = 0;
+    }
+    if (o->threads >= 0) is.params.threads = o->threads;
+    if (!depth->count() && !is.depthMm)
+      throw inputError(o->scenario, 0, "option '--depth': required (or insertion.depth_mm in the scenario)");
+    const double d = depth->count() ? o->depth : *is.depthMm;
+    if (!(d > 0 && std::isfinite(d))) throw inputError(o->scenario, 0, "option '--depth': must be > 0");
+    if (d > is.spec.shaftLength)
+      throw inputError(o->scenario, 0, "option '--depth': " + std::to_string(d) +
+                                           " mm is beyond the instrument's working length of " +
+                                           std::to_string(is.spec.shaftLength) + " mm");
+    const SimulationResult r = simulate(airway, is.spec, is.params, d, is.start, is.tube ? &*is.tube : nullptr);
+    const nlohmann::json json = simulationToJson(r, is.params, is.spec);
+    if (!o->vtp.empty()) writeShapesVtp(r.shapes, o->vtp);
+    writeTextAtomically(o->out, json.dump(1) + "\n");
+    std::cout << is.spec.name << " at " << d << " mm: " << r.links << " links, " << r.shapes.size()
+              << " shapes, " << r.recursiveCalls << " recursive calls, " << r.elapsedMs << " ms"
+              << (r.stuck ? ", STUCK (no shape fits)" : "") << "\n";
+    if (!r.stuck)
+      std::cout << "best energy " << r.shapes[0].energy << ", tip at "
+                << r.shapes[0].worldFromTip().translation().transpose() << " mm\n";
+  };
+}
+
+}  // namespace endoguide::app
