@@ -55,5 +55,5 @@ echo '{"anatomy": {"phantom": "bent", "radius": 8}}' >"$TMP/badkey.json"
 expect_input_error unknown-key "field 'anatomy.radius': unknown key" "$OUT" -- inspect "$TMP/badkey.json" --json "$OUT"
 echo '{"anatomy": {"phantom": "straight", "entry_mm": [500, 0, 0]}}' >"$TMP/noentry.json"
 expect_input_error no-lumen "no lumen at the entry" "$OUT" -- inspect "$TMP/noentry.json" --json "$OUT"
-expect_input_error usage "inspect" "$OUT" -- inspect
+expect_input_error usage "input is required" "$OUT" -- inspect
 exit 0
