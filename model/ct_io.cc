@@ -132,8 +132,8 @@ CtVolume readNifti(const std::string& path) {
   ct.source = path;
   vtkNIFTIImageHeader* h = reader->GetNIFTIHeader();
   if (h->GetDim(0) < 3 || h->GetDim(3) <= 1)
-    throw inputError(path, 0, "not a CT volume: a " + std::to_string(std::max<long>(h->GetDim(0), 2)) +
-                                  "D image with " + std::to_string(h->GetDim(3)) + " slice(s)");
+    throw inputError(path, 0, "not a CT volume: a 2D image (" + std::to_string(std::max<long>(h->GetDim(3), 1)) +
+                                  " slice)");
   for (int a = 1; a <= 3; ++a)
     if (!(h->GetPixDim(a) > 0)) throw inputError(path, 0, "missing voxel spacing (pixdim[" + std::to_string(a) + "] = 0)");
   const double slope = reader->GetRescaleSlope() != 0 ? reader->GetRescaleSlope() : 1.0;

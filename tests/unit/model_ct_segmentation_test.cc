@@ -13,20 +13,12 @@
 #include "model/phantoms.h"
 #include "model/surface_from_sdf.h"
 #include "model/synthetic_ct.h"
+#include "tests/unit/model_ct_util.h"
 
 namespace endoguide {
 namespace {
 
-// The real tree to generation 6 at 0.8 mm, built once for all tests.
-const SyntheticCt& syntheticCt() {
-  static const SyntheticCt s = [] {
-    SyntheticCtOptions o;
-    o.spacing = 0.8;
-    o.maxGeneration = 6;
-    return makeSyntheticCt(readBranchTable(builtinTreePath()), o);
-  }();
-  return s;
-}
+const SyntheticCt& syntheticCt() { return testing::syntheticCt08(); }
 
 const AirwaySegmentation& segmentation() {
   static const AirwaySegmentation seg = segmentAirway(syntheticCt().ct, findTracheaSeed(syntheticCt().ct));

@@ -1,0 +1,177 @@
+// CT readers and writers (issue 6): round trips keep voxels and geometry;
+// files written by hand (NIfTI bytes, MetaImage and NRRD headers) land in
+// the LPS world frame where their formats say; broken input is InputError.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "model/ct_dicom.h"
+#include "model/ct_io.h"
+#include "model/ct_segmentation.h"
+#include "model/error.h"
+#include "tests/unit/model_ct_util.h"
+#include "tests/unit/model_test_util.h"
+
+namespace endoguide {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::smallVolume;
+using testing::TempDir;
+
+Eigen::Matrix3d oblique() {
+  return (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
+void expectSameVolume(const CtVolume& a, const CtVolume& b) {
+  ASSERT_EQ(a.dims, b.dims);
+  EXPECT_TRUE(a.spacing.isApprox(b.spacing, 1e-5)) << b.spacing.transpose();
+  // Same world position of every corner voxel (storage order may differ).
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector3d ijk((c & 1) ? a.dims.x() - 1 : 0, (c & 2) ? a.dims.y() - 1 : 0, (c & 4) ? a.dims.z() - 1 : 0);
+    EXPECT_LT((a.world(ijk) - b.world(ijk)).norm(), 1e-3) << c;
+  }
+  EXPECT_EQ(a.hu, b.hu);
+}
+
+TEST(CtIo, NiftiRoundTripKeepsGeometry) {
+  TempDir dir;
+  for (const char* name : {"a.nii", "a.nii.gz"}) {
+    const CtVolume ct = smallVolume({12, 10, 9}, oblique());
+    const std::string path = (dir.path / name).string();
+    writeNifti(ct, path);
+    expectSameVolume(ct, readCtVolume(path));
+  }
+}
+
+TEST(CtIo, DicomRoundTripKeepsGeometry) {
+  TempDir dir;
+  const CtVolume ct = smallVolume({12, 10, 9}, oblique());
+  writeDicomSeries(ct, (dir.path / "series").string());
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path / "series"), fs::directory_iterator()), 9);
+  expectSameVolume(ct, readCtVolume((dir.path / "series").string()));
+}
+
+TEST(CtIo, MixedDicomSeriesAreRefusedWithTheirList) {
+  TempDir dir;
+  writeDicomSeries(smallVolume({12, 10, 9}, Eigen::Matrix3d::Identity()), (dir.path / "a").string());
+  writeDicomSeries(smallVolume({12, 10, 8}, Eigen::Matrix3d::Identity()), (dir.path / "b").string());
+  fs::create_directory(dir.path / "mixed");
+  for (const char* s : {"a", "b"})
+    for (const auto& f : fs::directory_iterator(dir.path / s))
+      fs::copy_file(f.path(), dir.path / "mixed" / (std::string(s) + f.path().filename().string()));
+  try {
+    readCtVolume((dir.path / "mixed").string());
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("2 series"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("(9 files)"), std::string::npos) << e.what();
+  }
+}
+
+// NIfTI-1 bytes by hand: sform (RAS) with flips, one bright voxel.
+std::string handNifti(const TempDir& dir, short nz, float pixdim) {
+  std::vector<char> h(352, 0);
+  auto put = [&](int at, auto v) { std::memcpy(h.data() + at, &v, sizeof v); };
+  put(0, std::int32_t(348));
+  const std::int16_t dim[8] = {3, 10, 12, nz, 1, 1, 1, 1};
+  std::memcpy(h.data() + 40, dim, sizeof dim);
+  put(70, std::int16_t(4)), put(72, std::int16_t(16));
+  const float pix[8] = {1, pixdim, 0.6f, 0.7f, 1, 1, 1, 1};
+  std::memcpy(h.data() + 76, pix, sizeof pix);
+  put(108, 352.0f), put(112, 1.0f), put(116, 0.0f);
+  put(254, std::int16_t(1));  // sform_code
+  const float srow[12] = {-0.5f, 0, 0, 10, 0, -0.6f, 0, 20, 0, 0, 0.7f, 30};
+  std::memcpy(h.data() + 280, srow, sizeof srow);
+  std::memcpy(h.data() + 344, "n+1\0", 4);
+  std::vector<std::int16_t> v(std::size_t(10 * 12 * nz), -1000);
+  v[std::size_t(1 + 10 * (2 + 12 * 3))] = 500;  // voxel (1, 2, 3)
+  const std::string path = (dir.path / "hand.nii").string();
+  std::ofstream out(path, std::ios::binary);
+  out.write(h.data(), std::streamsize(h.size()));
+  out.write(reinterpret_cast<const char*>(v.data()), std::streamsize(2 * v.size()));
+  return path;
+}
+
+// The voxel holding the maximum, in world coordinates.
+Eigen::Vector3d brightest(const CtVolume& ct) {
+  const auto it = std::max_element(ct.hu.begin(), ct.hu.end());
+  return ct.world(ct.ijk(it - ct.hu.begin()).cast<double>());
+}
+
+TEST(CtIo, NiftiSformIsFlippedFromRasToLps) {
+  TempDir dir;
+  const CtVolume ct = readCtVolume(handNifti(dir, 14, 0.5f));
+  // RAS of voxel (1,2,3) = (-0.5*1 + 10, -0.6*2 + 20, 0.7*3 + 30); LPS flips x and y.
+  EXPECT_LT((brightest(ct) - Eigen::Vector3d(-9.5, -18.8, 32.1)).norm(), 1e-4) << brightest(ct).transpose();
+  EXPECT_NEAR(ct.spacing.x(), 0.5, 1e-6);
+}
+
+TEST(CtIo, MetaImageAndNrrdHeadersByHand) {
+  TempDir dir;
+  std::vector<std::int16_t> v(10 * 12 * 14, -1000);
+  v[std::size_t(1 + 10 * (2 + 12 * 3))] = 500;
+  const std::string raw(reinterpret_cast<const char*>(v.data()), 2 * v.size());
+  // MetaImage (LPS): the i axis along +y, j along -x.
+  const std::string mha = dir.file("a.mha",
+      "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
+      "TransformMatrix = 0 1 0 -1 0 0 0 0 1\nOffset = 5 6 7\nElementSpacing = 0.5 0.6 0.7\n"
+      "DimSize = 10 12 14\nElementType = MET_SHORT\nElementDataFile = LOCAL\n" + raw);
+  EXPECT_LT((brightest(readCtVolume(mha)) - Eigen::Vector3d(5 - 1.2, 6 + 0.5, 7 + 2.1)).norm(), 1e-4);
+  // NRRD in RAS: flipped to LPS.
+  const std::string nrrd = dir.file("a.nrrd",
+      "NRRD0004\ntype: short\ndimension: 3\nspace: right-anterior-superior\nsizes: 10 12 14\n"
+      "space directions: (0.5,0,0) (0,0.6,0) (0,0,0.7)\nendian: little\nencoding: raw\n"
+      "space origin: (5,6,7)\n\n" + raw);
+  EXPECT_LT((brightest(readCtVolume(nrrd)) - Eigen::Vector3d(-5.5, -7.2, 9.1)).norm(), 1e-4)
+      << brightest(readCtVolume(nrrd)).transpose();
+}
+
+void expectInputError(const std::string& path, const std::string& fragment) {
+  try {
+    readCtVolume(path);
+    ADD_FAILURE() << path << ": no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+  }
+}
+
+TEST(CtIo, BrokenFilesAreInputErrors) {
+  TempDir dir;
+  expectInputError(handNifti(dir, 1, 0.5f), "2D");
+  expectInputError(handNifti(dir, 14, 0.0f), "spacing");
+  expectInputError(dir.file("text.nii", "this is not an image\n"), "NIfTI");
+  expectInputError((dir.path / "missing.nii.gz").string(), "not found");
+  // Truncated: half a gzipped file.
+  const CtVolume ct = smallVolume({40, 40, 30}, Eigen::Matrix3d::Identity());
+  const std::string gz = (dir.path / "t.nii.gz").string();
+  writeNifti(ct, gz);
+  fs::resize_file(gz, fs::file_size(gz) / 2);
+  expectInputError(gz, "t.nii.gz");
+  const std::string nii = (dir.path / "t.nii").string();
+  writeNifti(ct, nii);
+  fs::resize_file(nii, fs::file_size(nii) / 2);
+  expectInputError(nii, "t.nii");
+  // No air: not a CT in HU.
+  CtVolume flat = ct;
+  std::fill(flat.hu.begin(), flat.hu.end(), std::int16_t(40));
+  writeNifti(flat, (dir.path / "flat.nii").string());
+  expectInputError((dir.path / "flat.nii").string(), "no air");
+  // A directory without DICOM files.
+  fs::create_directory(dir.path / "empty");
+  expectInputError((dir.path / "empty").string(), "no DICOM");
+}
+
+TEST(CtIo, SeedOutsideOrNotInAirIsRefused) {
+  const SyntheticCt& s = testing::syntheticCt08();
+  EXPECT_THROW(segmentAirway(s.ct, s.ct.origin - Eigen::Vector3d(50, 0, 0)), InputError);
+  EXPECT_THROW(segmentAirway(s.ct, s.lesionCenter), InputError);
+}
+
+}  // namespace
+}  // namespace endoguide
