@@ -12,9 +12,13 @@ using Action = std::function<void()>;
 // Adds the subcommand to `cli`; the returned action runs it after parsing.
 Action addInspectCommand(CLI::App& cli);
 Action addDemoCommand(CLI::App& cli);
+Action addPlanCommand(CLI::App& cli);
 Action addSimulateCommand(CLI::App& cli);
 Action addInsertCommand(CLI::App& cli);
 Action addSegmentCommand(CLI::App& cli);
 Action addSyntheticCtCommand(CLI::App& cli);
+Action addRenderCommand(CLI::App& cli);
+Action addCarinaCommand(CLI::App& cli);
+Action addFlythroughCommand(CLI::App& cli);
 
 }  // namespace endoguide::app

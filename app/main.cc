@@ -19,10 +19,14 @@ int main(int argc, char** argv) {
   };
   add(app::addInspectCommand);
   add(app::addDemoCommand);
+  add(app::addPlanCommand);
   add(app::addSimulateCommand);
   add(app::addInsertCommand);
   add(app::addSegmentCommand);
   add(app::addSyntheticCtCommand);
+  add(app::addRenderCommand);
+  add(app::addCarinaCommand);
+  add(app::addFlythroughCommand);
   try {
     cli.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
