@@ -1,0 +1,74 @@
+// CT -> Airway speed target (issue 6): a 512 x 512 x 400 chest CT (the real
+// tree voxelized at 0.78 mm, all 17 generations) read from NIfTI and turned
+// into a full Airway (segmentation, SDF, surface, centerline, landmarks) in
+// <= 30 s with <= 4 GB peak RSS. The CT is made in a child process, so the
+// parent's peak RSS (getrusage) is the pipeline's alone.
+#include <benchmark/benchmark.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "model/branch_table.h"
+#include "model/ct_airway.h"
+#include "model/ct_io.h"
+#include "model/phantoms.h"
+#include "model/synthetic_ct.h"
+
+namespace endoguide {
+namespace {
+
+double peakRssMb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;
+}
+
+// The benchmark CT, written once per run by a child process.
+const std::string& benchmarkCt() {
+  static const std::string path = [] {
+    const std::string p = (std::filesystem::temp_directory_path() /
+                           ("endoguide-bench-ct-" + std::to_string(getpid()) + ".nii")).string();
+    const pid_t child = fork();
+    if (child == 0) {
+      SyntheticCtOptions o;
+      o.spacing = 0.78;
+      o.dims = Eigen::Vector3i(512, 512, 400);
+      writeNifti(makeSyntheticCt(readBranchTable(builtinTreePath()), o).ct, p);
+      _exit(0);
+    }
+    int status = 0;
+    waitpid(child, &status, 0);
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) std::abort();
+    std::atexit([] { std::filesystem::remove(benchmarkCt()); });
+    return p;
+  }();
+  return path;
+}
+
+void BM_CtToAirway(benchmark::State& state) {
+  const std::string& path = benchmarkCt();
+  CtAirway result;
+  for (auto _ : state) {
+    result = airwayFromCt(readCtVolume(path));
+    benchmark::DoNotOptimize(result.airway.sdf.values.data());
+  }
+  const Airway& a = result.airway;
+  state.counters["peak_rss_MB"] = peakRssMb();
+  state.counters["threshold_HU"] = result.thresholdHu;
+  state.counters["voxels"] = double(result.voxels);
+  state.counters["branches"] = double(a.centerline.branches.size());
+  state.counters["generations"] = a.centerline.generations();
+  state.counters["triangles"] = double(a.surface.triangles.size());
+  state.counters["segment_ms"] = result.segmentMs;
+  state.counters["sdf_ms"] = result.sdfMs;
+  state.counters["surface_ms"] = result.surfaceMs;
+  state.counters["centerline_ms"] = result.centerlineMs;
+}
+BENCHMARK(BM_CtToAirway)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
+
+}  // namespace
+}  // namespace endoguide
+
+BENCHMARK_MAIN();
