@@ -112,6 +112,7 @@ Action addSegmentCommand(CLI::App& cli) {
     j["triangles"] = airway.surface.triangles.size();
     j["lesion"] = lesion ? nlohmann::json{{"center_mm", json3(lesion->center)},
                                           {"volume_mm3", lesion->volumeMm3},
+                                          {"radius_mm", std::cbrt(3 * lesion->volumeMm3 / (4 * M_PI))},
                                           {"voxels", lesion->voxels.size()}}
                          : nlohmann::json(nullptr);
     j["stages_ms"] = {{"segment", result.segmentMs}, {"sdf", result.sdfMs}, {"surface", result.surfaceMs},
