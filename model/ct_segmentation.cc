@@ -182,6 +182,29 @@ Eigen::Vector3i seedVoxel(const CtVolume& ct, const Eigen::Vector3d& seedMm) {
   return best;
 }
 
+// Moves the mask's boundary to the surface level by one voxel layer: joins
+// background voxels <= surfaceHu next to the mask when the kept threshold is
+// below it, drops boundary voxels > surfaceHu when it is above.
+std::int64_t settleBoundary(std::vector<std::uint8_t>& mask, const CtVolume& ct, const Eigen::Vector3i& lo,
+                            const Eigen::Vector3i& hi, double thresholdHu, double surfaceHu) {
+  std::vector<std::int64_t> flip;
+  const bool grow = thresholdHu < surfaceHu;
+  const std::int64_t sx = 1, sy = ct.dims.x(), sz = std::int64_t(ct.dims.x()) * ct.dims.y();
+  for (int k = std::max(1, lo.z() - 1); k <= std::min(ct.dims.z() - 2, hi.z() + 1); ++k)
+    for (int j = std::max(1, lo.y() - 1); j <= std::min(ct.dims.y() - 2, hi.y() + 1); ++j)
+      for (int i = std::max(1, lo.x() - 1); i <= std::min(ct.dims.x() - 2, hi.x() + 1); ++i) {
+        const std::int64_t p = ct.index(i, j, k);
+        if (bool(mask[std::size_t(p)]) == grow) continue;
+        const int hu = ct.hu[std::size_t(p)];
+        if (grow ? hu > surfaceHu : hu <= surfaceHu) continue;
+        const int n = mask[std::size_t(p - sx)] + mask[std::size_t(p + sx)] + mask[std::size_t(p - sy)] +
+                      mask[std::size_t(p + sy)] + mask[std::size_t(p - sz)] + mask[std::size_t(p + sz)];
+        if (grow ? n > 0 : n < 6) flip.push_back(p);
+      }
+  for (std::int64_t p : flip) mask[std::size_t(p)] = grow;
+  return std::int64_t(flip.size());
+}
+
 // Joins background voxels with >= 4 of 6 face neighbours in the mask.
 std::int64_t smoothMask(std::vector<std::uint8_t>& mask, const CtVolume& ct, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
   std::vector<std::int64_t> add;
@@ -274,6 +297,10 @@ AirwaySegmentation segmentAirway(const CtVolume& ct, const Eigen::Vector3d& seed
     seg.lo = seg.lo.cwiseMin(v), seg.hi = seg.hi.cwiseMax(v);
   }
   if (keptVoxels == 0) throw inputError(ct.source, 0, "no airway region grows from the seed");
+  if (std::isfinite(o.surfaceHu)) {
+    settleBoundary(seg.mask, ct, seg.lo, seg.hi, seg.thresholdHu, o.surfaceHu);
+    seg.lo = (seg.lo.array() - 1).max(0), seg.hi = (seg.hi.array() + 1).min(ct.dims.array() - 1);
+  }
   fillCavities(seg.mask, ct.dims, seg.lo, seg.hi);
   smoothMask(seg.mask, ct, seg.lo, seg.hi);
   seg.lo = (seg.lo.array() - 1).max(0), seg.hi = (seg.hi.array() + 1).min(ct.dims.array() - 1);

@@ -23,6 +23,8 @@ struct SegmentationOptions {
   double explosionRatio = 2.0;    // a step multiplying the volume by more is a leak
   double minVolumeMm3 = 2000;     // the ratio test starts once the region is this big, mm^3
   double maxStartVolumeMm3 = 5e5; // a larger region at startHu: the seed is not in an airway, mm^3
+  double surfaceHu = -500;        // the wall: the mask's outer layer is moved to this level (near
+                                  // the mean of air and wall), one voxel at most, HU
 };
 
 struct AirwaySegmentation {
