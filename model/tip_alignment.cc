@@ -96,15 +96,15 @@ std::optional<NeedleParameters> alignFree(const TipGeometry& g,
 
 CollisionTip::CollisionTip(const TipGeometry& g, const SdfGrid& sdf,
                            const Eigen::Isometry3d& worldFromSleeve1, double wallMarginMm,
-                           double stepDeg)
+                           const Eigen::Vector3d& passiveDirection, double stepDeg)
     : g_(g), sdf_(sdf), worldFromSleeve1_(worldFromSleeve1), margin_(wallMarginMm), step_(stepDeg),
-      freePlus_(360, std::numeric_limits<float>::quiet_NaN()),
-      freeMinus_(360, std::numeric_limits<float>::quiet_NaN()) {}
+      passive_(passiveDirection.normalized()) {}
 
-bool CollisionTip::inside(double alphaDeg, double betaDeg) const {
-  const Eigen::Isometry3d s2 = worldFromBentSleeve2(g_, worldFromSleeve1_, alphaDeg, betaDeg);
+bool CollisionTip::insideAlong(const Eigen::Vector3d& dir) const {
+  const Eigen::Vector3d c(0, 0, g_.centerFromSleeve1);
   const Eigen::Vector3d top1 = worldFromSleeve1_ * Eigen::Vector3d(0, 0, g_.sleeve1Length);
-  const Eigen::Vector3d base2 = s2.translation(), tip = s2 * Eigen::Vector3d(0, 0, g_.sleeve2Length);
+  const Eigen::Vector3d base2 = worldFromSleeve1_ * (c + g_.sleeve2BaseFromCenter * dir);
+  const Eigen::Vector3d tip = worldFromSleeve1_ * (c + (g_.sleeve2BaseFromCenter + g_.sleeve2Length) * dir);
   const double spacing = std::max(0.5, std::min(2.0, sdf_.spacing));
   for (const auto& [a, b] : {std::pair{top1, base2}, std::pair{base2, tip}}) {
     const int n = int(std::ceil((b - a).norm() / spacing));
@@ -114,32 +114,37 @@ bool CollisionTip::inside(double alphaDeg, double betaDeg) const {
   return true;
 }
 
-double CollisionTip::freeBendDeg(double alphaDeg, int sign) {
-  int bin = int(std::floor(alphaDeg + 1e-9)) % 360;
-  if (bin < 0) bin += 360;
-  std::vector<float>& cache = sign > 0 ? freePlus_ : freeMinus_;
-  float& free = cache[bin];
-  if (std::isnan(free)) {
-    alphaDeg = bin;  // the cache holds the bin's integer angle
-    const double limit = sign > 0 ? g_.betaMaxDeg : -g_.betaMinDeg;
-    double reached = -1;  // -1: not even the straight tip is free
-    for (double b = 0; b <= limit + 1e-9; b += step_) {
-      if (!inside(alphaDeg, sign * b)) break;
-      reached = b;
-    }
-    free = float(reached);
+double CollisionTip::freeBendDeg(double alphaDeg, int sign) const {
+  const double limit = sign > 0 ? g_.betaMaxDeg : -g_.betaMinDeg;
+  double reached = -1;  // -1: not even the straight tip is free
+  for (double b = 0; b <= limit + 1e-9; b += step_) {
+    if (!insideAlong(turnAndBend(alphaDeg, sign * b) * Eigen::Vector3d::UnitZ())) break;
+    reached = b;
   }
-  return free;
+  return reached;
+}
+
+bool CollisionTip::swingFree(const Eigen::Vector3d& to) const {
+  const Eigen::Vector3d from = passive_, u = to.normalized();
+  const double angle = std::acos(std::clamp(from.dot(u), -1.0, 1.0));
+  Eigen::Vector3d axis = from.cross(u);
+  if (axis.norm() < 1e-12) axis = from.unitOrthogonal();  // parallel (or opposite): any great circle
+  axis.normalize();
+  const int n = std::max(1, int(std::ceil(angle / (step_ * kDeg))));
+  for (int i = 0; i <= n; ++i)
+    if (!insideAlong(Eigen::AngleAxisd(angle * i / n, axis) * from)) return false;
+  return true;
 }
 
 std::optional<NeedleParameters> CollisionTip::align(const Eigen::Vector3d& target) {
   const auto n = alignFree(g_, worldFromSleeve1_, target);
   if (!n) return std::nullopt;
-  const int sign = n->betaDeg >= 0 ? 1 : -1;
-  // The free range at both ends of the target's 1-degree alpha bin (conservative).
-  const double lo = std::floor(n->alphaDeg), hi = lo + 1;
-  const double free = std::min(freeBendDeg(lo, sign), freeBendDeg(hi, sign));
-  if (std::abs(n->betaDeg) > free) return std::nullopt;
+  const int a = int(std::floor(n->alphaDeg)), b = int(std::floor(n->betaDeg));
+  const std::int64_t key = std::int64_t(a + 720) * 4096 + (b + 2048);
+  auto it = swings_.find(key);
+  if (it == swings_.end())
+    it = swings_.emplace(key, swingFree(turnAndBend(a + 0.5, b + 0.5) * Eigen::Vector3d::UnitZ())).first;
+  if (!it->second) return std::nullopt;
   return n;
 }
 

@@ -16,6 +16,7 @@
 // the axis) is solved in closed form and reduces to them.
 #include <Eigen/Geometry>
 #include <optional>
+#include <unordered_map>
 #include <vector>
 
 #include "model/endoscope_spec.h"
@@ -65,26 +66,33 @@ std::optional<NeedleParameters> alignFree(const TipGeometry& g,
                                           const Eigen::Vector3d& target);
 
 // f_coll (Experiment 2.5, Figure 2.6): f_free, and the tip must stay inside
-// the lumen all the way while it bends from straight to beta: points along
-// the bending part (sleeve 1's top to sleeve 2's base) and along sleeve 2
-// must keep sdf <= -wallMargin at every intermediate beta. For one
-// viewpoint; caches the free bending range per 1-degree alpha bin.
+// the lumen all the way while it bends: points along the bending part
+// (sleeve 1's top to sleeve 2's base) and along sleeve 2 keep sdf <=
+// -wallMargin while sleeve 2's axis swings, on a great circle, from its
+// passive direction (the shape's own, which may already be bent by the
+// wall; straight = F's z) to the target's. From a straight tip the swing is
+// the bending plane's arc, 0 -> beta. One viewpoint; results are cached per
+// 1 x 1 degree (alpha, beta) bin (the swing goes to the bin's centre).
 class CollisionTip {
  public:
   CollisionTip(const TipGeometry& g, const SdfGrid& sdf, const Eigen::Isometry3d& worldFromSleeve1,
-               double wallMarginMm = 0, double stepDeg = 1);
+               double wallMarginMm = 0, const Eigen::Vector3d& passiveDirection = Eigen::Vector3d::UnitZ(),
+               double stepDeg = 1);
   std::optional<NeedleParameters> align(const Eigen::Vector3d& target);
-  // Largest |beta| (deg) reachable without touching the wall, bending
-  // toward +x (sign +1) or -x (sign -1) after turning by alpha.
-  double freeBendDeg(double alphaDeg, int sign);
+  // Largest |beta| (deg) reached from a straight tip without touching the
+  // wall, bending toward +x (sign +1) or -x (sign -1) after turning by alpha.
+  double freeBendDeg(double alphaDeg, int sign) const;
+  // The swing from the passive direction to `direction` (F's frame, unit) stays inside.
+  bool swingFree(const Eigen::Vector3d& direction) const;
 
  private:
-  bool inside(double alphaDeg, double betaDeg) const;
+  bool insideAlong(const Eigen::Vector3d& direction) const;  // sleeve 2 on the radius along it (F's frame)
   const TipGeometry& g_;
   const SdfGrid& sdf_;
   Eigen::Isometry3d worldFromSleeve1_;
   double margin_, step_;
-  std::vector<float> freePlus_, freeMinus_;  // (360) per alpha bin [i, i + 1) deg; NaN = not yet
+  Eigen::Vector3d passive_;
+  std::unordered_map<std::int64_t, bool> swings_;  // (alpha, beta) bin -> swing free
 };
 
 // Tip angle -> bending-wheel angle by the spec's calibration table (Section 1.4.2).

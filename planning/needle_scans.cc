@@ -9,11 +9,11 @@ namespace endoguide {
 
 namespace {
 
-void scanViewpoint(const TipGeometry& tip, const Eigen::Isometry3d& frame, int p,
-                   const std::vector<Eigen::Vector3d>& targets, const SdfGrid* sdf,
+void scanViewpoint(const TipGeometry& tip, const Eigen::Isometry3d& frame, const Eigen::Vector3d& passive,
+                   int p, const std::vector<Eigen::Vector3d>& targets, const SdfGrid* sdf,
                    const ScanOptions& o, Scans& out) {
   if (o.model == TipModel::Collision) {
-    CollisionTip coll(tip, *sdf, frame, o.wallMarginMm);
+    CollisionTip coll(tip, *sdf, frame, o.wallMarginMm, passive);
     for (const Eigen::Vector3d& t : targets)
       if (const auto n = coll.align(t)) out.add(n->alphaDeg - o.alphaZeroDeg, n->betaDeg, n->dMm, p);
   } else {
@@ -43,8 +43,9 @@ double alphaWindowCenter(const Scans& scans) {
 
 Scans scanTargets(const TipGeometry& tip, const std::vector<Eigen::Isometry3d>& frames,
                   const std::vector<Eigen::Vector3d>& targets, const SdfGrid* sdf,
-                  const ScanOptions& o) {
+                  const ScanOptions& o, const std::vector<Eigen::Vector3d>& passive) {
   if (o.model == TipModel::Collision && !sdf) throw std::logic_error("scanTargets: f_coll needs the SDF");
+  if (!passive.empty() && passive.size() != frames.size()) throw std::logic_error("scanTargets: one passive direction per frame");
   const int n = int(frames.size());
   int threads = o.threads > 0 ? o.threads : int(std::max(1u, std::thread::hardware_concurrency()));
   threads = std::max(1, std::min(threads, n));
@@ -53,7 +54,8 @@ Scans scanTargets(const TipGeometry& tip, const std::vector<Eigen::Isometry3d>& 
   for (int w = 0; w < threads; ++w)
     pool.emplace_back([&, w] {
       for (int p = w * n / threads; p < (w + 1) * n / threads; ++p)
-        scanViewpoint(tip, frames[p], p, targets, sdf, o, parts[w]);
+        scanViewpoint(tip, frames[p], passive.empty() ? Eigen::Vector3d::UnitZ() : passive[p], p, targets,
+                      sdf, o, parts[w]);
     });
   for (auto& t : pool) t.join();
   Scans scans;

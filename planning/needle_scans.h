@@ -20,12 +20,15 @@ struct ScanOptions {
   int threads = 0;            // 0 = hardware; the result does not depend on it
 };
 
-// Rows in viewpoint order, target order within a viewpoint. Alphas are
+// Rows in viewpoint order, target order within a viewpoint.
+// `passiveDirections` (empty: straight tips) are the second sleeves' axes
+// in each first sleeve's frame, where f_coll's swing starts. Alphas are
 // wrapped into (-180, 180], or, if their circular mean m is more than 90
 // deg from 0, into (m - 180, m + 180] so that no scan is cut in two.
 Scans scanTargets(const TipGeometry& tip, const std::vector<Eigen::Isometry3d>& worldFromSleeve1,
                   const std::vector<Eigen::Vector3d>& targets, const SdfGrid* sdf,
-                  const ScanOptions& options);
+                  const ScanOptions& options,
+                  const std::vector<Eigen::Vector3d>& passiveDirections = {});
 
 // The alpha window's centre scanTargets used (0 or the circular mean), deg.
 double alphaWindowCenter(const Scans& scans);

@@ -168,3 +168,43 @@ TEST(ModelTipAlignment, CollisionModelStopsTheTipAtTheWall) {
 
 }  // namespace
 }  // namespace endoguide
+
+namespace endoguide {
+namespace {
+
+// A passively bent tip (pushed 8 deg toward +x by the wall) swings from
+// there: targets near its own direction need no swing; the swing to the
+// far side passes through the straight tip; beyond the wall nothing goes.
+TEST(ModelTipAlignment, CollisionSwingStartsAtThePassiveTip) {
+  AirwayOptions options;
+  options.buildSurface = false;
+  options.sdfSpacing = 0.5;
+  TubeParameters tube;
+  tube.radius = 10;
+  const Airway airway = straightTube(tube, options);
+  const TipGeometry g = tipGeometry(readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/endoscopes/olympus-gif-100.json"));
+  Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
+  f.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  f.translation() = Eigen::Vector3d(0, 0, -100);
+  const double kDeg = M_PI / 180;
+  const Eigen::Vector3d bent(std::sin(8 * kDeg), 0, std::cos(8 * kDeg));
+  CollisionTip tip(g, airway.sdf, f, 0, bent);
+  auto dir = [&](double a, double b) {
+    return Eigen::Vector3d(std::sin(b * kDeg) * std::cos(a * kDeg), std::sin(b * kDeg) * std::sin(a * kDeg), std::cos(b * kDeg));
+  };
+  EXPECT_TRUE(tip.swingFree(dir(0, 8)));     // no swing at all
+  EXPECT_TRUE(tip.swingFree(dir(180, 6)));   // across the straight tip to the other side
+  EXPECT_TRUE(tip.swingFree(dir(90, 9)));    // sideways
+  EXPECT_FALSE(tip.swingFree(dir(0, 14)));   // 49 sin(14) > 10: through the wall
+  EXPECT_FALSE(tip.swingFree(dir(180, 14)));
+  // The same targets through align(): f_coll accepts them iff the swing is free.
+  EXPECT_TRUE(tip.align(needleTip(g, f, {0, 8, 10})));
+  EXPECT_FALSE(tip.align(needleTip(g, f, {0, 15, 10})));
+  // A passive tip already through the wall reaches nothing.
+  CollisionTip stuck(g, airway.sdf, f, 0, dir(0, 20));
+  EXPECT_FALSE(stuck.align(needleTip(g, f, {0, 20, 10})));
+  EXPECT_FALSE(stuck.align(needleTip(g, f, {0, 0, 10})));
+}
+
+}  // namespace
+}  // namespace endoguide
