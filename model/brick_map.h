@@ -31,10 +31,14 @@ class BrickMap {
     }
     return b[local(i, j, k)];
   }
-  // Calls f(i, j, k, value&) for every grid voxel of every allocated brick, brick by brick.
+  // Calls f(i, j, k, value&) for every grid voxel of every allocated brick,
+  // brick by brick, in the brick layers [layer0, layer1) (z / kSize).
+  int layers() const { return bdims_.z(); }  // brick layers along z
+
   template <class F>
-  void forEach(F&& f) {
-    for (int bk = 0; bk < bdims_.z(); ++bk)
+  void forEach(F&& f, int layer0 = 0, int layer1 = -1) {
+    if (layer1 < 0) layer1 = bdims_.z();
+    for (int bk = layer0; bk < layer1; ++bk)
       for (int bj = 0; bj < bdims_.y(); ++bj)
         for (int bi = 0; bi < bdims_.x(); ++bi) {
           auto& b = bricks_[bi + std::int64_t(bdims_.x()) * (bj + std::int64_t(bdims_.y()) * bk)];

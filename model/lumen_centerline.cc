@@ -157,7 +157,7 @@ void pruneNodes(std::vector<Node>& nodes, double width, double minLength) {
   for (int v : order) {
     Node& node = nodes[v];
     std::vector<int>& kids = candidates[v];
-    auto threshold = [&](int c) { return minLength > 0 ? minLength : std::max(2 * width, nodes[c].subtreeRadius); };
+    auto threshold = [&](int c) { return minLength > 0 ? minLength : std::max(2 * width, 1.5 * nodes[c].subtreeRadius); };
     int tallest = -1;
     for (int c : kids)
       if (tallest < 0 || nodes[c].height > nodes[tallest].height) tallest = c;

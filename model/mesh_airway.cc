@@ -96,6 +96,79 @@ void checkObj(const std::string& path) {
   }
 }
 
+int plyTypeSize(const std::string& type) {
+  if (type == "char" || type == "uchar" || type == "int8" || type == "uint8") return 1;
+  if (type == "short" || type == "ushort" || type == "int16" || type == "uint16") return 2;
+  if (type == "double" || type == "float64") return 8;
+  return 4;
+}
+
+// A PLY file must hold everything its header declares (assimp 5.2 hangs on
+// some truncated ones).
+void checkPly(const std::string& path, std::uintmax_t size) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line, format;
+  std::uintmax_t minimum = 0, elements = 0, perElement = 0, count = 0;
+  bool ended = false;
+  auto closeElement = [&] { minimum += count * perElement, elements += count, perElement = 0, count = 0; };
+  for (int number = 1; std::getline(in, line) && number < 10000; ++number) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream ss(line);
+    std::string word;
+    ss >> word;
+    if (word == "format") ss >> format;
+    if (word == "element") closeElement(), ss >> word >> count;
+    if (word == "property") {
+      std::string type, countType, itemType;
+      ss >> type;
+      if (type == "list") ss >> countType >> itemType, perElement += plyTypeSize(countType) + 3 * plyTypeSize(itemType);
+      else perElement += plyTypeSize(type);
+    }
+    if (word == "end_header") { ended = true; break; }
+  }
+  if (!ended) throw inputError(path, 0, "truncated PLY header (no 'end_header')");
+  closeElement();
+  const std::uintmax_t body = size - std::uintmax_t(in.tellg());
+  if (format == "ascii") {
+    std::uintmax_t lines = 0;
+    while (std::getline(in, line))
+      if (line.find_first_not_of(" \t\r") != std::string::npos) ++lines;
+    if (lines < elements)
+      throw inputError(path, 0, "truncated PLY: " + std::to_string(elements) + " elements declared, " +
+                                    std::to_string(lines) + " lines");
+  } else if (body < minimum) {
+    throw inputError(path, 0, "truncated PLY: the header needs at least " + std::to_string(minimum) +
+                                  " bytes of data, the file has " + std::to_string(body));
+  }
+}
+
+// An OFF file must hold the vertices and faces its counts line declares.
+void checkOff(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::vector<std::string> lines;
+  while (std::getline(in, line)) {
+    const std::size_t hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    if (line.find_first_not_of(" \t\r") != std::string::npos) lines.push_back(line);
+  }
+  if (lines.empty()) throw inputError(path, 0, "empty OFF file");
+  std::istringstream first(lines[0]);
+  std::string tag;
+  first >> tag;
+  std::size_t countsLine = 0;
+  long vertices = -1, faces = -1;
+  if (!(first >> vertices >> faces)) {
+    countsLine = 1;
+    if (lines.size() < 2 || !(std::istringstream(lines[1]) >> vertices >> faces))
+      throw inputError(path, 2, "OFF: no vertex and face counts");
+  }
+  if (vertices < 0 || faces < 0) throw inputError(path, 2, "OFF: negative counts");
+  if (long(lines.size() - countsLine - 1) < vertices + faces)
+    throw inputError(path, 0, "truncated OFF: " + std::to_string(vertices) + " vertices and " + std::to_string(faces) +
+                                  " faces declared, " + std::to_string(lines.size() - countsLine - 1) + " lines");
+}
+
 TriangleMesh readWithAssimp(const std::string& path) {
   Assimp::Importer importer;
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
@@ -303,6 +376,8 @@ TriangleMesh readSurfaceMesh(const std::string& path, double scale) {
   const std::string ext = lowerExtension(path);
   if (ext == ".stl") checkStl(path, size);
   if (ext == ".obj") checkObj(path);
+  if (ext == ".ply") checkPly(path, size);
+  if (ext == ".off") checkOff(path);
   TriangleMesh m = ext == ".vtp" ? readVtp(path) : readWithAssimp(path);
   checkMesh(m, path);
   if (scale != 1)

@@ -17,7 +17,8 @@ using V3 = Eigen::Vector3d;
 
 V3 pos(const TriangleMesh& m, int v) { return m.vertices[v].cast<double>(); }
 
-// Vertices at identical positions become one; triangles repeating a vertex go.
+// Vertices at identical positions become one; triangles repeating a vertex
+// and vertices no triangle uses go.
 TriangleMesh weld(const TriangleMesh& in) {
   std::vector<int> order(in.vertices.size());
   std::iota(order.begin(), order.end(), 0);
@@ -29,15 +30,18 @@ TriangleMesh weld(const TriangleMesh& in) {
     return a < b;
   };
   std::sort(order.begin(), order.end(), less);
+  // Unique positions, then only those some triangle still uses.
+  std::vector<int> unique(in.vertices.size());
+  for (std::size_t n = 0; n < order.size(); ++n)
+    unique[order[n]] = n > 0 && in.vertices[order[n]] == in.vertices[order[n - 1]] ? unique[order[n - 1]] : order[n];
   TriangleMesh out;
-  std::vector<int> remap(in.vertices.size());
-  for (std::size_t n = 0; n < order.size(); ++n) {
-    if (n == 0 || in.vertices[order[n]] != in.vertices[order[n - 1]]) out.vertices.push_back(in.vertices[order[n]]);
-    remap[order[n]] = int(out.vertices.size()) - 1;
-  }
+  std::vector<int> remap(in.vertices.size(), -1);
   for (const auto& t : in.triangles) {
-    const Eigen::Vector3i u(remap[t[0]], remap[t[1]], remap[t[2]]);
-    if (u[0] != u[1] && u[1] != u[2] && u[2] != u[0]) out.triangles.push_back(u);
+    const Eigen::Vector3i u(unique[t[0]], unique[t[1]], unique[t[2]]);
+    if (u[0] == u[1] || u[1] == u[2] || u[2] == u[0]) continue;
+    for (int c = 0; c < 3; ++c)
+      if (remap[u[c]] < 0) remap[u[c]] = int(out.vertices.size()), out.vertices.push_back(in.vertices[u[c]]);
+    out.triangles.emplace_back(remap[u[0]], remap[u[1]], remap[u[2]]);
   }
   return out;
 }
@@ -214,29 +218,32 @@ namespace {
 
 // Features of a triangle's closest point: 0..2 vertex t[f]; 3..5 edge slot
 // f - 3 (t[f-3] -> t[f-2]); 6 the face.
-struct Closest {
-  V3 point;
+template <class S>
+struct ClosestT {
+  Eigen::Matrix<S, 3, 1> point;
   int feature;
 };
+using Closest = ClosestT<double>;
 
 // Ericson, Real-Time Collision Detection, 5.1.5.
-Closest closestOnTriangle(const V3& p, const V3& a, const V3& b, const V3& c) {
-  const V3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+template <class S, class V = Eigen::Matrix<S, 3, 1>>
+ClosestT<S> closestOnTriangle(const V& p, const V& a, const V& b, const V& c) {
+  const V ab = b - a, ac = c - a, ap = p - a;
+  const S d1 = ab.dot(ap), d2 = ac.dot(ap);
   if (d1 <= 0 && d2 <= 0) return {a, 0};
-  const V3 bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  const V bp = p - b;
+  const S d3 = ab.dot(bp), d4 = ac.dot(bp);
   if (d3 >= 0 && d4 <= d3) return {b, 1};
-  const double vc = d1 * d4 - d3 * d2;
+  const S vc = d1 * d4 - d3 * d2;
   if (vc <= 0 && d1 >= 0 && d3 <= 0) return {a + d1 / (d1 - d3) * ab, 3};
-  const V3 cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  const V cp = p - c;
+  const S d5 = ab.dot(cp), d6 = ac.dot(cp);
   if (d6 >= 0 && d5 <= d6) return {c, 2};
-  const double vb = d5 * d2 - d1 * d6;
+  const S vb = d5 * d2 - d1 * d6;
   if (vb <= 0 && d2 >= 0 && d6 <= 0) return {a + d2 / (d2 - d6) * ac, 5};
-  const double va = d3 * d6 - d5 * d4;
+  const S va = d3 * d6 - d5 * d4;
   if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) return {b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b), 4};
-  const double denom = 1 / (va + vb + vc);
+  const S denom = 1 / (va + vb + vc);
   return {a + ab * (vb * denom) + ac * (vc * denom), 6};
 }
 
@@ -282,10 +289,19 @@ PseudoNormals pseudoNormals(const TriangleMesh& m) {
   return pn;
 }
 
+// Per voxel while building: the nearest triangle found so far. Bricks keep
+// neighbours close in memory.
+struct Cell {
+  float distance;  // mm (squared in nearSurface)
+  int triangle;    // -1: none yet
+};
+using Cells = BrickMap<Cell>;
+constexpr Cell kNoCell{std::numeric_limits<float>::infinity(), -1};
+
 // Squared distance of every voxel within `reach` of a triangle's bounding
 // box to its closest triangle (lowest index on ties), for the z-slab [k0, k1).
-void nearSurfaceSlab(const TriangleMesh& m, const std::vector<char>& usable, double reach, SdfGrid& grid,
-                     BrickMap<int>& nearest, int k0, int k1) {
+void nearSurfaceSlab(const TriangleMesh& m, const std::vector<char>& usable, double reach, const SdfGrid& grid,
+                     Cells& cells, int k0, int k1) {
   const double h = grid.spacing;
   for (int t = 0; t < int(m.triangles.size()); ++t) {
     if (!usable[t]) continue;
@@ -299,70 +315,78 @@ void nearSurfaceSlab(const TriangleMesh& m, const std::vector<char>& usable, dou
       for (int j = ilo.y(); j <= ihi.y(); ++j)
         for (int i = ilo.x(); i <= ihi.x(); ++i) {
           const V3 p = grid.voxelCenter(i, j, k);
-          const double d2 = (closestOnTriangle(p, a, b, c).point - p).squaredNorm();
-          float& v = grid.values[grid.index(i, j, k)];
-          if (d2 < v) v = float(d2), nearest.at(i, j, k) = t;
+          const double d2 = (closestOnTriangle<double>(p, a, b, c).point - p).squaredNorm();
+          Cell& cell = cells.at(i, j, k);
+          if (d2 < cell.distance) cell = {float(d2), t};
         }
   }
 }
 
-void nearSurface(const TriangleMesh& m, double reach, SdfGrid& grid, BrickMap<int>& nearest, int threads) {
+void nearSurface(const TriangleMesh& m, double reach, const SdfGrid& grid, Cells& cells, int threads) {
   std::vector<char> usable(m.triangles.size());
   for (std::size_t t = 0; t < m.triangles.size(); ++t) {
     const auto& tri = m.triangles[t];
     usable[t] = (pos(m, tri[1]) - pos(m, tri[0])).cross(pos(m, tri[2]) - pos(m, tri[0])).squaredNorm() > 0;
   }
   // Slabs of whole bricks, so threads never share a brick.
-  const int layers = (grid.dims.z() + BrickMap<int>::kMask) / BrickMap<int>::kSize;
+  const int layers = cells.layers();
   threads = std::max(1, std::min(threads, layers));
   std::vector<std::thread> pool;
   for (int t = 0; t < threads; ++t) {
-    const int k0 = BrickMap<int>::kSize * int(std::int64_t(layers) * t / threads);
-    const int k1 = std::min(grid.dims.z(), BrickMap<int>::kSize * int(std::int64_t(layers) * (t + 1) / threads));
-    pool.emplace_back(nearSurfaceSlab, std::cref(m), std::cref(usable), reach, std::ref(grid), std::ref(nearest), k0, k1);
+    const int k0 = Cells::kSize * int(std::int64_t(layers) * t / threads);
+    const int k1 = std::min(grid.dims.z(), Cells::kSize * int(std::int64_t(layers) * (t + 1) / threads));
+    pool.emplace_back(nearSurfaceSlab, std::cref(m), std::cref(usable), reach, std::cref(grid), std::ref(cells), k0, k1);
   }
   for (auto& th : pool) th.join();
+  cells.forEach([](int, int, int, Cell& c) {
+    if (c.triangle >= 0) c.distance = std::sqrt(c.distance);
+  });
 }
 
-double distanceToTriangle(const TriangleMesh& m, int t, const V3& p) {
-  const auto& tri = m.triangles[t];
-  return (closestOnTriangle(p, pos(m, tri[0]), pos(m, tri[1]), pos(m, tri[2])).point - p).norm();
-}
+struct FloatTriangle {
+  Eigen::Vector3f a, b, c;  // corners, mm
+};
 
 // Carries each voxel's closest triangle to its 6 neighbours in order of
-// distance (a bucket queue of half-voxel buckets) until `limit`; `values`
-// holds unsigned distances.
-void propagate(const TriangleMesh& m, double limit, SdfGrid& grid, BrickMap<int>& nearest) {
+// distance (a bucket queue of half-voxel buckets) until `limit`.
+void propagate(const TriangleMesh& m, double limit, const SdfGrid& grid, Cells& cells) {
+  std::vector<FloatTriangle> tris(m.triangles.size());
+  for (std::size_t t = 0; t < tris.size(); ++t)
+    tris[t] = {m.vertices[m.triangles[t][0]], m.vertices[m.triangles[t][1]], m.vertices[m.triangles[t][2]]};
   struct Item {
-    std::int64_t index;
+    std::int64_t ijk;  // i | j << 21 | k << 42
     float distance;
   };
+  constexpr std::int64_t kMask = (1 << 21) - 1;
   const double bucketWidth = grid.spacing / 2;
   std::vector<std::vector<Item>> buckets(std::size_t(limit / bucketWidth) + 2);
-  const Eigen::Vector3i& n = grid.dims;
-  nearest.forEach([&](int i, int j, int k, int& t) {
-    if (t < 0) return;
-    const float d = grid.values[grid.index(i, j, k)];
-    buckets[std::min(buckets.size() - 1, std::size_t(d / bucketWidth))].push_back({grid.index(i, j, k), d});
+  auto bucketOf = [&](float d) { return std::min(buckets.size() - 1, std::size_t(d / bucketWidth)); };
+  cells.forEach([&](int i, int j, int k, Cell& c) {
+    if (c.triangle >= 0) buckets[bucketOf(c.distance)].push_back({i | std::int64_t(j) << 21 | std::int64_t(k) << 42, c.distance});
   });
+  const Eigen::Vector3i& n = grid.dims;
   static const int kSteps[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
+  const float h = float(grid.spacing);
+  const Eigen::Vector3f origin = grid.origin.cast<float>();
   for (std::size_t b = 0; b < buckets.size(); ++b) {
     for (std::size_t q = 0; q < buckets[b].size(); ++q) {
       const Item item = buckets[b][q];
-      if (grid.values[item.index] < item.distance) continue;  // improved since
-      const int i = int(item.index % n.x()), j = int((item.index / n.x()) % n.y()),
-                k = int(item.index / (std::int64_t(n.x()) * n.y()));
-      const int t = nearest.get(i, j, k);
+      const int i = int(item.ijk & kMask), j = int((item.ijk >> 21) & kMask), k = int(item.ijk >> 42);
+      const Cell self = cells.get(i, j, k);
+      if (self.distance < item.distance) continue;  // improved since
+      const FloatTriangle& tri = tris[self.triangle];
+      // A neighbour already nearer than distance - spacing cannot improve.
+      const float bound = item.distance - 1.0001f * h;
       for (const auto& step : kSteps) {
         const int u = i + step[0], v = j + step[1], w = k + step[2];
         if (u < 0 || v < 0 || w < 0 || u >= n.x() || v >= n.y() || w >= n.z()) continue;
-        const std::int64_t index = grid.index(u, v, w);
-        if (nearest.get(u, v, w) == t) continue;
-        const float d = float(distanceToTriangle(m, t, grid.voxelCenter(u, v, w)));
-        if (d >= limit || d >= grid.values[index]) continue;
-        grid.values[index] = d;
-        nearest.at(u, v, w) = t;
-        buckets[std::max(b, std::min(buckets.size() - 1, std::size_t(d / bucketWidth)))].push_back({index, d});
+        Cell& cell = cells.at(u, v, w);
+        if (cell.distance <= bound || cell.triangle == self.triangle) continue;
+        const Eigen::Vector3f x = origin + h * Eigen::Vector3f(float(u), float(v), float(w));
+        const float d = (closestOnTriangle<float>(x, tri.a, tri.b, tri.c).point - x).norm();
+        if (d >= limit || d >= cell.distance) continue;
+        cell = {d, self.triangle};
+        buckets[std::max(b, bucketOf(d))].push_back({u | std::int64_t(v) << 21 | std::int64_t(w) << 42, d});
       }
     }
     std::vector<Item>().swap(buckets[b]);
@@ -396,25 +420,28 @@ void rasterizeMesh(const TriangleMesh& m, SdfGrid& grid, int threads) {
   if (threads <= 0) threads = int(std::max(1u, std::thread::hardware_concurrency()));
   const double h = grid.spacing;
   std::fill(grid.values.begin(), grid.values.end(), std::numeric_limits<float>::infinity());
-  BrickMap<int> nearest(grid.dims, -1);
-  nearSurface(m, 1.0 * h, grid, nearest, threads);
-
-  nearest.forEach([&](int i, int j, int k, int& t) {
-    if (t >= 0) grid.values[grid.index(i, j, k)] = std::sqrt(grid.values[grid.index(i, j, k)]);
-  });
-  propagate(m, grid.band + 1.5 * h, grid, nearest);
+  Cells cells(grid.dims, kNoCell);
+  nearSurface(m, 1.0 * h, grid, cells, threads);
+  propagate(m, grid.band + 1.5 * h, grid, cells);
 
   // Sign by the pseudo-normal of the closest feature (Baerentzen & Aanaes).
   const PseudoNormals pn = pseudoNormals(m);
-  nearest.forEach([&](int i, int j, int k, int& t) {
-    if (t < 0) return;
-    float& v = grid.values[grid.index(i, j, k)];
-    const V3 x = grid.voxelCenter(i, j, k);
-    const auto& tri = m.triangles[t];
-    const Closest c = closestOnTriangle(x, pos(m, tri[0]), pos(m, tri[1]), pos(m, tri[2]));
-    v = std::min(v, grid.band);
-    if ((x - c.point).dot(pn.of(t, c.feature, m.triangles)) < 0) v = -v;
-  });
+  auto sign = [&](int layer0, int layer1) {
+    cells.forEach(
+        [&](int i, int j, int k, Cell& cell) {
+          if (cell.triangle < 0) return;
+          const V3 x = grid.voxelCenter(i, j, k);
+          const auto& tri = m.triangles[cell.triangle];
+          const Closest c = closestOnTriangle<double>(x, pos(m, tri[0]), pos(m, tri[1]), pos(m, tri[2]));
+          const float v = std::min(cell.distance, grid.band);
+          grid.values[grid.index(i, j, k)] = (x - c.point).dot(pn.of(cell.triangle, c.feature, m.triangles)) < 0 ? -v : v;
+        },
+        layer0, layer1);
+  };
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t)
+    pool.emplace_back(sign, cells.layers() * t / threads, cells.layers() * (t + 1) / threads);
+  for (auto& th : pool) th.join();
   fillBeyondBand(grid, threads);
 }
 

@@ -97,5 +97,123 @@ TEST(MeshAirway, TreeMeshGivesBackBranchPointsAndTopologyToGeneration4) {
   EXPECT_LT((airway.landmarks.entry - tree.branches[0].points.front()).norm(), 3.0);
 }
 
+TEST(MeshAirway, RealTreeToGeneration8) {
+  const CenterlineGraph tree = realTree(8);
+  const Airway airway = airwayFromMesh(meshOfTree(tree, 0.6), "tree8", {});
+  std::printf("generation 8 tree: %zu of %zu branches, %d generations, carina off %.2f mm\n",
+              airway.centerline.branches.size(), tree.branches.size(), airway.centerline.generations(),
+              (airway.landmarks.carina - tree.branches[0].points.back()).norm());
+  EXPECT_LT((airway.landmarks.carina - tree.branches[0].points.back()).norm(), 5.0);
+  EXPECT_GE(airway.centerline.generations(), 6);
+  EXPECT_GE(airway.centerline.branches.size(), 200u);
+  EXPECT_LE(airway.centerline.branches.size(), tree.branches.size() * 11 / 10);
+  ASSERT_TRUE(airway.landmarks.hasCarina);
+}
+
+// A tree's mesh with its trachea cut open at the top and one bronchus cut off.
+TEST(MeshAirway, OpenEndsAreClosedAndTheEntryIsTheCutTrachea) {
+  const CenterlineGraph tree = realTree(2);
+  const TriangleMesh closedMesh = meshOfTree(tree, 0.5);
+  const double cutZ = 300;  // the trachea runs from z = 321 down to 204
+  TriangleMesh open = closedMesh;
+  open.triangles.clear();
+  for (const auto& t : closedMesh.triangles) {
+    bool keep = true;
+    for (int c = 0; c < 3; ++c) keep = keep && closedMesh.vertices[t[c]].z() < cutZ;
+    if (keep) open.triangles.push_back(t);
+  }
+  const ClosedMesh closed = closeLumenMesh(open);
+  ASSERT_GE(closed.loops.size(), 1u);
+  EXPECT_NEAR(closed.loops[0].meanRadius, tree.branches[0].radii[0], 0.5);
+  AirwayOptions options;
+  options.sdfSpacing = 0.7;
+  const Airway airway = airwayFromMesh(open, "open", options);
+  const Branch& trachea = tree.branches[0];
+  const Eigen::Vector3d axis = trachea.direction();
+  const Eigen::Vector3d toEntry = airway.landmarks.entry - trachea.points.front();
+  EXPECT_LT((toEntry - axis * axis.dot(toEntry)).norm(), 1.0);  // on the trachea's axis
+  EXPECT_NEAR(airway.landmarks.entry.z(), cutZ, 2.5);            // just inside the cut
+  EXPECT_LT((airway.landmarks.carina - trachea.points.back()).norm(), 3.0);
+  EXPECT_EQ(airway.centerline.branches.size(), tree.branches.size());
+  EXPECT_LT(airway.sdf.value(airway.landmarks.entry), 0.0f);
+  // The render surface is the input, oriented out of the lumen.
+  EXPECT_LE(airway.surface.triangles.size(), open.triangles.size());  // less degenerate ones
+  EXPECT_GT(airway.surface.triangles.size(), open.triangles.size() * 99 / 100);
+  const Eigen::Vector3d p = airway.surface.vertices[0].cast<double>();
+  EXPECT_GT(airway.sdf.gradient(p).dot(airway.surface.normals[0].cast<double>()), 0.5);
+}
+
+TEST(MeshAirway, FilesRoundTripThroughEveryFormat) {
+  const TriangleMesh mesh = meshOfTree(realTree(1), 1.0);
+  const double volume = closeLumenMesh(mesh).volume;
+  for (const char* ext : {".stl", ".ply", ".obj", ".vtp"}) {
+    const fs::path file = tempDir() / (std::string("tree1") + ext);
+    writeSurfaceMesh(mesh, file.string());
+    const TriangleMesh back = readSurfaceMesh(file.string());
+    EXPECT_EQ(back.triangles.size(), mesh.triangles.size()) << ext;
+    EXPECT_TRUE(back.bounds().isApprox(mesh.bounds())) << ext;
+    EXPECT_NEAR(closeLumenMesh(back).volume, volume, 1e-6 * volume) << ext;
+    const TriangleMesh scaled = readSurfaceMesh(file.string(), 2.0);
+    EXPECT_NEAR(closeLumenMesh(scaled).volume, 8 * volume, 1e-5 * volume) << ext;
+  }
+  EXPECT_THROW(writeSurfaceMesh(mesh, (tempDir() / "x.xyz").string()), InputError);
+}
+
+fs::path writeFile(const std::string& name, const std::string& content) {
+  const fs::path file = tempDir() / name;
+  std::ofstream(file, std::ios::binary) << content;
+  return file;
+}
+
+// The error names the file (and the line where there is one).
+void expectInputError(const fs::path& file, const std::string& fragment) {
+  try {
+    readSurfaceMesh(file.string());
+    ADD_FAILURE() << file << " was accepted";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind(file.string(), 0), 0u) << what;
+    EXPECT_NE(what.find(fragment), std::string::npos) << what;
+  }
+}
+
+TEST(MeshAirway, BadFilesAreInputErrors) {
+  expectInputError(tempDir() / "missing.stl", "not found");
+  expectInputError(writeFile("empty.stl", ""), "empty");
+  expectInputError(writeFile("noend.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n"), "truncated");
+  {
+    const fs::path file = tempDir() / "truncated.stl";
+    writeSurfaceMesh(meshOfTree(realTree(0), 1.0), file.string());
+    fs::resize_file(file, fs::file_size(file) - 30);
+    expectInputError(file, "truncated");
+  }
+  expectInputError(writeFile("zero.stl", std::string(80, ' ') + std::string(4, '\0')), "no triangles");
+  expectInputError(writeFile("badindex.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n"), ":4: face: vertex index 9");
+  expectInputError(writeFile("zeroindex.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n"), ":4:");
+  expectInputError(writeFile("nofaces.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"), "");
+  expectInputError(writeFile("nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n"), "");
+  expectInputError(writeFile("garbage.vtp", "<VTKFile type=\"PolyData\"><PolyData><Piece NumberOfPoints=\"3\""), "");
+  expectInputError(writeFile("garbage.ply", "ply\nformat ascii 1.0\nelement vertex 3\n"), "PLY");
+  expectInputError(writeFile("short.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                          "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                                          "end_header\n0 0 0\n1 0 0\n"), "truncated");
+  expectInputError(writeFile("short.off", "OFF\n4 2 0\n0 0 0\n1 0 0\n0 1 0\n"), "truncated");
+  expectInputError(tempDir(), "");
+}
+
+TEST(MeshAirway, MeshWithoutLumenAtTheEntryIsAnInputError) {
+  TriangleMesh flat;  // a square: encloses nothing
+  flat.vertices = {{0, 0, 0}, {10, 0, 0}, {10, 10, 0}, {0, 10, 0}};
+  flat.triangles = {{0, 1, 2}, {0, 2, 3}};
+  EXPECT_THROW(airwayFromMesh(flat, "flat", {}), InputError);
+  AirwayOptions o;
+  o.sdfSpacing = 1.0;
+  o.entry = Eigen::Vector3d(0, 0, 1000);
+  EXPECT_THROW(airwayFromMesh(meshOfTree(realTree(0), 1.0), "tube", o), InputError);
+  TriangleMesh nan = meshOfTree(realTree(0), 1.0);
+  nan.vertices[3].x() = std::nanf("");
+  EXPECT_THROW(airwayFromMesh(nan, "nan", o), InputError);
+}
+
 }  // namespace
 }  // namespace endoguide
