@@ -1,26 +1,25 @@
-// endoguide demo: the built-in default case. Until planning lands it builds
-// the built-in anatomy (the lung phantom from the real tree) and summarizes it.
+// endoguide demo: the built-in default case. The lung phantom from the real
+// tree, the OLYMPUS GIF-100 and a lymph-node-sized target beside the right
+// main bronchus (assets/scenarios/demo-lung-gif100.json), planned like `plan`.
 #include <filesystem>
 #include <iostream>
 
-#include "app/anatomy_summary.h"
 #include "app/commands.h"
-#include "model/atomic_file.h"
-#include "model/phantoms.h"
+#include "planning/protocol.h"
 
 namespace endoguide::app {
 
+std::vector<std::filesystem::path> runPlan(const std::string& scenario, const std::string& out,
+                                           const PlanOptions& options);
+
 Action addDemoCommand(CLI::App& cli) {
   auto out = std::make_shared<std::string>("demo-out");
-  CLI::App* sub = cli.add_subcommand("demo", "Run the built-in default case (lung phantom from the real tree)");
+  CLI::App* sub = cli.add_subcommand("demo", "Run the built-in default case: a TBNA protocol in the lung phantom with the GIF-100");
   sub->add_option("--out", *out, "output directory")->capture_default_str();
   return [out] {
-    const Airway airway = lungPhantom({});
-    std::cout << anatomySummaryText(airway);
-    std::filesystem::create_directories(*out);
-    const std::string path = (std::filesystem::path(*out) / "anatomy.json").string();
-    writeTextAtomically(path, anatomySummary(airway).dump(2) + "\n");
-    std::cout << "wrote " << path << "\n";
+    const std::string scenario = std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/scenarios/demo-lung-gif100.json";
+    std::cout << "demo: " << scenario << "\n";
+    for (const auto& path : runPlan(scenario, *out, {})) std::cout << "wrote " << path.string() << "\n";
   };
 }
 

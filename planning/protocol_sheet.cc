@@ -39,7 +39,8 @@ class Writer {
 
   // Text in a box of `width` at (x, y); returns its height.
   double text(double x, double y, double width, const std::string& markup, double size,
-              Rgb color = kInk, PangoAlignment align = PANGO_ALIGN_LEFT, bool bold = false) {
+              Rgb color = kInk, PangoAlignment align = PANGO_ALIGN_LEFT, bool bold = false,
+              bool oneLine = false) {
     PangoLayout* layout = pango_cairo_create_layout(cr_);
     PangoFontDescription* font = pango_font_description_from_string(kFont);
     pango_font_description_set_absolute_size(font, size * PANGO_SCALE);
@@ -47,6 +48,7 @@ class Writer {
     pango_layout_set_font_description(layout, font);
     pango_layout_set_width(layout, int(width * PANGO_SCALE));
     pango_layout_set_wrap(layout, PANGO_WRAP_WORD_CHAR);
+    if (oneLine) pango_layout_set_ellipsize(layout, PANGO_ELLIPSIZE_END);
     pango_layout_set_alignment(layout, align);
     pango_layout_set_markup(layout, markup.c_str(), -1);
     int w = 0, h = 0;
@@ -110,8 +112,8 @@ class Writer {
   // Cumulative probability (line) and per-needle probability (bars) against needles.
   void chart(double x, double y, double w, double h) {
     const auto& n = s_.needles;
-    const double left = x + 30, bottom = y + h - 16, top = y + 14, right = x + w - 6;
-    text(x, y, w, "<b>Probability of success</b> against the number of needles", 7.5);
+    const double th = text(x, y, w, "<b>Probability of success</b> · line: cumulative · bars: each needle", 7);
+    const double left = x + 30, bottom = y + h - 16, top = y + th + 8, right = x + w - 6;
     cairo_set_line_width(cr_, 0.4);
     for (int pct = 0; pct <= 100; pct += 25) {
       const double yy = bottom - (bottom - top) * pct / 100.0;
@@ -265,8 +267,7 @@ class Layout {
     header(true);
     instructionsAndRegistration();
     needleTable();
-    tipViews();
-    chartAndOverview();
+    tipViewsAndOverview();
     w_.footer(page_);
     cairo_show_page(cr_);
   }
@@ -285,7 +286,8 @@ class Layout {
     y_ = kMargin;
     const std::string title = "<b>" + escapeMarkup(s_.title) + "</b>";
     const double h = w_.text(kMargin, y_, kContentW * 0.6, title + (first ? "" : " (continued)"), 16, kAccent);
-    w_.text(kMargin + kContentW * 0.4, y_ + 4, kContentW * 0.6, escapeMarkup(s_.subtitle), 9, kInk, PANGO_ALIGN_RIGHT);
+    w_.text(kMargin + kContentW * 0.3, y_ + 5, kContentW * 0.7, escapeMarkup(s_.subtitle), 8.5, kInk,
+            PANGO_ALIGN_RIGHT, false, true);
     y_ += h + 3;
     // The research-use notice, boxed.
     const double nh = w_.text(kMargin + 6, y_ + 3, kContentW - 12, "<b>" + escapeMarkup(s_.notice) + "</b>", 7.5, kWarn);
@@ -311,7 +313,11 @@ class Layout {
     }
     double ry = y_;
     ry += w_.text(rx, ry, rightW, "<b>Registration view</b> (step 4)", 8, kAccent) + 2;
-    ry += w_.image(rx, ry, rightW, rightW, s_.carinaView);
+    ry += w_.image(rx, ry, rightW, rightW, s_.carinaView) + 10;
+    if (!s_.needles.empty()) {
+      w_.chart(rx, ry, rightW, 112);
+      ry += 112;
+    }
     y_ = std::max(ly, ry) + 8;
   }
 
@@ -324,30 +330,25 @@ class Layout {
     y_ += 4;
   }
 
-  void tipViews() {
-    if (s_.tipViews.empty()) return;
-    const int perRow = std::clamp(int(s_.tipViews.size()), 3, 6);
+  // One row (or more) of thumbnails: the tip view per needle, then the overview.
+  void tipViewsAndOverview() {
+    std::vector<const SheetImage*> images;
+    for (const SheetImage& v : s_.tipViews) images.push_back(&v);
+    images.push_back(&s_.overview);
+    const int perRow = std::clamp(int(images.size()), 5, 6);
     const double gap = 6, cw = (kContentW - gap * (perRow - 1)) / perRow;
-    ensure(14 + cw + 22);
+    ensure(14 + cw + 24);
     y_ += w_.text(kMargin, y_, kContentW,
-                  "<b>Tip views</b> after steps 8-9 (green: where needle i goes in, the target seen through the wall)",
-                  10, kAccent) + 3;
-    for (std::size_t i = 0; i < s_.tipViews.size(); i += perRow) {
-      ensure(cw + 22);
+                  "<b>Tip views</b> after steps 8-9 (green: where needle i goes in; the target seen through "
+                  "the wall) and <b>overview</b>",
+                  9, kAccent) + 3;
+    for (std::size_t i = 0; i < images.size(); i += perRow) {
+      ensure(cw + 24);
       double rowH = 0;
-      for (std::size_t j = i; j < std::min(s_.tipViews.size(), i + perRow); ++j)
-        rowH = std::max(rowH, w_.image(kMargin + (j - i) * (cw + gap), y_, cw, cw, s_.tipViews[j], 7));
+      for (std::size_t j = i; j < std::min(images.size(), i + perRow); ++j)
+        rowH = std::max(rowH, w_.image(kMargin + (j - i) * (cw + gap), y_, cw, cw, *images[j], 6.8));
       y_ += rowH + 6;
     }
-  }
-
-  void chartAndOverview() {
-    const double h = 150, cw = 270, ow = kContentW - cw - 16, x = kMargin + cw + 16;
-    ensure(h);
-    w_.chart(kMargin, y_, cw, h - 10);
-    const double th = w_.text(x, y_, ow, "<b>Overview</b>", 8, kAccent) + 2;
-    w_.image(x, y_ + th, ow, h - th - 22, s_.overview);
-    y_ += h;
   }
 
   cairo_t* cr_;

@@ -1,0 +1,101 @@
+#pragma once
+// The TBNA protocol (Section 3.2, Algorithm 3.1 createTBNAprotocol): the
+// carina registration, the insertion depth l to the biopsy site b (Eq.
+// 3.1), the workspace at that depth as the initial position domain P, and
+// the k-needle strategy (Chapter 2) with the instructions of Figure 3.7.
+#include <Eigen/Core>
+#include <functional>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "model/instrument_model.h"
+#include "planning/k_coverage.h"
+#include "planning/protocol_inputs.h"
+#include "planning/scans.h"
+#include "render/render_settings.h"
+
+namespace endoguide {
+
+struct ProtocolNeedle {
+  int index = 0;            // 1-based, the order to execute (decreasing probability)
+  double alphaDeg = 0;      // shaft rotation from rotation zero (cell centre), deg
+  double betaDeg = 0;       // tip angle from a straight tip (cell centre), deg
+  double wheelDeg = 0;      // bending-wheel angle for beta (calibration table), deg
+  double dMm = 0;           // needle length beyond the outlet (cell centre), mm
+  double probability = 0;   // |V_i| / |P| after removing earlier needles' viewpoints
+  double cumulative = 0;    // sum of the probabilities so far
+  int viewpoints = 0;       // |V_i|, viewpoints newly covered
+  int representative = 0;   // covered viewpoint of lowest energy (0-based), for its tip view
+};
+
+struct ProtocolView {
+  std::string name;                   // file name under views/, e.g. "needle-1.png"
+  cv::Mat image;                      // BGR
+  std::string caption;
+  std::optional<Eigen::Vector2d> aim; // pixel of the needle's aim point
+};
+
+struct Protocol {
+  // Inputs.
+  std::string scenarioPath, name, anatomySource;
+  EndoscopeSpec spec;
+  TargetInput target;
+  BiopsySiteInput site;
+  NeedleSettings settings;
+  std::vector<Eigen::Vector3d> targetPoints;  // T^Delta, world mm
+
+  // Registration (Section 3.2.3).
+  double carinaTouchDepthMm = 0;      // rl: reference point r -> carina touch, mm
+  double rotationSiteDepthMm = 0;     // rl - 30 mm
+  double rollZeroDeg = 0;             // rotation zero, deg
+  std::optional<double> rollGeometricDeg, rollImageDeg;
+
+  // Insertion (Eq. 3.1).
+  double biopsyDepthMm = 0;           // rb: r -> biopsy site, mm
+  double insertionDepthMm = 0;        // l = |rb - rl|, mm
+  bool distal = true;                 // b distal of the rotation site (Figure 3.7, left column)
+  double tipToSiteMm = 0;             // best shape's tip -> b at rb, mm
+
+  // The needle strategy (Chapter 2).
+  std::vector<InstrumentShape> workspace;  // P: candidate shapes at rb, lowest energy first
+  Scans scans;
+  int cells = 0;                      // non-empty cells of N^Delta
+  int coverable = 0;                  // viewpoints any cell covers
+  std::vector<ProtocolNeedle> needles;
+  int exactK = 0;                     // the greedy-vs-exact comparison at this k
+  int greedyCovered = 0, exactCovered = 0;
+  bool exactOptimal = true;
+  std::optional<int> setCoverNeedles; // fewest needles reaching settings.coverage; none if unreachable
+  int setCoverCovered = 0;
+  bool setCoverOptimal = true;
+
+  // Presentation.
+  std::vector<std::string> instructions;        // plain text, values filled in
+  std::vector<std::string> instructionMarkup;   // the same for the sheet (pango markup)
+  std::string conventions;                      // sign conventions in words
+  std::vector<ProtocolView> views;              // carina, overview, needle-1 ...
+  std::vector<std::pair<std::string, double>> timingsMs;  // in the order run
+};
+
+// Stage callback: (stage index, stage count, what).
+using ProtocolProgress = std::function<void(int, int, const std::string&)>;
+
+struct PlanOptions {
+  std::optional<int> k;               // --k overrides needles.k
+  std::optional<double> coverage;     // --coverage overrides needles.coverage
+  bool render = true;                 // false: no views (and no PDF pictures)
+  int defaultWorkspace = 150;         // p when the scenario's "model" has none (Figure 1.28)
+};
+
+// Algorithm 3.1 on a scenario file. InputError for bad input (file and
+// field named), InfeasibleError when no plan exists (say where the scope got stuck).
+Protocol planProtocol(const std::string& scenarioPath, const PlanOptions& options,
+                      const ProtocolProgress& progress = {});
+
+// The instructions of Figure 3.7 for both variants, values filled in.
+void writeInstructions(Protocol& p);
+
+}  // namespace endoguide

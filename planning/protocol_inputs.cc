@@ -1,0 +1,200 @@
+#include "planning/protocol_inputs.h"
+
+#include <cstdio>
+
+#include "model/error.h"
+#include "model/json_fields.h"
+#include "model/mesh_airway.h"
+
+namespace endoguide {
+
+namespace {
+
+std::string fmt3(const Eigen::Vector3d& v) {
+  char b[96];
+  std::snprintf(b, sizeof b, "(%.1f, %.1f, %.1f)", v.x(), v.y(), v.z());
+  return b;
+}
+
+// "axes": three rows, each a principal axis (the direction of semi_axes_mm[i]).
+Eigen::Matrix3d readAxes(const JsonFields& f) {
+  const auto& v = f.raw("axes");
+  Eigen::Matrix3d m;
+  if (!v.is_array() || v.size() != 3) f.fail("axes", "expected three axes [[x, y, z], [x, y, z], [x, y, z]]");
+  for (int r = 0; r < 3; ++r) {
+    if (!v[r].is_array() || v[r].size() != 3) f.fail("axes", "expected three axes [[x, y, z], ...]");
+    for (int c = 0; c < 3; ++c) {
+      if (!v[r][c].is_number()) f.fail("axes", "expected numbers");
+      m(c, r) = v[r][c].get<double>();  // column r = axis r
+    }
+  }
+  for (int a = 0; a < 3; ++a) {
+    if (!(m.col(a).norm() > 1e-9)) f.fail("axes", "an axis is zero");
+    m.col(a).normalize();
+  }
+  if ((m.transpose() * m - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-3)
+    f.fail("axes", "the axes must be orthogonal");
+  if (m.determinant() < 0) m.col(2) = -m.col(2);  // a right-handed frame; the ellipsoid is symmetric
+  return m;
+}
+
+int readPositiveInt(const JsonFields& f, const char* key, int fallback, int most) {
+  const int v = f.integer(key, fallback);
+  if (v <= 0 || v > most) f.fail(key, "must be an integer in [1, " + std::to_string(most) + "]");
+  return v;
+}
+
+}  // namespace
+
+TargetInput readTargetInput(const Scenario& s) {
+  const JsonFields root = s.fields();
+  if (!root.has("target")) root.fail("target", "missing (an ellipsoid {center_mm, semi_axes_mm} or {mesh})");
+  const JsonFields f = root.object("target");
+  f.allowOnly({"center_mm", "semi_axes_mm", "radius_mm", "axes", "points", "seed", "mesh"});
+  TargetInput t;
+  t.points = readPositiveInt(f, "points", 5000, 1'000'000);
+  const int seed = f.integer("seed", 1);
+  if (seed < 0) f.fail("seed", "must be >= 0");
+  t.seed = std::uint64_t(seed);
+  if (f.has("mesh")) {
+    for (const char* k : {"center_mm", "semi_axes_mm", "radius_mm", "axes"})
+      if (f.has(k)) f.fail(k, "not allowed with 'mesh'");
+    t.mesh = s.resolve(f.string("mesh"));
+    t.description = "mesh " + f.string("mesh") + ", " + std::to_string(t.points) + " points";
+    return t;
+  }
+  TargetEllipsoid e;
+  e.center = f.vector3("center_mm");
+  if (f.has("semi_axes_mm") == f.has("radius_mm")) f.fail("semi_axes_mm", "exactly one of 'semi_axes_mm', 'radius_mm' (or 'mesh')");
+  if (f.has("radius_mm")) {
+    e.semiAxes = Eigen::Vector3d::Constant(f.positive("radius_mm", 1));
+  } else {
+    e.semiAxes = f.vector3("semi_axes_mm");
+    if (!(e.semiAxes.minCoeff() > 0)) f.fail("semi_axes_mm", "must be > 0");
+  }
+  if (f.has("axes")) e.axes = readAxes(f);
+  e.points = t.points;
+  e.seed = t.seed;
+  t.ellipsoid = e;
+  char b[160];
+  std::snprintf(b, sizeof b, "ellipsoid %.1f x %.1f x %.1f mm at %s, %d points", 2 * e.semiAxes.x(),
+                2 * e.semiAxes.y(), 2 * e.semiAxes.z(), fmt3(e.center).c_str(), t.points);
+  t.description = b;
+  return t;
+}
+
+std::vector<Eigen::Vector3d> targetPoints(const TargetInput& t, const Scenario& s, const Airway& airway) {
+  std::vector<Eigen::Vector3d> points;
+  if (t.ellipsoid) {
+    points = sampleEllipsoid(*t.ellipsoid);
+  } else {
+    try {
+      points = sampleInsideMesh(readSurfaceMesh(t.mesh), t.points, t.seed);
+    } catch (const std::invalid_argument& e) {
+      throw inputError(s.path, 0, std::string("field 'target.mesh': ") + e.what());
+    }
+  }
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  for (const auto& p : points) center += p / double(points.size());
+  for (const auto& p : points)
+    if (!airway.sdf.contains(p))
+      throw inputError(s.path, 0, "field 'target': a target point " + fmt3(p) + " lies outside the anatomy");
+  if (airway.sdf.value(center) < 0)
+    throw inputError(s.path, 0, "field 'target': the target's centre " + fmt3(center) +
+                                    " lies inside the airway lumen (TBNA targets lie behind the wall)");
+  return points;
+}
+
+BiopsySiteInput readBiopsySite(const Scenario& s, const Airway& airway, const Eigen::Vector3d& targetCenter) {
+  BiopsySiteInput b;
+  const CenterlineGraph& g = airway.centerline;
+  const JsonFields root = s.fields();
+  if (!root.has("biopsy_site")) {
+    double dist = 0;
+    std::size_t seg = 0;
+    b.branch = g.nearestBranch(targetCenter, &dist, &seg);
+    const Route r = routeToPoint(g, targetCenter);
+    b.point = r.points.back();
+    b.description = "nearest centerline point to the target " + fmt3(b.point);
+  } else {
+    const JsonFields f = root.object("biopsy_site");
+    f.allowOnly({"point_mm", "branch", "offset_mm"});
+    if (f.has("point_mm") == f.has("branch")) f.fail("point_mm", "exactly one of 'point_mm', 'branch'");
+    if (f.has("point_mm")) {
+      if (f.has("offset_mm")) f.fail("offset_mm", "only with 'branch'");
+      b.point = f.vector3("point_mm");
+      b.branch = g.nearestBranch(b.point);
+      b.description = "point " + fmt3(b.point);
+      if (!(airway.sdf.value(b.point) < 0)) f.fail("point_mm", "lies outside the airway lumen");
+    } else {
+      if (!f.raw("branch").is_number_integer()) f.fail("branch", "expected a branch id (integer)");
+      const int id = f.raw("branch").get<int>();
+      b.branch = g.indexOfId(id);
+      if (b.branch < 0) f.fail("branch", "no branch with id " + std::to_string(id));
+      const Branch& br = g.branches[b.branch];
+      const double offset = f.number("offset_mm", br.length() / 2);
+      if (offset < 0 || offset > br.length())
+        f.fail("offset_mm", "must be within the branch's length, [0, " + std::to_string(br.length()) + "] mm");
+      double left = offset;
+      b.point = br.points.back();
+      for (std::size_t i = 0; i + 1 < br.points.size(); ++i) {
+        const double len = (br.points[i + 1] - br.points[i]).norm();
+        if (left <= len) {
+          b.point = br.points[i] + (br.points[i + 1] - br.points[i]) * (len > 0 ? left / len : 0);
+          break;
+        }
+        left -= len;
+      }
+      char d[96];
+      std::snprintf(d, sizeof d, "branch %d, %.0f mm from its start", id, offset);
+      b.description = d;
+    }
+  }
+  return b;
+}
+
+NeedleSettings readNeedleSettings(const Scenario& s) {
+  NeedleSettings n;
+  const JsonFields root = s.fields();
+  if (!root.has("needles")) return n;
+  const JsonFields f = root.object("needles");
+  f.allowOnly({"k", "cell", "coverage", "tip_model", "wall_margin_mm"});
+  if (f.has("k")) {
+    n.k = f.integer("k", n.k);
+    if (n.k <= 0 || n.k > 100) f.fail("k", "must be an integer in [1, 100]");
+  }
+  if (f.has("cell")) {
+    const auto& v = f.raw("cell");
+    if (!v.is_array() || v.size() != 3) f.fail("cell", "expected [alpha_deg, beta_deg, d_mm]");
+    double c[3];
+    for (int i = 0; i < 3; ++i) {
+      if (!v[i].is_number()) f.fail("cell", "expected [alpha_deg, beta_deg, d_mm] numbers");
+      c[i] = v[i].get<double>();
+      if (!(c[i] > 0) || c[i] > 360) f.fail("cell", "cell sizes must be > 0 (and at most 360)");
+    }
+    n.cell = {c[0], c[1], c[2]};
+  }
+  if (f.has("coverage")) {
+    n.coverage = f.number("coverage");
+    if (!(n.coverage > 0 && n.coverage <= 1)) f.fail("coverage", "must be in (0, 1]");
+  }
+  const std::string model = f.string("tip_model", "collision");
+  if (model == "free") n.tipModel = TipModel::Free;
+  else if (model != "collision") f.fail("tip_model", "expected \"collision\" or \"free\"");
+  n.wallMarginMm = f.number("wall_margin_mm", 0);
+  if (n.wallMarginMm < 0) f.fail("wall_margin_mm", "must be >= 0");
+  return n;
+}
+
+void overrideNeedles(NeedleSettings& n, std::optional<int> k, std::optional<double> coverage) {
+  if (k) {
+    if (*k <= 0 || *k > 100) throw inputError("--k", 0, "must be an integer in [1, 100]");
+    n.k = *k;
+  }
+  if (coverage) {
+    if (!(*coverage > 0 && *coverage <= 1)) throw inputError("--coverage", 0, "must be in (0, 1]");
+    n.coverage = *coverage;
+  }
+}
+
+}  // namespace endoguide

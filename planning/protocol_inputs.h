@@ -1,0 +1,58 @@
+#pragma once
+// The scenario keys the protocol reads (assets/scenarios/README.md,
+// "TBNA protocol"): "target", "biopsy_site", "needles". Validated with the
+// field's path in every message.
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "model/airway.h"
+#include "model/scenario.h"
+#include "planning/needle_grid.h"
+#include "planning/needle_scans.h"
+#include "planning/target.h"
+
+namespace endoguide {
+
+struct TargetInput {
+  std::optional<TargetEllipsoid> ellipsoid;  // "center_mm", "semi_axes_mm" | "radius_mm", "axes", "points", "seed"
+  std::string mesh;                          // "mesh": lesion surface file (resolved), else ""
+  int points = 5000;                         // |T^Delta|
+  std::uint64_t seed = 1;                    // sampling seed
+  std::string description;                   // for the sheet's footer
+};
+
+struct BiopsySiteInput {
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();  // where the tip goes, world mm
+  int branch = -1;                                  // branch index (not id) containing it
+  std::string description;                          // "branch 12, 20 mm" or "point (x, y, z)"
+};
+
+struct NeedleSettings {
+  int k = 5;                         // most needles on the protocol (up to five aspirations are safe, Section 3)
+  NeedleCellSize cell;               // [deg, deg, mm]
+  double coverage = 0.99;            // stop once the cumulative probability reaches this; set-cover goal
+  TipModel tipModel = TipModel::Collision;  // "tip_model": "collision" (f_coll) | "free" (f_free)
+  double wallMarginMm = 0;           // f_coll: clearance of the tip's axis from the wall, mm
+};
+
+// "target" (required). InputError for a missing or malformed field.
+TargetInput readTargetInput(const Scenario& scenario);
+// The target's points T^Delta, checked against the anatomy: InputError if
+// the target's centre is inside the lumen or any point lies outside the anatomy's grid.
+std::vector<Eigen::Vector3d> targetPoints(const TargetInput& target, const Scenario& scenario,
+                                          const Airway& airway);
+
+// "biopsy_site": {"point_mm"} or {"branch" (id), "offset_mm" (along it from its start)}.
+// Absent: the centerline point nearest to the target. InputError if outside the lumen.
+BiopsySiteInput readBiopsySite(const Scenario& scenario, const Airway& airway,
+                               const Eigen::Vector3d& targetCenter);
+
+// "needles": {"k", "cell", "coverage", "tip_model", "wall_margin_mm"}; absent: defaults.
+NeedleSettings readNeedleSettings(const Scenario& scenario);
+
+// Command-line overrides (--k, --coverage), checked like the scenario's fields.
+void overrideNeedles(NeedleSettings& settings, std::optional<int> k, std::optional<double> coverage);
+
+}  // namespace endoguide

@@ -1,0 +1,166 @@
+#include "planning/protocol_output.h"
+
+#include <chrono>
+#include <cstdio>
+#include <sstream>
+
+#include "endoguide/version.h"
+#include "model/atomic_file.h"
+#include "planning/protocol_views.h"
+#include "render/video.h"
+
+namespace endoguide {
+
+namespace {
+
+nlohmann::json vec3(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+nlohmann::json orNull(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+
+std::string pct(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.1f %%", 100 * v);
+  return b;
+}
+
+}  // namespace
+
+nlohmann::json protocolJson(const Protocol& p) {
+  const double P = double(p.workspace.size());
+  nlohmann::json j;
+  j["scenario"] = p.scenarioPath;
+  j["name"] = p.name;
+  j["version"] = kVersion;
+  j["anatomy"] = p.anatomySource;
+  j["endoscope"] = p.spec.name;
+  j["insertion_depth_mm"] = p.insertionDepthMm;
+  j["carina_touch_depth_mm"] = p.carinaTouchDepthMm;
+  j["rotation_site_depth_mm"] = p.rotationSiteDepthMm;
+  j["biopsy_depth_mm"] = p.biopsyDepthMm;
+  j["biopsy_site"] = {{"point_mm", vec3(p.site.point)}, {"description", p.site.description},
+                      {"variant", p.distal ? "distal" : "proximal"}, {"tip_to_site_mm", p.tipToSiteMm}};
+  j["roll_zero_deg"] = p.rollZeroDeg;
+  j["roll_geometric_deg"] = orNull(p.rollGeometricDeg);
+  j["roll_image_deg"] = orNull(p.rollImageDeg);
+  j["candidates"] = int(p.workspace.size());
+  j["coverable"] = P > 0 ? p.coverable / P : 0.0;
+  j["cell"] = {p.settings.cell.alphaDeg, p.settings.cell.betaDeg, p.settings.cell.dMm};
+  j["cells"] = p.cells;
+  j["tip_model"] = p.settings.tipModel == TipModel::Free ? "free" : "collision";
+  j["wall_margin_mm"] = p.settings.wallMarginMm;
+  j["target"] = {{"description", p.target.description}, {"points", int(p.targetPoints.size())}};
+  j["scan_rows"] = p.scans.rows();
+  nlohmann::json needles = nlohmann::json::array();
+  for (const ProtocolNeedle& n : p.needles)
+    needles.push_back({{"index", n.index}, {"alpha_deg", n.alphaDeg}, {"beta_deg", n.betaDeg},
+                       {"wheel_deg", n.wheelDeg}, {"needle_mm", n.dMm}, {"probability", n.probability},
+                       {"cumulative", n.cumulative}, {"viewpoints", n.viewpoints}});
+  j["needles"] = needles;
+  j["k"] = p.settings.k;
+  j["coverage_requested"] = p.settings.coverage;
+  j["greedy_vs_exact"] = {{"k", p.exactK}, {"greedy", P > 0 ? p.greedyCovered / P : 0.0},
+                          {"exact", P > 0 ? p.exactCovered / P : 0.0}, {"exact_proven_optimal", p.exactOptimal}};
+  nlohmann::json cover = {{"coverage", p.settings.coverage}};
+  if (p.setCoverNeedles) {
+    cover["needles"] = *p.setCoverNeedles;
+    cover["reached"] = p.setCoverCovered / P;
+    cover["proven_minimal"] = p.setCoverOptimal;
+  } else {
+    cover["needles"] = nullptr;
+    cover["reached"] = nullptr;
+    cover["note"] = "no set of needles reaches this coverage: only " + pct(p.coverable / P) +
+                    " of the candidate positions can reach the target at all";
+  }
+  j["set_cover"] = cover;
+  j["instructions"] = p.instructions;
+  j["sign_conventions"] = p.conventions;
+  nlohmann::json t = nlohmann::json::object();
+  for (const auto& [k, v] : p.timingsMs) t[k] = v;
+  j["timings_ms"] = t;
+  return j;
+}
+
+ProtocolSheet protocolSheet(const Protocol& p) {
+  ProtocolSheet s;
+  s.subtitle = p.name + " · " + p.spec.name;
+  s.instructions = p.instructionMarkup;
+  s.conventions = escapeMarkup(p.conventions);
+  for (const ProtocolNeedle& n : p.needles)
+    s.needles.push_back({n.index, n.alphaDeg, n.betaDeg, n.wheelDeg, n.dMm, n.probability, n.cumulative});
+  const double P = double(p.workspace.size());
+  char b[400];
+  std::snprintf(b, sizeof b,
+                "%d needle(s) cover %s of %d candidate positions (%s can reach the target at all). "
+                "Greedy k = %d: %s, exact: %s%s.",
+                int(p.needles.size()), pct(p.greedyCovered / P).c_str(), int(P), pct(p.coverable / P).c_str(),
+                p.exactK, pct(p.greedyCovered / P).c_str(), pct(p.exactCovered / P).c_str(),
+                p.exactOptimal ? "" : " (search budget reached)");
+  s.summary = b;
+  if (p.setCoverNeedles)
+    s.summary += " " + pct(p.settings.coverage) + " need " + std::to_string(*p.setCoverNeedles) + " needle(s)" +
+                 (p.setCoverOptimal ? "." : " (greedy bound).");
+  for (const ProtocolView& v : p.views) {
+    const SheetImage im{v.image, escapeMarkup(v.caption), v.aim, false};
+    if (v.name == "carina.png") s.carinaView = im;
+    else if (v.name == "overview.png") s.overview = im;
+    else s.tipViews.push_back(im);
+  }
+  char cell[96];
+  std::snprintf(cell, sizeof cell, "%g° × %g° × %g mm", p.settings.cell.alphaDeg, p.settings.cell.betaDeg,
+                p.settings.cell.dMm);
+  char depth[128];
+  std::snprintf(depth, sizeof depth, "touch %.0f mm, site %.0f mm, l = %.0f mm, rotation zero %+.1f°",
+                p.carinaTouchDepthMm, p.biopsyDepthMm, p.insertionDepthMm, p.rollZeroDeg);
+  s.inputs = {{"scenario", p.scenarioPath},
+              {"anatomy", p.anatomySource},
+              {"endoscope", p.spec.name + (p.spec.file.empty() ? "" : " (" + std::filesystem::path(p.spec.file).filename().string() + ")")},
+              {"target", p.target.description},
+              {"biopsy site", p.site.description},
+              {"model", depth},
+              {"candidates", std::to_string(p.workspace.size())},
+              {"cells", cell},
+              {"tip model", p.settings.tipModel == TipModel::Free ? "f_free" : "f_coll"},
+              {"k", std::to_string(p.settings.k)}};
+  s.version = kVersion;
+  return s;
+}
+
+std::vector<std::filesystem::path> writeProtocolOutputs(const Protocol& p, const std::filesystem::path& dir) {
+  std::filesystem::create_directories(dir / "views");
+  std::vector<std::filesystem::path> written;
+  for (const ProtocolView& v : p.views) {
+    writePng(dir / "views" / v.name, withAimMark(v));
+    written.push_back(dir / "views" / v.name);
+  }
+  writeScansCsv(p.scans, dir / "scans.csv");
+  written.push_back(dir / "scans.csv");
+  writeProtocolPdf(protocolSheet(p), dir / "protocol.pdf");
+  written.push_back(dir / "protocol.pdf");
+  writeTextAtomically(dir / "protocol.json", protocolJson(p).dump(1) + "\n");
+  written.push_back(dir / "protocol.json");
+  return written;
+}
+
+std::string protocolSummaryText(const Protocol& p) {
+  std::ostringstream o;
+  char b[256];
+  std::snprintf(b, sizeof b, "%s: carina touch %.0f mm, rotation zero %+.1f deg, biopsy site %.0f mm (l = %.0f mm, %s)\n",
+                p.spec.name.c_str(), p.carinaTouchDepthMm, p.rollZeroDeg, p.biopsyDepthMm, p.insertionDepthMm,
+                p.distal ? "distal" : "proximal");
+  o << b;
+  std::snprintf(b, sizeof b, "%zu candidate positions, %zu scan rows, %d cells\n", p.workspace.size(), p.scans.rows(), p.cells);
+  o << b;
+  o << "needle  alpha  wheel  (beta)   d mm   prob    cum\n";
+  for (const ProtocolNeedle& n : p.needles) {
+    std::snprintf(b, sizeof b, "%6d %+6.0f %+6.0f  (%4.0f) %6.0f %6.1f%% %6.1f%%\n", n.index, n.alphaDeg, n.wheelDeg,
+                  n.betaDeg, n.dMm, 100 * n.probability, 100 * n.cumulative);
+    o << b;
+  }
+  const double P = double(p.workspace.size());
+  std::snprintf(b, sizeof b, "greedy vs exact (k = %d): %.1f%% vs %.1f%%%s\n", p.exactK, 100 * p.greedyCovered / P,
+                100 * p.exactCovered / P, p.exactOptimal ? "" : " (budget)");
+  o << b;
+  return o.str();
+}
+
+}  // namespace endoguide

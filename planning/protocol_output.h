@@ -1,0 +1,26 @@
+#pragma once
+// What a protocol run writes: protocol.json, scans.csv, protocol.pdf and
+// views/*.png, each atomically, after all planning is done (a failed run
+// writes nothing).
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "planning/protocol.h"
+#include "planning/protocol_sheet.h"
+
+namespace endoguide {
+
+// protocol.json (documented in assets/scenarios/README.md, "TBNA protocol").
+nlohmann::json protocolJson(const Protocol& p);
+
+// The A4 sheet's content.
+ProtocolSheet protocolSheet(const Protocol& p);
+
+// Writes everything into `dir` (created); returns the paths written.
+std::vector<std::filesystem::path> writeProtocolOutputs(const Protocol& p, const std::filesystem::path& dir);
+
+// The short table printed at the end of `plan` / `demo`.
+std::string protocolSummaryText(const Protocol& p);
+
+}  // namespace endoguide

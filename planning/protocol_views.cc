@@ -1,0 +1,99 @@
+#include "planning/protocol_views.h"
+
+#include <cstdio>
+#include <opencv2/imgproc.hpp>
+
+#include "render/camera.h"
+#include "render/instrument_view.h"
+
+namespace endoguide {
+
+namespace {
+
+int sleeve1Of(const InstrumentShape& s) {
+  for (int i = 0; i < s.links(); ++i)
+    if (s.part[i] == LinkPart::Sleeve1) return i;
+  return 0;
+}
+
+std::optional<Lesion> lesionOf(const Protocol& p) {
+  if (p.targetPoints.empty()) return std::nullopt;
+  Lesion l;
+  l.center = Eigen::Vector3d::Zero();
+  for (const auto& t : p.targetPoints) l.center += t / double(p.targetPoints.size());
+  l.radius = 0;
+  for (const auto& t : p.targetPoints) l.radius = std::max(l.radius, (t - l.center).norm());
+  return l;
+}
+
+}  // namespace
+
+void renderProtocolViews(const Airway& airway, const RenderAirway& renderAirway, const TipGeometry& tip,
+                         const RenderSettings& settings, Renderer& renderer,
+                         const CarinaRegistration& reg, Protocol& p) {
+  char text[160];
+  std::snprintf(text, sizeof text, "rotation site %.0f mm (carina touch %.0f mm - 30), rotation zero %+.1f°",
+                p.rotationSiteDepthMm, p.carinaTouchDepthMm, p.rollZeroDeg);
+  p.views.push_back({"carina.png", reg.view, text, std::nullopt});
+
+  Scene outside;
+  outside.airway = &renderAirway;
+  outside.workspace = p.workspace;
+  outside.instrument = {p.workspace.front()};
+  outside.lesion = lesionOf(p);
+  // Frame the region of interest: the bending sections, the last shaft links and the target.
+  Eigen::AlignedBox3d box;
+  for (const InstrumentShape& s : p.workspace) {
+    for (int i = std::max(0, sleeve1Of(s) - 2); i < s.links(); ++i) box.extend(s.worldFromLink[i].translation());
+    box.extend(s.worldFromTip().translation());
+  }
+  if (outside.lesion) {
+    box.extend(outside.lesion->center - Eigen::Vector3d::Constant(outside.lesion->radius));
+    box.extend(outside.lesion->center + Eigen::Vector3d::Constant(outside.lesion->radius));
+  }
+  box.min().array() -= 15;
+  box.max().array() += 15;
+  const Camera ext = externalCamera(airway.landmarks, box, renderer.width(), renderer.height(),
+                                    settings.externalDirection);
+  std::snprintf(text, sizeof text, "workspace: %d shapes at %.0f mm, target (magenta)", int(p.workspace.size()),
+                p.biopsyDepthMm);
+  p.views.push_back({"overview.png", renderer.render(outside, ext, externalStyle(settings)).color, text, std::nullopt});
+
+  Scene inside;
+  inside.airway = &renderAirway;
+  inside.lesion = outside.lesion;
+  ViewStyle style = tipStyle(settings);
+  style.xray = true;  // the target behind the wall
+  const double fov = tipFovDeg(settings, p.spec);
+  for (const ProtocolNeedle& n : p.needles) {
+    const InstrumentShape& shape = p.workspace[n.representative];
+    const Eigen::Isometry3d f = shape.worldFromLink[sleeve1Of(shape)];
+    const double alphaModel = n.alphaDeg + p.rollZeroDeg;  // scans hold alpha - rotation zero
+    Camera cam;
+    cam.worldFromCamera = worldFromBentSleeve2(tip, f, alphaModel, n.betaDeg) *
+                          Eigen::Translation3d(0, 0, tip.sleeve2Length);
+    cam.fovDeg = fov;
+    const Eigen::Vector3d aim = needleTip(tip, f, {alphaModel, n.betaDeg, n.dMm});
+    const auto px = projectToPixel(cam, renderer.width(), renderer.height(), aim);
+    std::snprintf(text, sizeof text, "%d: α %+.0f°, wheel %+.0f°, d %.0f mm", n.index, n.alphaDeg,
+                  n.wheelDeg, n.dMm);
+    p.views.push_back({"needle-" + std::to_string(n.index) + ".png",
+                       renderer.render(inside, cam, style).color, text, px});
+  }
+}
+
+cv::Mat withAimMark(const ProtocolView& v) {
+  cv::Mat out = v.image.clone();
+  if (!v.aim) return out;
+  const int r = std::max(4, out.cols / 40), t = std::max(1, out.cols / 256);
+  const cv::Point c(int(std::lround(v.aim->x())), int(std::lround(v.aim->y())));
+  cv::circle(out, c, r, {0, 0, 0}, t + 2, cv::LINE_AA);
+  cv::circle(out, c, r, {40, 240, 30}, t, cv::LINE_AA);
+  cv::line(out, c + cv::Point(-2 * r, 0), c + cv::Point(-r / 2, 0), {40, 240, 30}, t, cv::LINE_AA);
+  cv::line(out, c + cv::Point(r / 2, 0), c + cv::Point(2 * r, 0), {40, 240, 30}, t, cv::LINE_AA);
+  cv::line(out, c + cv::Point(0, -2 * r), c + cv::Point(0, -r / 2), {40, 240, 30}, t, cv::LINE_AA);
+  cv::line(out, c + cv::Point(0, r / 2), c + cv::Point(0, 2 * r), {40, 240, 30}, t, cv::LINE_AA);
+  return out;
+}
+
+}  // namespace endoguide
