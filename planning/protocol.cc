@@ -57,7 +57,9 @@ void findBiopsyDepth(const Airway& airway, const InstrumentScenario& is, const B
   const double routeLen = tube.route().length();
   const double from = std::ceil(std::max(is.spec.minimumDepth(), routeLen - 60));
   const double to = std::min(is.spec.shaftLength, std::max(from + 1, routeLen + 40));
-  const InsertionResult ins = simulateInsertion(airway, is.spec, best, from, to, 1.0, is.start, &tube);
+  InsertionResult ins = simulateInsertion(airway, is.spec, best, from, to, 1.0, is.start, &tube);
+  if (ins.lastReachableMm < 0 && from > is.spec.minimumDepth() + 1)  // stuck before `from`: where?
+    ins = simulateInsertion(airway, is.spec, best, std::ceil(is.spec.minimumDepth()), from, 1.0, is.start, &tube);
   double bestDist = 1e300, bestDepth = -1;
   for (const InsertionStep& s : ins.steps) {
     if (s.result.shapes.empty()) continue;
@@ -67,16 +69,19 @@ void findBiopsyDepth(const Airway& airway, const InstrumentScenario& is, const B
   // Within reach: the tip within the lumen's radius there (at least 5 mm) of b.
   const Route& r = tube.route();
   const double reach = std::max(5.0, r.radii.empty() ? 5.0 : r.radii.back());
-  if (bestDepth < 0 || bestDist > reach) {
+  if (bestDepth < 0 || bestDist > reach || ins.steps.back().depthMm < from) {
     std::ostringstream why;
-    why << "the " << is.spec.name << " cannot reach the biopsy site " << p.site.description << ": ";
-    if (ins.stuck)
-      why << "it gets stuck at " << mm(ins.stuckAtMm) << " (last reachable depth " << mm(ins.lastReachableMm)
-          << ", the tip " << mm(bestDist) << " from the site)";
-    else if (bestDepth < 0)
+    why << "the " << is.spec.name << " cannot reach the biopsy site " << p.site.description << " ("
+        << mm(routeLen) << " along the route): ";
+    if (ins.stuck) {
+      why << "it gets stuck at " << mm(ins.stuckAtMm);
+      if (ins.lastReachableMm >= 0) why << " (last reachable depth " << mm(ins.lastReachableMm) << ")";
+      if (bestDepth >= 0) why << ", the tip no closer than " << mm(bestDist) << " to the site";
+    } else if (bestDepth < 0) {
       why << "no shape fits between " << mm(from) << " and " << mm(to);
-    else
+    } else {
       why << "its tip comes no closer than " << mm(bestDist) << " (at " << mm(bestDepth) << ")";
+    }
     throw InfeasibleError(why.str());
   }
   p.biopsyDepthMm = bestDepth;

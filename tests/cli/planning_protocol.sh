@@ -1,0 +1,88 @@
+#!/usr/bin/env bash
+# endoguide plan on a small lung-phantom scenario: protocol.json fields, the
+# instructions and the PDF carry its numbers (pdftotext), the PDF has its
+# images (pdfimages), scans.csv matches, and a second run gives the same bytes.
+EG=$1 SRC=$2
+source "$SRC/tests/cli/lib.sh"
+
+"$EG" plan --help | grep -q -- '--coverage' || fail "plan --help"
+cat >"$TMP/case.json" <<JSON
+{
+  "name": "CLI test: TBNA beside the left main bronchus",
+  "anatomy": {"phantom": "lung", "sdf_spacing_mm": 1.5},
+  "endoscope": "$SRC/assets/endoscopes/olympus-gif-100.json",
+  "model": {"method": "approx", "n_prime": 6, "k": 2, "p": 40},
+  "target": {"center_mm": [333.8, 247.1, 349.5], "semi_axes_mm": [5, 2, 2],
+             "axes": [[0.6567, 0.3057, -0.6895], [0.0, 0.9142, 0.4053], [-0.7542, 0.2662, -0.6003]],
+             "points": 2000},
+  "biopsy_site": {"branch": 1, "offset_mm": 60},
+  "needles": {"k": 4, "coverage": 0.95},
+  "render": {"size": [160, 160]}
+}
+JSON
+"$EG" plan "$TMP/case.json" --out "$TMP/a" >"$TMP/stdout" || fail "plan"
+grep -q "greedy vs exact" "$TMP/stdout" || fail "plan printed no table"
+for f in protocol.json protocol.pdf scans.csv views/carina.png views/overview.png views/needle-1.png; do
+  [ -s "$TMP/a/$f" ] || fail "plan wrote no $f"
+done
+pdftotext -layout "$TMP/a/protocol.pdf" "$TMP/a.txt" || fail "pdftotext"
+python3 - "$TMP/a/protocol.json" "$TMP/a.txt" "$TMP/a/scans.csv" <<'PY' || fail "protocol.json / PDF / scans"
+import csv, json, sys
+j = json.load(open(sys.argv[1])); text = open(sys.argv[2]).read()
+for k in ["scenario", "endoscope", "insertion_depth_mm", "carina_touch_depth_mm", "rotation_site_depth_mm",
+          "roll_zero_deg", "candidates", "cell", "needles", "greedy_vs_exact", "instructions", "timings_ms"]:
+    assert k in j, k
+assert j["cell"] == [5, 5, 2] and j["candidates"] == 40
+assert "kcp_greedy" in j["timings_ms"]
+g = j["greedy_vs_exact"]
+assert set(g) >= {"k", "greedy", "exact"} and g["greedy"] <= g["exact"] + 1e-12
+assert g["greedy"] >= (1 - 1 / 2.718281828) * g["exact"]
+n = j["needles"]
+assert 1 <= len(n) <= 4
+cum = 0
+for i, x in enumerate(n):
+    assert set(x) >= {"index", "alpha_deg", "beta_deg", "wheel_deg", "needle_mm", "probability", "cumulative"}
+    assert x["index"] == i + 1
+    if i: assert x["probability"] <= n[i - 1]["probability"] + 1e-12
+    cum += x["probability"]
+    assert abs(x["cumulative"] - cum) < 1e-9 and x["cumulative"] <= 1 + 1e-12
+    # The sheet and the instructions carry the numbers.
+    for s in ["%+.0f°" % x["alpha_deg"], "%+.0f°" % x["wheel_deg"], "%.0f mm" % x["needle_mm"],
+              "%.1f %%" % (100 * x["probability"]), "%.1f %%" % (100 * x["cumulative"])]:
+        assert s in text, (s, "not in the PDF")
+    line = j["instructions"][10 + i]
+    for s in ["%+.0f deg" % x["alpha_deg"], "%+.0f deg" % x["wheel_deg"], "%.0f mm" % x["needle_mm"]]:
+        assert s in line, (s, line)
+l = j["insertion_depth_mm"]
+assert "l = %.0f" % l in text and "l = %.0f" % l in " ".join(j["instructions"])
+assert "%.0f mm" % (j["carina_touch_depth_mm"]) in text
+assert "For research use only" in text and "endoguide" in text
+# scans.csv: Eq. 2.12 rows, viewpoints 1..|P|, the needles are its grid points.
+rows = list(csv.reader(open(sys.argv[3])))
+assert rows[0] == ["alpha_deg", "beta_deg", "d_mm", "viewpoint"]
+assert len(rows) - 1 == j["scan_rows"] > 0
+vp = [int(r[3]) for r in rows[1:]]
+assert min(vp) >= 1 and max(vp) <= j["candidates"]
+import math
+amin = math.floor(min(float(r[0]) for r in rows[1:])); bmin = math.floor(min(float(r[1]) for r in rows[1:]))
+dmin = math.floor(min(float(r[2]) for r in rows[1:]))
+for x in n:
+    for v, o, c in [(x["alpha_deg"], amin, 5), (x["beta_deg"], bmin, 5), (x["needle_mm"], dmin, 2)]:
+        assert abs((v - o) / c - round((v - o) / c)) < 1e-9, (v, o, c)
+PY
+# One image per view: the registration view, the tip view per needle, the overview.
+NEEDLES=$(json_get "$TMP/a/protocol.json" "len(d['needles'])")
+IMAGES=$(pdfimages -list "$TMP/a/protocol.pdf" | tail -n +3 | grep -c image)
+[ "$IMAGES" -eq $((NEEDLES + 2)) ] || fail "pdfimages lists $IMAGES images, expected $((NEEDLES + 2))"
+grep -q CreationDate "$TMP/a/protocol.pdf" && fail "the PDF has a timestamp"
+# Same input, same bytes.
+"$EG" plan "$TMP/case.json" --out "$TMP/b" >/dev/null || fail "second plan"
+for f in protocol.pdf scans.csv views/needle-1.png; do
+  cmp -s "$TMP/a/$f" "$TMP/b/$f" || fail "$f differs between two runs"
+done
+# --k 1 --coverage: one needle, the best one.
+"$EG" plan "$TMP/case.json" --out "$TMP/c" --k 1 >/dev/null || fail "plan --k 1"
+[ "$(json_get "$TMP/c/protocol.json" "len(d['needles'])")" -eq 1 ] || fail "--k 1"
+[ "$(json_get "$TMP/c/protocol.json" "d['needles'][0]['alpha_deg']")" = \
+  "$(json_get "$TMP/a/protocol.json" "d['needles'][0]['alpha_deg']")" ] || fail "--k 1 changed needle 1"
+echo "ok"
