@@ -10,6 +10,8 @@
 #include "model/error.h"
 #include "model/instrument_json.h"
 #include "model/scenario.h"
+#include "render/instrument_view.h"
+#include "render/insertion_movie.h"
 
 namespace endoguide::app {
 
@@ -19,6 +21,8 @@ struct InsertOptions {
   std::string scenario, out;
   double from = 0, to = 0, step = 0;
   int threads = -1;
+  bool video = false, frames = false;  // the renderer's movie outputs
+  std::string view = "both", size;
 };
 
 double pick(const CLI::Option* option, double value, const std::optional<double>& fallback,
@@ -34,8 +38,21 @@ double pick(const CLI::Option* option, double value, const std::optional<double>
 }
 
 // Everything computed; only now the files are written.
-void writeOutputs(const InsertOptions& o, const InsertionResult& r, const InstrumentScenario& is) {
+void writeOutputs(const InsertOptions& o, const InsertionResult& r, const InstrumentScenario& is,
+                  const Airway& airway, const Scenario& scenario) {
   std::filesystem::create_directories(o.out);
+  if (o.video || o.frames) {
+    MovieOptions m;
+    m.view = parseMovieView(o.view, "--view");
+    m.video = o.video;
+    m.frames = o.frames;
+    m.settings = readRenderSettings(scenario);
+    if (!o.size.empty()) std::tie(m.settings.width, m.settings.height) = parseImageSize(o.size, "--size");
+    m.fovDeg = tipFovDeg(m.settings, is.spec);
+    const MovieStats st = writeInsertionMovie(airway, r, m, o.out);
+    std::cout << "movie: " << st.frames << " frames in " << st.totalMs << " ms (rendering " << st.renderMs
+              << " ms, encoding " << st.encodeMs << " ms)\n";
+  }
   const std::filesystem::path path = std::filesystem::path(o.out) / "insertion.json";
   writeTextAtomically(path, insertionToJson(r, is.params, is.spec).dump(1) + "\n");
   std::cout << "wrote " << path.string() << "\n";
@@ -52,10 +69,15 @@ Action addInsertCommand(CLI::App& cli) {
   CLI::Option* step = sub->add_option("--step", o->step, "step, mm (default: insertion.step_mm)");
   sub->add_option("--threads", o->threads, "worker threads (0 = all cores)");
   sub->add_option("--out", o->out, "output directory (insertion.json)")->required();
+  sub->add_flag("--video", o->video, "also write DIR/insertion.mp4 (H.264, one frame per depth step)");
+  sub->add_flag("--frames", o->frames, "also write DIR/frames/00001.png ...");
+  sub->add_option("--view", o->view, "movie view: tip | external | both (side by side)")->capture_default_str();
+  sub->add_option("--size", o->size, "movie view size WxH (default: render.size, else 512x512)");
   return [o, from, to, step] {
     const Scenario scenario = readScenario(o->scenario);
     AirwayOptions options;
-    options.buildSurface = false;
+    options.buildSurface = o->video || o->frames;  // the movie needs the wall
+    if (o->video || o->frames) parseMovieView(o->view, "--view");
     const Airway airway = loadScenarioAnatomy(scenario, options);
     InstrumentScenario is = readInstrumentScenario(scenario, airway);
     if (o->threads >= 0) is.params.threads = o->threads;
@@ -72,7 +94,7 @@ Action addInsertCommand(CLI::App& cli) {
               << r.totalMs << " ms, " << r.recursiveCalls << " recursive calls; last reachable "
               << r.lastReachableMm << " mm" << (r.stuck ? ", stuck at " + std::to_string(r.stuckAtMm) + " mm" : "")
               << "\n";
-    writeOutputs(*o, r, is);
+    writeOutputs(*o, r, is, airway, scenario);
   };
 }
 

@@ -233,10 +233,12 @@ AirwayCells partitionAirway(const TriangleMesh& mesh, const CenterlineGraph& gra
 }
 
 void frustumChunks(const AirwayCells& cells, const Camera& camera, int width, int height,
-                   std::vector<int>& chunks) {
+                   std::vector<int>& chunks, const Eigen::AlignedBox2d* window) {
   const Projector proj = projectorFor(camera, width, height);
+  const Rect limit = window ? Rect{window->min().x(), window->min().y(), window->max().x(), window->max().y()}
+                            : Rect::full();
   for (int k = 0; k < int(cells.chunks.size()); ++k)
-    if (!proj.box(cells.chunks[k].bounds).empty()) chunks.push_back(k);
+    if (!(proj.box(cells.chunks[k].bounds) & limit).empty()) chunks.push_back(k);
 }
 
 void visibleChunks(const AirwayCells& cells, const Camera& camera, int width, int height,

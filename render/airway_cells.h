@@ -50,8 +50,9 @@ AirwayCells partitionAirway(const TriangleMesh& mesh, const CenterlineGraph& gra
 void visibleChunks(const AirwayCells& cells, const Camera& camera, int width, int height,
                    std::vector<int>& chunks);
 
-// Every chunk whose bounds intersect the view frustum (for external views).
+// Every chunk whose bounds intersect the view frustum (for external views),
+// and, if given, the window (normalized device coordinates, x right, y up).
 void frustumChunks(const AirwayCells& cells, const Camera& camera, int width, int height,
-                   std::vector<int>& chunks);
+                   std::vector<int>& chunks, const Eigen::AlignedBox2d* window = nullptr);
 
 }  // namespace endoguide

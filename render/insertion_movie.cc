@@ -72,7 +72,7 @@ MovieStats writeInsertionMovie(const Airway& airway, const InsertionResult& resu
     const auto tr = Clock::now();
     scene.instrument = {*last};
     cv::Mat picture;
-    if (options.view != MovieView::Tip) picture = renderer.render(scene, external, ext).color;
+    if (options.view != MovieView::Tip) picture = renderer.renderOverCachedAirway(scene, external, ext).color;
     if (options.view != MovieView::External) {
       Scene inside = scene;
       inside.rings.clear();

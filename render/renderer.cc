@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "model/error.h"
 #include "render/distortion.h"
@@ -230,7 +231,12 @@ struct Renderer::Impl {
   std::vector<GLsizei> counts;
   std::vector<const void*> offsets;
   cv::Mat bgra;
-  std::vector<float> depthBuffer;
+  std::optional<cv::Rect> window;  // pixels: draw and read back only this
+  // renderOverCachedAirway's picture of the bare airway and what it was drawn for.
+  cv::Mat cache;
+  const RenderAirway* cacheAirway = nullptr;
+  Eigen::Matrix4f cacheViewProj = Eigen::Matrix4f::Zero();
+  AirwayStyle cacheStyle = AirwayStyle::Hidden;
 
   Impl(int w, int h) {
     std::vector<float> v;
@@ -316,6 +322,10 @@ struct Renderer::Impl {
       for (int k = 0; k < int(cells.chunks.size()); ++k) chunks.push_back(k);
     } else if (portals) {
       visibleChunks(cells, cam, w, h, chunks);
+    } else if (window) {
+      const Eigen::AlignedBox2d ndc(Eigen::Vector2d(2.0 * window->x / w - 1, 1 - 2.0 * window->br().y / h),
+                                    Eigen::Vector2d(2.0 * window->br().x / w - 1, 1 - 2.0 * window->y / h));
+      frustumChunks(cells, cam, w, h, chunks, &ndc);
     } else {
       frustumChunks(cells, cam, w, h, chunks);
     }
@@ -366,6 +376,10 @@ Frame Renderer::render(const Scene& scene, const Camera& camera, const ViewStyle
   const bool ms = style.samples > 0;
   glBindFramebuffer(GL_FRAMEBUFFER, ms ? im.msFbo : im.fbo);
   glViewport(0, 0, w, h);
+  if (im.window) {
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(im.window->x, im.window->y, im.window->width, im.window->height);  // GL y = image row
+  }
   glClearColor(style.background.x(), style.background.y(), style.background.z(), 1);
   glClearDepth(1.0);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
@@ -463,10 +477,12 @@ Frame Renderer::render(const Scene& scene, const Camera& camera, const ViewStyle
   }
   glBindFramebuffer(GL_FRAMEBUFFER, im.fbo);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  im.bgra.create(h, w, CV_8UC4);
-  glReadPixels(0, 0, w, h, GL_BGRA, GL_UNSIGNED_BYTE, im.bgra.data);
+  const cv::Rect rect = im.window ? *im.window : cv::Rect(0, 0, w, h);
+  im.bgra.create(rect.height, rect.width, CV_8UC4);
+  glReadPixels(rect.x, rect.y, rect.width, rect.height, GL_BGRA, GL_UNSIGNED_BYTE, im.bgra.data);
   cv::cvtColor(im.bgra, frame.color, cv::COLOR_BGRA2BGR);
-  if (withDepth) {
+  glDisable(GL_SCISSOR_TEST);
+  if (withDepth && !im.window) {
     frame.depth.create(h, w, CV_32F);
     glReadPixels(0, 0, w, h, GL_DEPTH_COMPONENT, GL_FLOAT, frame.depth.data);
     const double n = camera.nearMm, f = camera.farMm;
@@ -480,10 +496,77 @@ Frame Renderer::render(const Scene& scene, const Camera& camera, const ViewStyle
     }
   }
   checkGl("rendering");
-  if (camera.distortion > 0) {
+  if (camera.distortion > 0 && !im.window) {
     frame.color = applyDistortion(frame.color, camera, false);
     if (withDepth) frame.depth = applyDistortion(frame.depth, camera, true);
   }
+  return frame;
+}
+
+}  // namespace endoguide
+
+namespace endoguide {
+
+namespace {
+
+// Pixel rectangle covering everything but the airway, 2 px wider.
+cv::Rect dynamicRect(const Scene& scene, const Camera& camera, int w, int h) {
+  Eigen::AlignedBox2d box;
+  auto add = [&](const Eigen::Vector3d& p) {
+    if (const auto px = projectToPixel(camera, w, h, p)) box.extend(*px);
+    else box.extend(Eigen::Vector2d(-1e9, -1e9)), box.extend(Eigen::Vector2d(1e9, 1e9));
+  };
+  auto addShapes = [&](const std::vector<InstrumentShape>& shapes) {
+    for (const InstrumentShape& s : shapes)
+      for (int i = 0; i < s.links(); ++i) {
+        const double r = 0.5 * s.diameter[i];
+        for (int c = 0; c < 8; ++c)
+          add(s.worldFromLink[i] * Eigen::Vector3d(c & 1 ? r : -r, c & 2 ? r : -r, c & 4 ? s.length[i] : 0));
+      }
+  };
+  addShapes(scene.instrument);
+  addShapes(scene.workspace);
+  addShapes(scene.tentacles);
+  if (scene.lesion)
+    for (int c = 0; c < 8; ++c)
+      add(scene.lesion->center + scene.lesion->radius * Eigen::Vector3d(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1));
+  for (const TubeRing& ring : scene.rings)
+    for (int c = 0; c < 8; ++c)
+      add(ring.center + ring.radius * Eigen::Vector3d(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1));
+  if (box.isEmpty()) return {};
+  const int x0 = std::max(0, int(std::floor(box.min().x())) - 2), y0 = std::max(0, int(std::floor(box.min().y())) - 2);
+  const int x1 = std::min(w, int(std::ceil(box.max().x())) + 2), y1 = std::min(h, int(std::ceil(box.max().y())) + 2);
+  return x1 > x0 && y1 > y0 ? cv::Rect(x0, y0, x1 - x0, y1 - y0) : cv::Rect();
+}
+
+}  // namespace
+
+Frame Renderer::renderOverCachedAirway(const Scene& scene, const Camera& camera, const ViewStyle& style) {
+  Impl& im = *impl_;
+  const Eigen::Matrix4f viewProj = projectionMatrix(camera, width_, height_) * viewMatrix(camera);
+  if (im.cache.empty() || im.cacheAirway != scene.airway || im.cacheViewProj != viewProj ||
+      im.cacheStyle != style.airway) {
+    Scene bare;
+    bare.airway = scene.airway;
+    im.cache = render(bare, camera, style).color;
+    im.cacheAirway = scene.airway;
+    im.cacheViewProj = viewProj;
+    im.cacheStyle = style.airway;
+  }
+  Frame frame;
+  frame.color = im.cache.clone();
+  const cv::Rect rect = dynamicRect(scene, camera, width_, height_);
+  if (rect.empty()) return frame;
+  im.window = rect;
+  try {
+    const Frame part = render(scene, camera, style);
+    part.color.copyTo(frame.color(rect));
+    frame.triangles = part.triangles;
+  } catch (...) {
+    im.window.reset();
+    throw;
+  }
+  im.window.reset();
   return frame;
 }
 

@@ -27,6 +27,12 @@ class Renderer {
   Frame render(const Scene& scene, const Camera& camera, const ViewStyle& style,
                bool withDepth = false);
 
+  // render() for a fixed camera over an airway that does not change between
+  // calls (movies, external views): the airway alone is drawn once and
+  // kept; each call redraws only the rectangle the instrument, workspace,
+  // lesion and rings cover (with every airway chunk that overlaps it).
+  Frame renderOverCachedAirway(const Scene& scene, const Camera& camera, const ViewStyle& style);
+
   int width() const { return width_; }
   int height() const { return height_; }
   bool culling = true;  // false draws the whole airway (for tests and comparisons)
