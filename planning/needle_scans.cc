@@ -69,6 +69,8 @@ Scans scanTargets(const TipGeometry& tip, const std::vector<Eigen::Isometry3d>& 
   const double center = alphaWindowCenter(scans);
   if (center != 0)
     for (double& a : scans.alphaDeg) a = wrapInto(a, center);
+  for (std::vector<double>* axis : {&scans.alphaDeg, &scans.betaDeg, &scans.dMm})
+    for (double& v : *axis) v = quantizeMicro(v);  // scans.csv reads back to these doubles
   return scans;
 }
 

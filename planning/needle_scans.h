@@ -24,7 +24,8 @@ struct ScanOptions {
 // `passiveDirections` (empty: straight tips) are the second sleeves' axes
 // in each first sleeve's frame, where f_coll's swing starts. Alphas are
 // wrapped into (-180, 180], or, if their circular mean m is more than 90
-// deg from 0, into (m - 180, m + 180] so that no scan is cut in two.
+// deg from 0, into (m - 180, m + 180] so that no scan is cut in two. All
+// values are quantized to 1e-6 (deg, mm), as scans.csv stores them.
 Scans scanTargets(const TipGeometry& tip, const std::vector<Eigen::Isometry3d>& worldFromSleeve1,
                   const std::vector<Eigen::Vector3d>& targets, const SdfGrid* sdf,
                   const ScanOptions& options,

@@ -14,7 +14,7 @@ std::string scansCsv(const Scans& scans) {
   text.reserve(text.size() + scans.rows() * 40);
   char line[128];
   for (std::size_t i = 0; i < scans.rows(); ++i) {
-    const int n = std::snprintf(line, sizeof line, "%.9g,%.9g,%.9g,%d\n", scans.alphaDeg[i],
+    const int n = std::snprintf(line, sizeof line, "%.6f,%.6f,%.6f,%d\n", scans.alphaDeg[i],
                                 scans.betaDeg[i], scans.dMm[i], scans.viewpoint[i] + 1);
     text.append(line, n);
   }

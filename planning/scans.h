@@ -2,11 +2,15 @@
 // Scans of the target from every viewpoint (Def. 2.2.1), stored as the rows
 // I = (x, y, z, p) of Equation 2.12: one needle parameter per (viewpoint,
 // reachable target point).
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 namespace endoguide {
+
+// Rounds to the nearest multiple of 1e-6: exactly what "%.6f" prints and strtod reads back.
+inline double quantizeMicro(double v) { return std::round(v * 1e6) / 1e6; }
 
 struct Scans {
   int viewpoints = 0;             // |P|, number of candidate positions
@@ -25,7 +29,9 @@ struct Scans {
 };
 
 // CSV text "alpha_deg,beta_deg,d_mm,viewpoint" with viewpoints 1..|P|;
-// numbers with 9 significant digits (round-trips the grid assignment).
+// numbers with 6 decimals. Scans from scanTargets are quantized to 1e-6,
+// so the file reads back to the very doubles the needles were chosen from
+// (an independent Algorithm 2.1 on the CSV gets the same grid and cells).
 std::string scansCsv(const Scans& scans);
 void writeScansCsv(const Scans& scans, const std::filesystem::path& path);
 

@@ -70,6 +70,30 @@ for x in n:
     for v, o, c in [(x["alpha_deg"], amin, 5), (x["beta_deg"], bmin, 5), (x["needle_mm"], dmin, 2)]:
         assert abs((v - o) / c - round((v - o) / c)) < 1e-9, (v, o, c)
 PY
+# An independent Algorithm 2.1 (Appendix A.3, in Python) on scans.csv gives the same needles.
+python3 - "$TMP/a/protocol.json" "$TMP/a/scans.csv" <<'PY' || fail "independent kCP_Greedy disagrees"
+import csv, json, math, sys
+j = json.load(open(sys.argv[1]))
+rows = [(float(a), float(b), float(d), int(p)) for a, b, d, p in list(csv.reader(open(sys.argv[2])))[1:]]
+cell = j["cell"]; P = j["candidates"]
+lo = [math.floor(min(r[i] for r in rows)) for i in range(3)]
+hi = [math.ceil(max(r[i] for r in rows)) for i in range(3)]
+dims = [int((hi[i] - lo[i]) // cell[i]) + 2 for i in range(3)]
+cells = {}
+for r in rows:
+    idx = tuple(int(math.floor((r[i] - lo[i]) / cell[i] + 0.5)) for i in range(3))
+    cells.setdefault(idx, set()).add(r[3])
+order = sorted(cells, key=lambda c: (c[2], c[1], c[0]))  # Matlab's column-major order
+left, cum = set(range(1, P + 1)), 0.0
+for n in j["needles"]:
+    best = max(order, key=lambda c: (len(cells[c] & left), -order.index(c)))
+    gain = len(cells[best] & left)
+    centre = [lo[i] + best[i] * cell[i] for i in range(3)]
+    assert abs(centre[0] - n["alpha_deg"]) < 1e-9 and abs(centre[1] - n["beta_deg"]) < 1e-9, (centre, n)
+    assert abs(centre[2] - n["needle_mm"]) < 1e-9, (centre, n)
+    assert abs(gain / P - n["probability"]) < 1e-12, (gain, n)
+    left -= cells[best]
+PY
 # One image per view: the registration view, the tip view per needle, the overview.
 NEEDLES=$(json_get "$TMP/a/protocol.json" "len(d['needles'])")
 IMAGES=$(pdfimages -list "$TMP/a/protocol.pdf" | tail -n +3 | grep -c image)

@@ -143,3 +143,49 @@ TEST(PlanningKCoverage, RejectsNonPositiveK) {
 
 }  // namespace
 }  // namespace endoguide
+
+#include "model/endoscope_spec.h"
+#include "planning/needle_scans.h"
+
+namespace endoguide {
+namespace {
+
+// Scans from tip alignment: independent of the thread count; every row's
+// needle tip (f-bar) is its target point, so each viewpoint's best cell
+// brings the needle within half a cell of the target.
+TEST(PlanningScans, ThreadCountDoesNotChangeTheScans) {
+  const TipGeometry tip = tipGeometry(readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/endoscopes/olympus-gif-100.json"));
+  std::mt19937_64 rng(4);
+  std::vector<Eigen::Isometry3d> frames;
+  for (int p = 0; p < 37; ++p) {
+    Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
+    f.linear() = Eigen::AngleAxisd(0.3 * (unitFromBits(rng()) - 0.5), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    f.translation() = Eigen::Vector3d(4 * unitFromBits(rng()), 4 * unitFromBits(rng()), 4 * unitFromBits(rng()));
+    frames.push_back(f);
+  }
+  TargetEllipsoid e;
+  e.center = Eigen::Vector3d(30, 5, 46 + 42);
+  e.points = 800;
+  const auto targets = sampleEllipsoid(e);
+  ScanOptions o;
+  o.model = TipModel::Free;
+  o.threads = 1;
+  const Scans one = scanTargets(tip, frames, targets, nullptr, o);
+  o.threads = 2;
+  const Scans two = scanTargets(tip, frames, targets, nullptr, o);
+  o.threads = 5;
+  const Scans five = scanTargets(tip, frames, targets, nullptr, o);
+  EXPECT_EQ(one.alphaDeg, two.alphaDeg);
+  EXPECT_EQ(one.viewpoint, five.viewpoint);
+  EXPECT_EQ(one.dMm, five.dMm);
+  ASSERT_GT(one.rows(), 0u);
+  for (std::size_t r = 0; r < one.rows(); r += 13) {
+    const Eigen::Vector3d t = needleTip(tip, frames[one.viewpoint[r]], {one.alphaDeg[r], one.betaDeg[r], one.dMm[r]});
+    double best = 1e9;
+    for (const auto& q : targets) best = std::min(best, (q - t).norm());
+    EXPECT_LT(best, 1e-4);  // quantized to 1e-6 deg / mm
+  }
+}
+
+}  // namespace
+}  // namespace endoguide

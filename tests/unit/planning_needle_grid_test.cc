@@ -87,3 +87,29 @@ TEST(PlanningTarget, EllipsoidSamplesAreInsideAndDeterministic) {
 
 }  // namespace
 }  // namespace endoguide
+
+namespace endoguide {
+namespace {
+
+// scans.csv reads back to the same doubles: the same grid, the same cells.
+TEST(PlanningNeedleGrid, QuantizedScansRoundTripExactly) {
+  std::mt19937_64 rng(11);
+  Scans s;
+  s.viewpoints = 7;
+  for (int i = 0; i < 5000; ++i)
+    s.add(quantizeMicro(360 * unitFromBits(rng()) - 180), quantizeMicro(90 * unitFromBits(rng())),
+          quantizeMicro(-3 + 30 * unitFromBits(rng())), int(rng() % 7));
+  const auto path = std::filesystem::temp_directory_path() / "endoguide_scans_exact.csv";
+  writeScansCsv(s, path);
+  const Scans r = readScansCsv(path.string());
+  std::filesystem::remove(path);
+  EXPECT_EQ(r.alphaDeg, s.alphaDeg);
+  EXPECT_EQ(r.betaDeg, s.betaDeg);
+  EXPECT_EQ(r.dMm, s.dMm);
+  const CoverageProblem a = buildCoverage(s, {}), b = buildCoverage(r, {});
+  EXPECT_EQ(a.bits, b.bits);
+  EXPECT_EQ(a.grid.origin, b.grid.origin);
+}
+
+}  // namespace
+}  // namespace endoguide
