@@ -102,16 +102,17 @@ CtVolume readDicomSeries(const std::string& directory) {
   scanner.AddTag(kSeriesUid);
   if (!scanner.Scan(dir.GetFilenames())) throw inputError(directory, 0, "cannot scan the DICOM directory");
   std::map<std::string, std::vector<std::string>> series;
+  // Files without a series UID (DICOMDIR, reports) are not slices.
   for (const std::string& f : dir.GetFilenames())
     if (scanner.IsKey(f.c_str())) {
       const char* uid = scanner.GetValue(f.c_str(), kSeriesUid);
-      series[uid ? uid : ""].push_back(f);
+      if (uid && *uid) series[uid].push_back(f);
     }
   if (series.empty()) throw inputError(directory, 0, "no DICOM files in the directory");
   if (series.size() > 1) {
     std::string list;
     for (const auto& [uid, files] : series)
-      list += (list.empty() ? "" : ", ") + (uid.empty() ? std::string("(no uid)") : uid) + " (" +
+      list += (list.empty() ? "" : ", ") + uid + " (" +
               std::to_string(files.size()) + " files)";
     throw inputError(directory, 0, "mixed DICOM series, " + std::to_string(series.size()) +
                                        " series: " + list + "; give a directory with one series");
