@@ -98,6 +98,35 @@ void BM_KcpExact(benchmark::State& state) {
 }
 BENCHMARK(BM_KcpExact)->Arg(2)->Arg(3)->Arg(4)->Unit(benchmark::kMillisecond);
 
+// A harder instance for the exact search: 283 viewpoints whose scans are
+// 6 x 6 x 2 blobs (5000 points each) spread over 25 x 25 x 10 of N: many
+// overlapping cells of similar |V_i|.
+void BM_KcpExactOverlapping(benchmark::State& state) {
+  static const CoverageProblem pr = [] {
+    std::mt19937_64 rng(7);
+    Scans s;
+    s.viewpoints = 283;
+    for (int p = 0; p < 283; ++p) {
+      const double a0 = 25 * unitFromBits(rng()), b0 = 20 + 25 * unitFromBits(rng()), d0 = 10 * unitFromBits(rng());
+      for (int i = 0; i < 5000; ++i)
+        s.add(a0 + 6 * unitFromBits(rng()), b0 + 6 * unitFromBits(rng()), d0 + 2 * unitFromBits(rng()), p);
+    }
+    return buildCoverage(s, {});
+  }();
+  const int k = int(state.range(0));
+  CoverageSolution exact;
+  for (auto _ : state) {
+    exact = exactKCoverage(pr, k);
+    benchmark::DoNotOptimize(exact);
+  }
+  state.counters["cells"] = pr.cells();
+  state.counters["greedy"] = greedyKCoverage(pr, k).covered;
+  state.counters["exact"] = exact.covered;
+  state.counters["optimal"] = exact.optimal;
+  state.counters["nodes"] = double(exact.nodes);
+}
+BENCHMARK(BM_KcpExactOverlapping)->Arg(3)->Arg(5)->Unit(benchmark::kMillisecond);
+
 void BM_SetCover99(benchmark::State& state) {
   const Instance& in = instance();
   const int target = int(std::ceil(0.99 * in.problem.viewpoints));
