@@ -64,6 +64,12 @@ void readSlice(const std::string& file, int k, CtVolume& ct) {
   std::vector<char> buffer(image.GetBufferLength());
   if (!image.GetBuffer(buffer.data())) throw inputError(file, 0, "corrupt or truncated pixel data");
   const std::size_t n = std::size_t(d[0]) * d[1];
+  // GDCM reads a file cut short without complaint: check what arrived.
+  const gdcm::ByteValue* raw = image.GetDataElement().GetByteValue();
+  const std::size_t expected = n * image.GetPixelFormat().GetPixelSize();
+  if (buffer.size() < expected || (raw && raw->GetLength() < expected) ||
+      (raw && fs::file_size(file) < raw->GetLength()))
+    throw inputError(file, 0, "truncated pixel data");
   std::int16_t* out = ct.hu.data() + std::size_t(k) * n;
   const double slope = image.GetSlope(), intercept = image.GetIntercept();
   switch (image.GetPixelFormat().GetScalarType()) {
@@ -75,8 +81,6 @@ void readSlice(const std::string& file, int k, CtVolume& ct) {
     case gdcm::PixelFormat::UINT32: appendHu<std::uint32_t>(buffer.data(), n, slope, intercept, out); break;
     default: throw inputError(file, 0, "unsupported DICOM pixel format");
   }
-  if (buffer.size() < n * image.GetPixelFormat().GetPixelSize())
-    throw inputError(file, 0, "truncated pixel data");
   if (k == 0) {
     const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
     if (!ds.FindDataElement(kPixelSpacing)) throw inputError(file, 0, "missing voxel spacing (PixelSpacing)");

@@ -162,6 +162,10 @@ TEST(CtIo, BrokenFilesAreInputErrors) {
   std::fill(flat.hu.begin(), flat.hu.end(), std::int16_t(40));
   writeNifti(flat, (dir.path / "flat.nii").string());
   expectInputError((dir.path / "flat.nii").string(), "no air");
+  // A DICOM series with one slice cut short.
+  writeDicomSeries(ct, (dir.path / "cut").string());
+  fs::resize_file(dir.path / "cut" / "slice_0004.dcm", 2000);
+  expectInputError((dir.path / "cut").string(), "cut");
   // A directory without DICOM files.
   fs::create_directory(dir.path / "empty");
   expectInputError((dir.path / "empty").string(), "no DICOM");
