@@ -6,6 +6,7 @@
 
 #include "planning/needle_grid.h"
 #include "planning/target.h"
+#include "model/triangle_mesh.h"
 
 namespace endoguide {
 namespace {
@@ -109,6 +110,32 @@ TEST(PlanningNeedleGrid, QuantizedScansRoundTripExactly) {
   const CoverageProblem a = buildCoverage(s, {}), b = buildCoverage(r, {});
   EXPECT_EQ(a.bits, b.bits);
   EXPECT_EQ(a.grid.origin, b.grid.origin);
+}
+
+}  // namespace
+}  // namespace endoguide
+
+namespace endoguide {
+namespace {
+
+TEST(PlanningTarget, MeshSamplesLieInsideAClosedMesh) {
+  TriangleMesh cube;  // [0, 4] x [0, 2] x [0, 1], outward winding
+  for (int i = 0; i < 8; ++i) cube.vertices.emplace_back(4.f * (i & 1), 2.f * ((i >> 1) & 1), 1.f * ((i >> 2) & 1));
+  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& f : faces) {
+    cube.triangles.emplace_back(f[0], f[1], f[2]);
+    cube.triangles.emplace_back(f[0], f[2], f[3]);
+  }
+  const auto a = sampleInsideMesh(cube, 3000, 9), b = sampleInsideMesh(cube, 3000, 9);
+  ASSERT_EQ(a.size(), 3000u);
+  EXPECT_EQ(a, b);
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : a) {
+    EXPECT_TRUE(p.x() >= 0 && p.x() <= 4 && p.y() >= 0 && p.y() <= 2 && p.z() >= 0 && p.z() <= 1);
+    mean += p / 3000.0;
+  }
+  EXPECT_LT((mean - Eigen::Vector3d(2, 1, 0.5)).norm(), 0.1);
+  EXPECT_THROW(sampleInsideMesh(TriangleMesh{}, 10), std::invalid_argument);
 }
 
 }  // namespace
