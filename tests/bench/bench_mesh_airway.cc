@@ -33,7 +33,7 @@ CenterlineGraph realTree(int generations) {
 const TriangleMesh& lumenMesh() {
   static const TriangleMesh mesh = [] {
     AirwayOptions o;
-    o.sdfSpacing = 0.6;  // about 400k triangles
+    o.sdfSpacing = 0.52;  // about 400k triangles
     TriangleMesh m = airwayFromCenterline(realTree(8), "tree", o).surface;
     std::fprintf(stderr, "mesh: %zu vertices, %zu triangles\n", m.vertices.size(), m.triangles.size());
     return m;
