@@ -32,7 +32,18 @@ void FstSearch::run(const FstProblem& problem, const ChainFrame& start) {
   bestPath_.resize(std::size_t(selectivity_) * count_);
   if (count_ <= 0) return;
   frames_[0] = start;
-  recurse(0);
+  // Limits: 0 (straight), then the smallest bend's energy times 4^i.
+  double step = INFINITY;
+  for (const JointTable* t : problem.joints->table)
+    if (t && t->size() > 1) step = std::min(step, problem.alpha * t->kappa2[1]);
+  const double cap = count_ * (problem.alpha * 16 + problem.beta);  // beyond: no limit
+  for (double relative = 0;; relative = relative == 0 ? step : 4 * relative) {
+    if (!(relative <= cap)) relative = INFINITY;
+    limit_ = start.energy + relative;
+    found_ = 0;
+    recurse(0);
+    if (exceeded_ || found_ == selectivity_ || relative == INFINITY) return;
+  }
 }
 
 void FstSearch::offer(double energy) {
@@ -74,13 +85,13 @@ bool FstSearch::recurse(int r) {
   bool attached = false;
   for (const JointChoice c : choices) {
     const double bent = f.energy + pr.alpha * t.kappa2[c];
-    if (bent > bound()) break;  // choices come by increasing kappa^2: the rest are worse
+    if (closed(bent)) break;  // choices come by increasing kappa^2: the rest are worse
     ChainFrame& g = frames_[r + 1];
     g.rotation.noalias() = f.rotation * t.rotation[c];
     const Eigen::Vector3d z = g.rotation.col(2);
     g.torsion = f.torsion;
     g.energy = bent + pr.beta * torsionSquared(z0, z, c != 0, g.torsion);
-    if (g.energy > bound()) continue;  // energy filter (Alg. 1.6)
+    if (closed(g.energy)) continue;  // energy filter (Alg. 1.6)
     if (!pr.geometry.inside(f.top, z, length, radius)) continue;  // geometry filter (Alg. 1.8)
     g.top = f.top + length * z;
     path_[r] = c;

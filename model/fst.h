@@ -49,7 +49,11 @@ struct FstProblem {
 ChainFrame attachLink(const ChainFrame& from, const FstProblem& problem, int link, JointChoice c);
 
 // One reusable search (one per thread): run() enumerates, then the results
-// are read back, lowest energy first.
+// are read back, lowest energy first. Iterative deepening on energy: the
+// search first admits only branches below a small energy limit, raised 4x
+// per iteration until p leaves are found (then the p best are exact, since
+// any better leaf lies below the limit too); the last iteration has none.
+// Recursive calls of every iteration count.
 class FstSearch {
  public:
   void run(const FstProblem& problem, const ChainFrame& start);
@@ -63,12 +67,18 @@ class FstSearch {
  private:
   bool recurse(int r);
   void offer(double energy);
-  double bound() const { return found_ < selectivity_ ? INFINITY : bestEnergy_[order_[found_ - 1]]; }
+  // A branch whose energy reaches the p-th best leaf's cannot produce a
+  // better leaf (energies only grow): closed. Until p leaves are known the
+  // iteration's limit applies.
+  bool closed(double e) const {
+    return found_ < selectivity_ ? e > limit_ : e >= bestEnergy_[order_[found_ - 1]];
+  }
 
   const FstProblem* problem_ = nullptr;
   int count_ = 0, selectivity_ = 1, found_ = 0;
   long calls_ = 0;
   bool exceeded_ = false;
+  double limit_ = INFINITY;             // energy limit of the current iteration
   std::vector<ChainFrame> frames_;      // (count + 1) frames_[r]: chain after r links
   std::vector<JointChoice> path_;       // (count) choices of the current path
   std::vector<double> bestEnergy_;      // (p)

@@ -189,7 +189,7 @@ TEST(Fst, ExactEqualsBruteForce) {
 
 TEST(Fst, ApproxWithFullLengthTentacleEqualsExact) {
   const EndoscopeSpec spec = tinySpec(12, 6, 30, 8, 3);
-  const StartPose s = startAt({0, 0, -60}, {0, 0, -1}, {1, 0, 0});
+  const StartPose s = startAt({0, 0, -95}, {0, 0, -1}, {1, 0, 0});  // into the bend
   ModelParams exact;
   exact.method = ModelMethod::Exact;
   exact.p = 3;
@@ -203,7 +203,8 @@ TEST(Fst, ApproxWithFullLengthTentacleEqualsExact) {
     const SimulationResult a = simulate(bent(), spec, approx, 60, s);
     const SimulationResult e = simulate(bent(), spec, exact, 60, s);
     ASSERT_EQ(e.shapes.size(), 3u);
-    EXPECT_GT(e.recursiveCalls, 10);
+    EXPECT_GT(e.recursiveCalls, 20);
+    EXPECT_GT(e.shapes[0].energy, 0);
     ASSERT_EQ(a.shapes.size(), e.shapes.size());
     for (std::size_t i = 0; i < a.shapes.size(); ++i) {
       EXPECT_NEAR(a.shapes[i].energy, e.shapes[i].energy, 1e-12);

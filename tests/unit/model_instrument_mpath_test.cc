@@ -1,0 +1,57 @@
+// Experiment 1.4: the GIF-100 model inserted 900 mm into the M-shaped
+// calibration path stays inside, gets there and stays planar (torsion term).
+#include <gtest/gtest.h>
+
+#include "model/filter_geometry.h"
+#include "model/instrument_model.h"
+#include "model/phantoms.h"
+
+namespace endoguide {
+namespace {
+
+TEST(MPath, InsideNineHundredMillimetresAndPlanar) {
+  AirwayOptions o;
+  o.sdfSpacing = 2.0;
+  o.buildSurface = false;
+  const Airway airway = mPath(o);
+  const EndoscopeSpec spec = endoscopeSpecFromJson(
+      {{"name", "GIF-100, 20.45 mm links"},
+       {"shaft", {{"length_mm", 1000}, {"diameter_mm", 9.5}, {"link_length_mm", 20.45}, {"min_loop_radius_mm", 50}}},
+       {"material", {{"alpha", 1.0}, {"beta", 0.5}}},
+       {"joint", {{"u", 8}, {"v", 3}}}},
+      "m-path");
+  StartPose start;
+  start.worldFromStart.linear() << 0, 1, 0,  // x = world z (bends in the plane), z = world y
+      0, 0, 1,                               //
+      1, 0, 0;
+  start.worldFromStart.translation() = Eigen::Vector3d(0, 1, 0);
+  ModelParams mp;
+  mp.nPrime = 10;  // the scenario's n' = 20 is far slower; 10 suffices here
+  mp.k = 4;
+  mp.p = 1;
+  mp.pLastSegment = 7;
+  const SimulationResult r = simulate(airway, spec, mp, 900, start);
+  ASSERT_FALSE(r.stuck);
+  EXPECT_EQ(r.links, 44);
+  ASSERT_EQ(r.shapes.size(), 7u);
+  GeometryFilter g{&airway.sdf, 2.0};
+  for (const InstrumentShape& s : r.shapes) {
+    double length = 0;
+    for (int i = 0; i < s.links(); ++i) {
+      const Eigen::Isometry3d& f = s.worldFromLink[i];
+      length += s.length[i];
+      EXPECT_TRUE(g.insideAllSamples(f.translation(), f.linear().col(2), s.length[i], s.diameter[i] / 2));
+      EXPECT_NEAR(f.translation().z(), 0, 1e-6);  // planar: no out-of-plane bend
+      EXPECT_NEAR(f.linear().col(2).z(), 0, 1e-9);
+    }
+    EXPECT_NEAR(length, 900, 1e-9);
+    EXPECT_NEAR(s.torsionEnergy, 0, 1e-12);
+    // 900 of the path's 1050 mm: the tip is in the last leg (x = 300), heading down.
+    const Eigen::Isometry3d tip = s.worldFromTip();
+    EXPECT_GT(tip.translation().x(), 250);
+    EXPECT_LT(tip.linear().col(2).y(), -0.5);
+  }
+}
+
+}  // namespace
+}  // namespace endoguide
