@@ -151,6 +151,8 @@ Protocol planProtocol(const std::string& path, const PlanOptions& options, const
   const RenderSettings render = readRenderSettings(scenario);
   const Airway airway = loadScenarioAnatomy(scenario);
   p.anatomySource = airway.source;
+  if (!airway.landmarks.hasCarina)
+    throw inputError(path, 0, "field 'anatomy': has no main carina to register the bronchoscope to (Section 3.2.3)");
   InstrumentScenario is = readInstrumentScenario(scenario, airway);
   p.spec = is.spec;
   const TipGeometry tip = tipGeometry(is.spec);
