@@ -149,6 +149,7 @@ Action addSyntheticCtCommand(CLI::App& cli) {
   sub->add_option("--json", o->json, "write the ground truth (carina, lesion, trachea point) as JSON");
   sub->add_option("--spacing", o->ct.spacing, "voxel edge, mm (default 0.8)");
   sub->add_option("--generations", o->ct.maxGeneration, "deepest generation kept");
+  sub->add_option("--slice-factor", o->ct.sliceFactor, "slices this many voxels thick (anisotropic CT; default 1)");
   sub->add_option("--dims", o->dims, "voxel counts X,Y,Z (default: the tree's box)");
   sub->add_option("--noise", o->ct.noiseSigma, "noise sd, HU (default 20)");
   sub->add_option("--lesion-radius", o->ct.lesionRadius, "lesion radius, mm (0: none; default 6)");
@@ -158,6 +159,7 @@ Action addSyntheticCtCommand(CLI::App& cli) {
     const std::string name = "synthetic-ct";
     if (o->nifti.empty() && o->dicom.empty()) throw inputError(name, 0, "give --nifti and/or --dicom");
     if (!(o->ct.spacing >= 0.2 && o->ct.spacing <= 5)) throw inputError(name, 0, "option '--spacing': must be in [0.2, 5] mm");
+    if (!(o->ct.sliceFactor >= 1 && o->ct.sliceFactor <= 8)) throw inputError(name, 0, "option '--slice-factor': must be 1..8");
     if (!o->dims.empty()) {
       const auto d = parseNumbers(o->dims, 3, name, "--dims");
       o->ct.dims = Eigen::Vector3i(int(d[0]), int(d[1]), int(d[2]));
@@ -172,7 +174,7 @@ Action addSyntheticCtCommand(CLI::App& cli) {
       nlohmann::json j;
       j["tree"] = treePath;
       j["dims"] = {s.ct.dims.x(), s.ct.dims.y(), s.ct.dims.z()};
-      j["spacing_mm"] = s.ct.spacing.x();
+      j["spacing_mm"] = json3(s.ct.spacing);
       j["origin_mm"] = json3(s.ct.origin);
       j["carina_mm"] = json3(s.tree.branches[0].points.back());
       j["trachea_point_mm"] = json3(s.tracheaPoint);

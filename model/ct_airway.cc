@@ -57,15 +57,16 @@ TriangleMesh fromPolyData(vtkPolyData* poly) {
   return mesh;
 }
 
-// The reference point r: the centre of the lumen a few mm below the top of
-// the mask (the trachea leaves a chest CT at its top).
+// The reference point r: the centre of the lumen's top layer (the trachea
+// leaves a chest CT at its top), so no stub of lumen lies above it for the
+// centerline to take for a branch.
 Eigen::Vector3d tracheaEntry(const SdfGrid& sdf, const Eigen::Vector3d& seed) {
   double top = -1e30;
   for (int k = 0; k < sdf.dims.z(); ++k)
     for (int j = 0; j < sdf.dims.y(); ++j)
       for (int i = 0; i < sdf.dims.x(); ++i)
         if (sdf.at(i, j, k) < 0) top = std::max(top, sdf.voxelCenter(i, j, k).z());
-  const double z0 = top - 5, z1 = top - 2;
+  const double z0 = top - std::max(1.0, sdf.spacing), z1 = top;
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   double weight = 0;
   for (int k = 0; k < sdf.dims.z(); ++k) {

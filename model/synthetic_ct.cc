@@ -132,6 +132,23 @@ void gaussianBlur(std::vector<float>& f, const Eigen::Vector3i& dims, double sig
   }
 }
 
+// Slices sliceFactor times thicker: the mean of each run of slices (the
+// scanner's slice profile), the slice centre at the run's centre.
+void thickSlices(std::vector<float>& hu, CtVolume& ct, int factor) {
+  const int nz = ct.dims.z() / factor;
+  const std::size_t plane = std::size_t(ct.dims.x()) * ct.dims.y();
+  for (int k = 0; k < nz; ++k)
+    for (std::size_t p = 0; p < plane; ++p) {
+      float sum = 0;
+      for (int t = 0; t < factor; ++t) sum += hu[(std::size_t(k) * factor + t) * plane + p];
+      hu[std::size_t(k) * plane + p] = sum / float(factor);
+    }
+  hu.resize(plane * std::size_t(nz));
+  ct.origin.z() += 0.5 * (factor - 1) * ct.spacing.z();
+  ct.spacing.z() *= factor;
+  ct.dims.z() = nz;
+}
+
 }  // namespace
 
 SyntheticCt makeSyntheticCt(const CenterlineGraph& fullTree, const SyntheticCtOptions& o) {
@@ -201,6 +218,7 @@ SyntheticCt makeSyntheticCt(const CenterlineGraph& fullTree, const SyntheticCtOp
   din.values = {};
   dout.values = {};
   gaussianBlur(hu, ct.dims, o.blurSigma / h);
+  if (o.sliceFactor > 1) thickSlices(hu, ct, o.sliceFactor);
   ct.hu.resize(hu.size());
   parallelSlabs(ct.dims.z(), [&](int k0, int k1) {
     for (std::int64_t idx = ct.index(0, 0, k0); idx < ct.index(0, 0, k1); ++idx) {

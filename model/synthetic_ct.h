@@ -13,7 +13,8 @@
 namespace endoguide {
 
 struct SyntheticCtOptions {
-  double spacing = 0.8;                   // voxel edge, mm (isotropic)
+  double spacing = 0.8;                   // voxel edge, mm (in-plane; isotropic if sliceFactor = 1)
+  int sliceFactor = 1;                    // thick slices: the mean of this many voxels along z (spacing * sliceFactor)
   int maxGeneration = 1000;               // deeper branches are left out of the tree
   double margin = 12;                     // mm of lung around the tree (the trachea leaves the top)
   std::optional<Eigen::Vector3i> dims;    // fixed voxel counts (centred on the tree), else from the tree

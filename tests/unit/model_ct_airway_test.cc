@@ -120,5 +120,24 @@ TEST(CtAirway, StorageOrderDoesNotMoveTheAnatomy) {
   EXPECT_EQ(a.airway.centerline.branches.size(), b.airway.centerline.branches.size());
 }
 
+// Thick slices (an anisotropic CT, 0.8 x 0.8 x 1.6 mm): the same trachea and carina.
+TEST(CtAirway, ThickSlices) {
+  SyntheticCtOptions o;
+  o.spacing = 0.8;
+  o.sliceFactor = 2;
+  o.maxGeneration = 4;
+  o.lesionRadius = 0;
+  const SyntheticCt s = makeSyntheticCt(readBranchTable(builtinTreePath()), o);
+  ASSERT_NEAR(s.ct.spacing.z(), 1.6, 1e-9);
+  CtAirwayOptions options;
+  options.airway.buildSurface = false;
+  const Airway a = airwayFromCt(s.ct, options).airway;
+  const Branch& trachea = s.tree.branches[0];
+  EXPECT_LT((a.landmarks.carina - trachea.points.back()).norm(), 2.0);
+  // The root runs from the top of the volume to the carina.
+  EXPECT_NEAR(a.centerline.branches[0].length(), (a.landmarks.entry - trachea.points.back()).norm(), 10);
+  EXPECT_GE(a.centerline.generations(), 4);
+}
+
 }  // namespace
 }  // namespace endoguide
