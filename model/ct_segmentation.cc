@@ -90,7 +90,8 @@ Eigen::Vector3d findTracheaSeed(const CtVolume& ct) {
   const int n = ct.dims[axis];
   const int depth = std::min(n, int(std::ceil(std::min(150.0, 0.5 * n * ct.spacing[axis]) / ct.spacing[axis])));
   // Chains of discs in consecutive slices from the top: the trachea is the
-  // longest one (ties: nearest to the image's centre).
+  // longest one (up to 40 mm), then the widest (not the esophagus), then the
+  // nearest to the image's centre.
   struct Chain { Disc first, last; int length = 0; bool open = true; };
   std::vector<Chain> chains;
   const int step = std::max(1, int(std::round(1.0 / ct.spacing[axis])));  // about 1 mm
@@ -114,7 +115,7 @@ Eigen::Vector3d findTracheaSeed(const CtVolume& ct) {
   const Eigen::Vector2d mid(0.5 * (ct.dims[ua] - 1), 0.5 * (ct.dims[va] - 1));
   auto score = [&](const Chain& c) {
     const double lengthMm = std::min(40.0, c.length * step * ct.spacing[axis]);
-    return lengthMm - 0.05 * (c.first.center - mid).cwiseProduct(Eigen::Vector2d(ct.spacing[ua], ct.spacing[va])).norm();
+    return lengthMm + 0.5 * c.first.radius - 0.05 * (c.first.center - mid).cwiseProduct(Eigen::Vector2d(ct.spacing[ua], ct.spacing[va])).norm();
   };
   for (const Chain& c : chains)
     if (c.length * step * ct.spacing[axis] >= 10 && (!best || score(c) > score(*best))) best = &c;
