@@ -233,12 +233,16 @@ AirwayCells partitionAirway(const TriangleMesh& mesh, const CenterlineGraph& gra
 }
 
 void frustumChunks(const AirwayCells& cells, const Camera& camera, int width, int height,
-                   std::vector<int>& chunks, const Eigen::AlignedBox2d* window) {
+                   std::vector<int>& chunks, const std::vector<Eigen::AlignedBox2d>& windows) {
   const Projector proj = projectorFor(camera, width, height);
-  const Rect limit = window ? Rect{window->min().x(), window->min().y(), window->max().x(), window->max().y()}
-                            : Rect::full();
-  for (int k = 0; k < int(cells.chunks.size()); ++k)
-    if (!(proj.box(cells.chunks[k].bounds) & limit).empty()) chunks.push_back(k);
+  for (int k = 0; k < int(cells.chunks.size()); ++k) {
+    const Rect r = proj.box(cells.chunks[k].bounds);
+    if (r.empty()) continue;
+    bool hit = windows.empty();
+    for (std::size_t i = 0; i < windows.size() && !hit; ++i)
+      hit = !(r & Rect{windows[i].min().x(), windows[i].min().y(), windows[i].max().x(), windows[i].max().y()}).empty();
+    if (hit) chunks.push_back(k);
+  }
 }
 
 void visibleChunks(const AirwayCells& cells, const Camera& camera, int width, int height,

@@ -51,8 +51,9 @@ void visibleChunks(const AirwayCells& cells, const Camera& camera, int width, in
                    std::vector<int>& chunks);
 
 // Every chunk whose bounds intersect the view frustum (for external views),
-// and, if given, the window (normalized device coordinates, x right, y up).
+// and, if `windows` is not empty, one of the windows (normalized device
+// coordinates, x right, y up).
 void frustumChunks(const AirwayCells& cells, const Camera& camera, int width, int height,
-                   std::vector<int>& chunks, const Eigen::AlignedBox2d* window = nullptr);
+                   std::vector<int>& chunks, const std::vector<Eigen::AlignedBox2d>& windows = {});
 
 }  // namespace endoguide

@@ -36,12 +36,13 @@ void main() {
   float d = length(l);
   float ndl = abs(dot(nrm, l)) / max(d, 1e-6);
   if (mode == 0) {
-    vec3 tissue = vec3(0.92, 0.50, 0.44);
-    float fall = headlight == 1 ? min(lightDistance * lightDistance / (d * d), 2.0) : 1.0;
+    // Tone-map the light, not the colour, so the tissue keeps its hue.
+    vec3 tissue = vec3(0.90, 0.46, 0.40);
+    float fall = headlight == 1 ? min(lightDistance * lightDistance / (d * d), 3.0) : 1.0;
     float ambient = headlight == 1 ? 0.0 : 0.15;
-    vec3 c = (tissue * (ambient + 0.85 * ndl) + vec3(0.22) * pow(ndl, 24.0)) * fall;
-    c = vec3(1.0) - exp(-1.4 * c);
-    vcolor = pow(c, vec3(1.0 / 2.2));
+    float light = pow(1.0 - exp(-1.6 * (ambient + 0.85 * ndl) * fall), 1.0 / 2.2);
+    float gloss = 0.25 * pow(ndl, 24.0) * min(fall, 1.0);
+    vcolor = min(tissue * light + vec3(gloss), vec3(1.0));
   } else {
     float rim = 1.0 - ndl;
     float a = 0.05 + 0.6 * rim * rim * rim;
@@ -232,6 +233,7 @@ struct Renderer::Impl {
   std::vector<const void*> offsets;
   cv::Mat bgra;
   std::optional<cv::Rect> window;  // pixels: draw and read back only this
+  std::vector<Eigen::AlignedBox2d> windowParts;  // NDC: the airway chunks drawn must overlap one
   // renderOverCachedAirway's picture of the bare airway and what it was drawn for.
   cv::Mat cache;
   const RenderAirway* cacheAirway = nullptr;
@@ -323,9 +325,7 @@ struct Renderer::Impl {
     } else if (portals) {
       visibleChunks(cells, cam, w, h, chunks);
     } else if (window) {
-      const Eigen::AlignedBox2d ndc(Eigen::Vector2d(2.0 * window->x / w - 1, 1 - 2.0 * window->br().y / h),
-                                    Eigen::Vector2d(2.0 * window->br().x / w - 1, 1 - 2.0 * window->y / h));
-      frustumChunks(cells, cam, w, h, chunks, &ndc);
+      frustumChunks(cells, cam, w, h, chunks, windowParts);
     } else {
       frustumChunks(cells, cam, w, h, chunks);
     }
@@ -509,12 +509,23 @@ namespace endoguide {
 
 namespace {
 
-// Pixel rectangle covering everything but the airway, 2 px wider.
-cv::Rect dynamicRect(const Scene& scene, const Camera& camera, int w, int h) {
-  Eigen::AlignedBox2d box;
+// Pixel rectangle covering everything but the airway, 2 px wider, and the
+// pieces it is made of (per link, lesion, ring) in NDC.
+cv::Rect dynamicRect(const Scene& scene, const Camera& camera, int w, int h,
+                     std::vector<Eigen::AlignedBox2d>& parts) {
+  Eigen::AlignedBox2d box, part;
+  parts.clear();
   auto add = [&](const Eigen::Vector3d& p) {
-    if (const auto px = projectToPixel(camera, w, h, p)) box.extend(*px);
-    else box.extend(Eigen::Vector2d(-1e9, -1e9)), box.extend(Eigen::Vector2d(1e9, 1e9));
+    Eigen::Vector2d q(-1e9, -1e9), r(1e9, 1e9);
+    if (const auto px = projectToPixel(camera, w, h, p)) q = r = *px;
+    box.extend(q), box.extend(r), part.extend(q), part.extend(r);
+  };
+  auto close = [&] {  // the part so far, 2 px wider, to NDC
+    if (part.isEmpty()) return;
+    const Eigen::Vector2d lo = part.min().array() - 2, hi = part.max().array() + 2;
+    parts.emplace_back(Eigen::Vector2d(2 * lo.x() / w - 1, 1 - 2 * hi.y() / h),
+                       Eigen::Vector2d(2 * hi.x() / w - 1, 1 - 2 * lo.y() / h));
+    part.setEmpty();
   };
   auto addShapes = [&](const std::vector<InstrumentShape>& shapes) {
     for (const InstrumentShape& s : shapes)
@@ -522,6 +533,7 @@ cv::Rect dynamicRect(const Scene& scene, const Camera& camera, int w, int h) {
         const double r = 0.5 * s.diameter[i];
         for (int c = 0; c < 8; ++c)
           add(s.worldFromLink[i] * Eigen::Vector3d(c & 1 ? r : -r, c & 2 ? r : -r, c & 4 ? s.length[i] : 0));
+        close();
       }
   };
   addShapes(scene.instrument);
@@ -530,9 +542,12 @@ cv::Rect dynamicRect(const Scene& scene, const Camera& camera, int w, int h) {
   if (scene.lesion)
     for (int c = 0; c < 8; ++c)
       add(scene.lesion->center + scene.lesion->radius * Eigen::Vector3d(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1));
-  for (const TubeRing& ring : scene.rings)
+  close();
+  for (const TubeRing& ring : scene.rings) {
     for (int c = 0; c < 8; ++c)
       add(ring.center + ring.radius * Eigen::Vector3d(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1));
+    close();
+  }
   if (box.isEmpty()) return {};
   const int x0 = std::max(0, int(std::floor(box.min().x())) - 2), y0 = std::max(0, int(std::floor(box.min().y())) - 2);
   const int x1 = std::min(w, int(std::ceil(box.max().x())) + 2), y1 = std::min(h, int(std::ceil(box.max().y())) + 2);
@@ -555,7 +570,7 @@ Frame Renderer::renderOverCachedAirway(const Scene& scene, const Camera& camera,
   }
   Frame frame;
   frame.color = im.cache.clone();
-  const cv::Rect rect = dynamicRect(scene, camera, width_, height_);
+  const cv::Rect rect = dynamicRect(scene, camera, width_, height_, im.windowParts);
   if (rect.empty()) return frame;
   im.window = rect;
   try {

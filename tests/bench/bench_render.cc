@@ -1,0 +1,148 @@
+// Renderer speed (issue 4): 512x512 tip views of the real-size tree's
+// surface along a route (read-back included), the same path rendered by VTK
+// 9.1 in its own process under Xvfb in the same run, and a 240-step
+// insertion movie (simulation, rendering, encoding).
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <unistd.h>
+
+#include "model/branch_table.h"
+#include "model/instrument_model.h"
+#include "model/mesh_airway.h"
+#include "model/phantoms.h"
+#include "model/scenario.h"
+#include "render/insertion_movie.h"
+#include "render/renderer.h"
+
+namespace endoguide {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+constexpr int kSize = 512;
+constexpr int kPathFrames = 240;
+
+struct RealTree {
+  Airway airway = airwayFromCenterline(readBranchTable(builtinTreePath()), "real tree", {});
+  RenderAirway render{airway};
+  std::vector<Camera> path = routeCameras(routeToBranch(airway.centerline, airway.centerline.indexOfId(1715)),
+                                          kPathFrames, defaultUp(airway.landmarks.tracheaAxis), 120);
+};
+
+RealTree& tree() {
+  static RealTree t;
+  return t;
+}
+
+double ourFps(Renderer& r, const Scene& s, const std::vector<Camera>& path, double* drawn) {
+  r.render(s, path[0], tipViewStyle());
+  long tris = 0;
+  const auto t0 = Clock::now();
+  for (const Camera& c : path) tris += r.render(s, c, tipViewStyle()).triangles;
+  const double sec = std::chrono::duration<double>(Clock::now() - t0).count();
+  *drawn = double(tris) / path.size();
+  return path.size() / sec;
+}
+
+void BM_TipView512RealTree(benchmark::State& state) {
+  RealTree& t = tree();
+  Renderer r(kSize, kSize);
+  r.culling = state.range(0) != 0;
+  Scene s;
+  s.airway = &t.render;
+  std::size_t k = 0;
+  long tris = 0;
+  for (auto _ : state) {
+    const Frame f = r.render(s, t.path[k++ % t.path.size()], tipViewStyle());
+    benchmark::DoNotOptimize(f.color.data);
+    tris += f.triangles;
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["fps"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["triangles_drawn"] = double(tris) / state.iterations();
+  state.counters["mesh_triangles"] = t.render.triangles();
+}
+BENCHMARK(BM_TipView512RealTree)->Arg(1)->Arg(0)->ArgName("culling")->Unit(benchmark::kMillisecond)->MinTime(3)->UseRealTime();
+
+// Both renderers on the same mesh, path and size, one after the other in this
+// run; every 4th camera of the route (VTK draws the whole mesh, ~1 s a frame here).
+void BM_TipView512VersusVtk(benchmark::State& state) {
+  RealTree& t = tree();
+  std::vector<Camera> path;
+  for (std::size_t k = 0; k < t.path.size(); k += 4) path.push_back(t.path[k]);
+  const fs::path dir = fs::temp_directory_path() / ("endoguide_bench_render" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  writeSurfaceMesh(t.airway.surface, (dir / "airway.vtp").string());
+  {
+    std::ofstream cams(dir / "cameras.txt");
+    for (const Camera& c : path) {
+      const Eigen::Vector3d p = c.position(), f = p + c.forward(), u = c.up();
+      const double vfov = 2 * std::atan(tanHalfExtents(c, kSize, kSize).y()) * 180 / M_PI;
+      cams << p.transpose() << " " << f.transpose() << " " << u.transpose() << " " << vfov << "\n";
+    }
+  }
+  const std::string peer = std::string(ENDOGUIDE_SOURCE_DIR) + "/tests/bench/vtk_render_peer.py";
+  const std::string cmd = "xvfb-run -a -s '-screen 0 1280x1024x24' /usr/bin/python3 " + peer + " " +
+                          (dir / "airway.vtp").string() + " " + (dir / "cameras.txt").string() + " " +
+                          std::to_string(kSize) + " " + std::to_string(kSize) + " 2>/dev/null";
+  Renderer r(kSize, kSize);
+  Scene s;
+  s.airway = &t.render;
+  for (auto _ : state) {
+    double drawn = 0;
+    const double ours = ourFps(r, s, path, &drawn);
+    std::string out;
+    char buf[512];
+    std::unique_ptr<FILE, int (*)(FILE*)> p(popen(cmd.c_str(), "r"), pclose);
+    while (p && fgets(buf, sizeof buf, p.get())) out += buf;
+    const auto at = out.find("fps=");
+    const double vtk = at == std::string::npos ? 0 : std::atof(out.c_str() + at + 4);
+    if (vtk <= 0) state.SkipWithError(("VTK peer failed: " + out).c_str());
+    state.counters["ours_fps"] = ours;
+    state.counters["vtk_fps"] = vtk;
+    state.counters["speedup"] = vtk > 0 ? ours / vtk : 0;
+    state.counters["triangles_drawn"] = drawn;
+    state.SetLabel(out.substr(0, out.find('\n')));
+  }
+  fs::remove_all(dir);
+}
+BENCHMARK(BM_TipView512VersusVtk)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+
+// Table 1.3 row 2: GIF-100 in the lung phantom, 140 -> 380 mm in 1 mm steps,
+// filmed side by side (external | tip), 512x512 each, H.264.
+void BM_InsertionMovie240(benchmark::State& state) {
+  const Scenario sc = readScenario(std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/scenarios/gif100-lung-phantom.json");
+  const Airway airway = loadScenarioAnatomy(sc);
+  const InstrumentScenario is = readInstrumentScenario(sc, airway);
+  const fs::path dir = fs::temp_directory_path() / ("endoguide_bench_movie" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    const InsertionResult r = simulateInsertion(airway, is.spec, is.params, 140, 380, 1, is.start,
+                                                is.tube ? &*is.tube : nullptr);
+    const double simMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    MovieOptions m;
+    m.fovDeg = 120;
+    const MovieStats st = writeInsertionMovie(airway, r, m, dir);
+    state.counters["steps"] = double(r.steps.size());
+    state.counters["frames"] = st.frames;
+    state.counters["simulate_ms"] = simMs;
+    state.counters["render_ms"] = st.renderMs;
+    state.counters["encode_ms"] = st.encodeMs;
+    state.counters["total_s"] = std::chrono::duration<double>(Clock::now() - t0).count();
+  }
+  fs::remove_all(dir);
+}
+BENCHMARK(BM_InsertionMovie240)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+
+}  // namespace
+}  // namespace endoguide
+
+BENCHMARK_MAIN();
