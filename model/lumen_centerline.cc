@@ -157,7 +157,7 @@ void pruneNodes(std::vector<Node>& nodes, double width, double minLength) {
   for (int v : order) {
     Node& node = nodes[v];
     std::vector<int>& kids = candidates[v];
-    auto threshold = [&](int c) { return minLength > 0 ? minLength : std::max(2 * width, 1.5 * nodes[c].subtreeRadius); };
+    auto threshold = [&](int c) { return minLength > 0 ? minLength : std::max(2 * width, nodes[c].subtreeRadius); };
     int tallest = -1;
     for (int c : kids)
       if (tallest < 0 || nodes[c].height > nodes[tallest].height) tallest = c;
@@ -168,6 +168,31 @@ void pruneNodes(std::vector<Node>& nodes, double width, double minLength) {
       node.height = std::max(node.height, nodes[c].height + width);
       node.subtreeRadius = std::max(node.subtreeRadius, nodes[c].subtreeRadius);
     }
+  }
+}
+
+// The wave also runs backwards from an entry inside the lumen (toward the
+// top of the trachea). Along the root, before its first real split, drop
+// unbranched pieces whose end lies behind the entry, opposite to the end of
+// the tallest sibling.
+void dropBackWave(std::vector<Node>& nodes) {
+  auto end = [&](int v) {
+    while (nodes[v].children.size() == 1) v = nodes[v].children[0];
+    return v;
+  };
+  const V3 entry = nodes[0].centroid();
+  for (int v = 0;;) {
+    std::vector<int>& kids = nodes[v].children;
+    if (kids.size() >= 2) {
+      const int tallest = *std::max_element(kids.begin(), kids.end(), [&](int a, int b) { return nodes[a].height < nodes[b].height; });
+      const V3 ahead = nodes[end(tallest)].centroid() - entry;
+      std::erase_if(kids, [&](int c) {
+        const int e = end(c);
+        return c != tallest && nodes[e].children.empty() && (nodes[e].centroid() - entry).dot(ahead) < 0;
+      });
+    }
+    if (kids.size() != 1) return;
+    v = kids[0];
   }
 }
 
@@ -226,7 +251,8 @@ V3 branchPoint(const std::vector<Node>& nodes, const std::vector<Chain>& chains,
   Line line;
   const double rp = medianRadius(nodes, p.nodes);
   const int n = int(p.nodes.size());
-  const int skip = int(std::ceil(rp / width)), span = std::max(2, int(std::ceil(2 * rp / width)));
+  // Skip the junction's widening: the last 2.5 radii before the split.
+  const int skip = int(std::ceil(2.5 * rp / width)), span = std::max(2, int(std::ceil(2 * rp / width)));
   if (fitLine(nodes, p.nodes, n - skip - span, n - skip, line)) lines.push_back(line);
   for (int c : p.children) {
     const Chain& child = chains[c];
@@ -267,6 +293,7 @@ CenterlineGraph extractCenterline(const SdfGrid& sdf, const Eigen::Vector3d& ent
   const Wave wave = geodesicWave(sdf, start);
   std::vector<Node> nodes = waveNodes(sdf, wave, width);
   pruneNodes(nodes, width, options.minBranchLength);
+  dropBackWave(nodes);
   const std::vector<Chain> chains = chainsFrom(nodes, 0);  // node 0 holds the entry voxel
 
   // Branch points first (each is the end of its chain and the start of its children).

@@ -408,7 +408,7 @@ Airway airwayFromMesh(const TriangleMesh& mesh, const std::string& source, const
   if (!(closed.volume > 1e-6 * box.sizes().prod()))
     throw inputError(source, 0, "mesh encloses no volume (no lumen)");
   // About 16 voxels across the radius of a tube as long as the mesh that holds
-  // its volume: roughly the trachea's radius for a tree (0.5 mm for an adult's).
+  // its volume: roughly the trachea's radius for a tree (0.5-0.6 mm for an adult's).
   const double tubeRadius = std::sqrt(closed.volume / (M_PI * box.sizes().maxCoeff()));
   const double preferred = std::clamp(tubeRadius / 15.5, 0.1, 2.0);
   const double spacing = chooseSpacing(box.sizes(), options.sdfSpacing, preferred, options.maxVoxels);

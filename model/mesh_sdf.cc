@@ -368,7 +368,16 @@ void propagate(const TriangleMesh& m, double limit, const SdfGrid& grid, Cells& 
   static const int kSteps[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
   const float h = float(grid.spacing);
   const Eigen::Vector3f origin = grid.origin.cast<float>();
+  // Brick by brick within a bucket: neighbours and their triangles stay in cache.
+  auto brickOrder = [](std::int64_t ijk) {
+    const std::int64_t i = ijk & kMask, j = (ijk >> 21) & kMask, k = ijk >> 42;
+    return (k >> 3) << 45 | (j >> 3) << 30 | (i >> 3) << 15 | (k & 7) << 6 | (j & 7) << 3 | (i & 7);
+  };
   for (std::size_t b = 0; b < buckets.size(); ++b) {
+    std::sort(buckets[b].begin(), buckets[b].end(), [&](const Item& x, const Item& y) {
+      const std::int64_t a = brickOrder(x.ijk), c = brickOrder(y.ijk);
+      return a != c ? a < c : x.distance < y.distance;
+    });
     for (std::size_t q = 0; q < buckets[b].size(); ++q) {
       const Item item = buckets[b][q];
       const int i = int(item.ijk & kMask), j = int((item.ijk >> 21) & kMask), k = int(item.ijk >> 42);

@@ -131,7 +131,11 @@ TEST(MeshSdf, WindingIsNotTrusted) {
     if (t % 3 == 0) std::swap(m.triangles[t][0], m.triangles[t][1]);
   }
   const SdfGrid sdf = sdfOf(closeLumenMesh(m).mesh, 0.5, 3.0f);
-  EXPECT_EQ(sdf.values, reference.values);
+  ASSERT_EQ(sdf.values.size(), reference.values.size());
+  for (std::size_t v = 0; v < sdf.values.size(); ++v) {
+    ASSERT_NEAR(sdf.values[v], reference.values[v], 0.1 * 0.5) << v;  // propagation order differs
+    ASSERT_EQ(sdf.values[v] < 0, reference.values[v] < 0) << v;
+  }
 }
 
 TEST(MeshSdf, OpenTubeIsCappedAtBothEnds) {
