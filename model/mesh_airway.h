@@ -11,7 +11,7 @@ namespace endoguide {
 // unreadable, empty or malformed file.
 TriangleMesh readSurfaceMesh(const std::string& path, double scale = 1.0);
 
-// Writes a mesh as STL, PLY or VTP (by extension), atomically.
+// Writes a mesh as STL (binary), PLY (binary), OBJ or VTP (by extension), atomically.
 void writeSurfaceMesh(const TriangleMesh& mesh, const std::string& path);
 
 // The Airway of a lumen mesh: SDF with a robust inside/outside decision, the

@@ -164,6 +164,63 @@ TEST(MeshAirway, FilesRoundTripThroughEveryFormat) {
   EXPECT_THROW(writeSurfaceMesh(mesh, (tempDir() / "x.xyz").string()), InputError);
 }
 
+std::string base64(const std::string& bytes) {
+  static const char* abc = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (std::size_t i = 0; i < bytes.size(); i += 3) {
+    const unsigned n = (unsigned char)bytes[i] << 16 | (i + 1 < bytes.size() ? (unsigned char)bytes[i + 1] << 8 : 0) |
+                       (i + 2 < bytes.size() ? (unsigned char)bytes[i + 2] : 0);
+    for (int k = 0; k < 4; ++k) out += i + k * 3 / 4 < bytes.size() + (k == 0) ? abc[(n >> (18 - 6 * k)) & 63] : '=';
+  }
+  return out;
+}
+
+// OFF and glTF (embedded buffer) written by hand: the library reads what other tools write.
+void writeOffAndGltf(const TriangleMesh& m, const fs::path& off, const fs::path& gltf) {
+  std::ofstream o(off);
+  o << "OFF\n" << m.vertices.size() << ' ' << m.triangles.size() << " 0\n";
+  for (const auto& v : m.vertices) o << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
+  for (const auto& t : m.triangles) o << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
+  std::string buffer;
+  for (const auto& v : m.vertices) buffer.append(reinterpret_cast<const char*>(v.data()), 12);
+  const std::size_t indexOffset = buffer.size();
+  for (const auto& t : m.triangles)
+    for (int c = 0; c < 3; ++c) {
+      const std::uint32_t i = std::uint32_t(t[c]);
+      buffer.append(reinterpret_cast<const char*>(&i), 4);
+    }
+  const Eigen::AlignedBox3f box = m.bounds();
+  char json[2048];
+  std::snprintf(json, sizeof json,
+                "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],"
+                "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0},\"indices\":1}]}],"
+                "\"buffers\":[{\"byteLength\":%zu,\"uri\":\"data:application/octet-stream;base64,",
+                buffer.size());
+  std::ofstream g(gltf);
+  g << json << base64(buffer);
+  std::snprintf(json, sizeof json,
+                "\"}],\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":%zu},"
+                "{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu}],"
+                "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":%zu,\"type\":\"VEC3\","
+                "\"min\":[%.9g,%.9g,%.9g],\"max\":[%.9g,%.9g,%.9g]},"
+                "{\"bufferView\":1,\"componentType\":5125,\"count\":%zu,\"type\":\"SCALAR\"}]}\n",
+                indexOffset, indexOffset, buffer.size() - indexOffset, m.vertices.size(), box.min().x(), box.min().y(),
+                box.min().z(), box.max().x(), box.max().y(), box.max().z(), 3 * m.triangles.size());
+  g << json;
+}
+
+TEST(MeshAirway, ReadsOffAndGltf) {
+  const TriangleMesh mesh = meshOfTree(realTree(1), 1.0);
+  const double volume = closeLumenMesh(mesh).volume;
+  const fs::path off = tempDir() / "tree1.off", gltf = tempDir() / "tree1.gltf";
+  writeOffAndGltf(mesh, off, gltf);
+  for (const fs::path& file : {off, gltf}) {
+    const TriangleMesh back = readSurfaceMesh(file.string());
+    EXPECT_EQ(back.triangles.size(), mesh.triangles.size()) << file;
+    EXPECT_NEAR(closeLumenMesh(back).volume, volume, 1e-4 * volume) << file;
+  }
+}
+
 fs::path writeFile(const std::string& name, const std::string& content) {
   const fs::path file = tempDir() / name;
   std::ofstream(file, std::ios::binary) << content;
