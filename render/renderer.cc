@@ -463,9 +463,9 @@ Frame Renderer::render(const Scene& scene, const Camera& camera, const ViewStyle
     glUniform1f(im.instance.uniform("alphaScale"), 0.55f);
     glUniform1i(im.instance.uniform("headlight"), 0);
     glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-    glDepthFunc(GL_GREATER);
+    glDisable(GL_DEPTH_TEST);  // through every wall, unlit by the falloff
     im.drawInstances(im.sphere, sph);
-    glDepthFunc(GL_LESS);
+    glEnable(GL_DEPTH_TEST);
   }
   glDepthMask(GL_TRUE);
   glDisable(GL_BLEND);
