@@ -32,18 +32,9 @@ void FstSearch::run(const FstProblem& problem, const ChainFrame& start) {
   bestPath_.resize(std::size_t(selectivity_) * count_);
   if (count_ <= 0) return;
   frames_[0] = start;
-  // Limits: 0 (straight), then the smallest bend's energy times 4^i.
-  double step = INFINITY;
-  for (const JointTable* t : problem.joints->table)
-    if (t && t->size() > 1) step = std::min(step, problem.alpha * t->kappa2[1]);
-  const double cap = count_ * (problem.alpha * 16 + problem.beta);  // beyond: no limit
-  for (double relative = 0;; relative = relative == 0 ? step : 4 * relative) {
-    if (!(relative <= cap)) relative = INFINITY;
-    limit_ = start.energy + relative;
-    found_ = 0;
-    recurse(0);
-    if (exceeded_ || found_ == selectivity_ || relative == INFINITY) return;
-  }
+  limit_ = INFINITY;
+  cap_ = problem.budget;
+  recurse(0);
 }
 
 void FstSearch::offer(double energy) {
@@ -66,7 +57,7 @@ void FstSearch::offer(double energy) {
 }
 
 bool FstSearch::recurse(int r) {
-  if (++calls_ > problem_->budget) {
+  if (++calls_ > cap_) {
     exceeded_ = true;
     return false;
   }

@@ -49,11 +49,9 @@ struct FstProblem {
 ChainFrame attachLink(const ChainFrame& from, const FstProblem& problem, int link, JointChoice c);
 
 // One reusable search (one per thread): run() enumerates, then the results
-// are read back, lowest energy first. Iterative deepening on energy: the
-// search first admits only branches below a small energy limit, raised 4x
-// per iteration until p leaves are found (then the p best are exact, since
-// any better leaf lies below the limit too); the last iteration has none.
-// Recursive calls of every iteration count.
+// are read back, lowest energy first. (Iterative deepening on an energy
+// limit was tried and measured 1.5-4x more recursive calls than this plain
+// depth-first branch-and-bound with tie pruning; limit_ stays infinite.)
 class FstSearch {
  public:
   void run(const FstProblem& problem, const ChainFrame& start);
@@ -79,6 +77,7 @@ class FstSearch {
   long calls_ = 0;
   bool exceeded_ = false;
   double limit_ = INFINITY;             // energy limit of the current iteration
+  long cap_ = 0;                        // calls allowed (the budget, or the first pass's)
   std::vector<ChainFrame> frames_;      // (count + 1) frames_[r]: chain after r links
   std::vector<JointChoice> path_;       // (count) choices of the current path
   std::vector<double> bestEnergy_;      // (p)

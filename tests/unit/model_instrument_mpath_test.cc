@@ -26,7 +26,9 @@ TEST(MPath, InsideNineHundredMillimetresAndPlanar) {
       1, 0, 0;
   start.worldFromStart.translation() = Eigen::Vector3d(0, 1, 0);
   ModelParams mp;
-  mp.nPrime = 10;  // the scenario's n' = 20 is far slower; 10 suffices here
+  mp.u = 4;  // as assets/scenarios/m-path.json
+  mp.v = 1;
+  mp.nPrime = 20;
   mp.k = 4;
   mp.p = 1;
   mp.pLastSegment = 7;
