@@ -79,14 +79,15 @@ Action addCarinaCommand(CLI::App& cli) {
     // The view turned to rotation zero, with the reference line through the ridge.
     Camera rolled = cam.rolled(zero);
     rolled.distortion = settings.distortion;
-    cv::Mat picture = renderer.render(scene, rolled, tipStyle(settings)).color;
+    const Frame rolledFrame = renderer.render(scene, rolled, tipStyle(settings), true);
+    cv::Mat picture = rolledFrame.color;
     const auto ridge = projectToPixel(rolled.rolled(0), settings.width, settings.height, airway.landmarks.carinaRidge);
     std::ostringstream caption;
     caption << std::fixed << std::setprecision(1) << "rotation zero " << zero << " deg";
     if (geo && img) caption << " (image " << img->rollDeg << ")";
     const double column = ridge && settings.distortion == 0 ? ridge->x() : -1;
-    drawCarinaOverlay(picture, geometricCarinaRoll(airway, rolled, settings.width, settings.height),
-                      caption.str(), column);
+    // Mark the openings as the picture shows them (the image measurement in the turned view).
+    drawCarinaOverlay(picture, imageCarinaRoll(rolledFrame.depth), caption.str(), column);
 
     nlohmann::json j;
     j["carina_touch_depth_mm"] = touch.depthMm;
