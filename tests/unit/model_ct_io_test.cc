@@ -89,7 +89,7 @@ std::string handNifti(const TempDir& dir, short nz, float pixdim) {
   std::memcpy(h.data() + 280, srow, sizeof srow);
   std::memcpy(h.data() + 344, "n+1\0", 4);
   std::vector<std::int16_t> v(std::size_t(10 * 12 * nz), -1000);
-  v[std::size_t(1 + 10 * (2 + 12 * 3))] = 500;  // voxel (1, 2, 3)
+  if (nz > 3) v[std::size_t(1 + 10 * (2 + 12 * 3))] = 500;  // voxel (1, 2, 3)
   const std::string path = (dir.path / "hand.nii").string();
   std::ofstream out(path, std::ios::binary);
   out.write(h.data(), std::streamsize(h.size()));
