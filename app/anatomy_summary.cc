@@ -3,17 +3,13 @@
 #include <Eigen/Geometry>
 #include <cstdio>
 
+#include "model/text_format.h"
+
 namespace endoguide::app {
 
 namespace {
 
 nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
-
-std::string fmt(const Eigen::Vector3d& v) {
-  char buf[96];
-  std::snprintf(buf, sizeof buf, "(%.1f, %.1f, %.1f)", v.x(), v.y(), v.z());
-  return buf;
-}
 
 }  // namespace
 
@@ -59,8 +55,8 @@ std::string anatomySummaryText(const Airway& airway) {
                 "surface      %zu vertices, %zu triangles\n"
                 "built in     %.0f ms\n",
                 airway.source.c_str(), airway.centerline.branches.size(), airway.centerline.generations(),
-                fmt(lm.entry).c_str(), lm.hasCarina ? fmt(lm.carina).c_str() : "none (unbranched)",
-                fmt(lm.carinaRidge).c_str(), s.dims.x(), s.dims.y(), s.dims.z(), s.spacing,
+                formatPoint(lm.entry).c_str(), lm.hasCarina ? formatPoint(lm.carina).c_str() : "none (unbranched)",
+                formatPoint(lm.carinaRidge).c_str(), s.dims.x(), s.dims.y(), s.dims.z(), s.spacing,
                 airway.surface.vertices.size(), airway.surface.triangles.size(), airway.buildMs);
   return buf;
 }

@@ -27,18 +27,13 @@
 #include "model/error.h"
 #include "model/lumen_centerline.h"
 #include "model/mesh_sdf.h"
+#include "model/text_format.h"
 
 namespace endoguide {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string lowerExtension(const std::string& path) {
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
-  return ext;
-}
 
 std::string readPrefix(const std::string& path, std::size_t n) {
   std::ifstream in(path, std::ios::binary);

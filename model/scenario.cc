@@ -8,18 +8,13 @@
 #include "model/error.h"
 #include "model/mesh_airway.h"
 #include "model/phantoms.h"
+#include "model/text_format.h"
 
 namespace endoguide {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string lowerExtension(const std::string& path) {
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
-  return ext;
-}
 
 Airway loadTree(const std::string& path, double scale, const AirwayOptions& options) {
   if (!fs::exists(path)) throw inputError(path, 0, "file not found");

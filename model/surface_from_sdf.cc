@@ -1,5 +1,7 @@
 #include "model/surface_from_sdf.h"
 
+#include <algorithm>
+
 #include <vtkFlyingEdges3D.h>
 #include <vtkFloatArray.h>
 #include <vtkImageData.h>
@@ -43,14 +45,22 @@ TriangleMesh surfaceFromSdf(const SdfGrid& sdf) {
   for (polys->InitTraversal(); polys->GetNextCell(n, ids);)
     if (n == 3) mesh.triangles.emplace_back(int(ids[0]), int(ids[1]), int(ids[2]));
   computeVertexNormals(mesh);
-  // Flying edges winds triangles so their normals follow the field's gradient,
-  // which points out of the lumen (sdf grows outward); check on one vertex.
-  if (!mesh.vertices.empty()) {
-    const Eigen::Vector3d p = mesh.vertices[0].cast<double>();
-    if (sdf.gradient(p).dot(mesh.normals[0].cast<double>()) < 0) {
-      for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
-      for (auto& nn : mesh.normals) nn = -nn;
-    }
+  // Normals must point out of the lumen, along the SDF's gradient. One
+  // vertex can sit where the gradient is unreliable (a ridge, a kink), so
+  // a vote over sampled triangles decides.
+  long agree = 0, disagree = 0;
+  const std::size_t step = std::max<std::size_t>(1, mesh.triangles.size() / 997);
+  for (std::size_t t = 0; t < mesh.triangles.size(); t += step) {
+    const Eigen::Vector3i& tri = mesh.triangles[t];
+    const Eigen::Vector3f a = mesh.vertices[tri[0]], b = mesh.vertices[tri[1]], c = mesh.vertices[tri[2]];
+    const Eigen::Vector3d n = (b - a).cross(c - a).cast<double>();
+    const double d = sdf.gradient(((a + b + c) / 3).cast<double>()).dot(n);
+    if (d > 0) ++agree;
+    if (d < 0) ++disagree;
+  }
+  if (disagree > agree) {
+    for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
+    for (auto& nn : mesh.normals) nn = -nn;
   }
   return mesh;
 }

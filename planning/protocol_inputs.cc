@@ -5,16 +5,11 @@
 #include "model/error.h"
 #include "model/json_fields.h"
 #include "model/mesh_airway.h"
+#include "model/text_format.h"
 
 namespace endoguide {
 
 namespace {
-
-std::string fmt3(const Eigen::Vector3d& v) {
-  char b[96];
-  std::snprintf(b, sizeof b, "(%.1f, %.1f, %.1f)", v.x(), v.y(), v.z());
-  return b;
-}
 
 // "axes": three rows, each a principal axis (the direction of semi_axes_mm[i]).
 Eigen::Matrix3d readAxes(const JsonFields& f) {
@@ -78,7 +73,7 @@ TargetInput readTargetInput(const Scenario& s) {
   t.ellipsoid = e;
   char b[160];
   std::snprintf(b, sizeof b, "ellipsoid %.1f x %.1f x %.1f mm at %s, %d points", 2 * e.semiAxes.x(),
-                2 * e.semiAxes.y(), 2 * e.semiAxes.z(), fmt3(e.center).c_str(), t.points);
+                2 * e.semiAxes.y(), 2 * e.semiAxes.z(), formatPoint(e.center).c_str(), t.points);
   t.description = b;
   return t;
 }
@@ -98,9 +93,9 @@ std::vector<Eigen::Vector3d> targetPoints(const TargetInput& t, const Scenario& 
   for (const auto& p : points) center += p / double(points.size());
   for (const auto& p : points)
     if (!airway.sdf.contains(p))
-      throw inputError(s.path, 0, "field 'target': a target point " + fmt3(p) + " lies outside the anatomy");
+      throw inputError(s.path, 0, "field 'target': a target point " + formatPoint(p) + " lies outside the anatomy");
   if (airway.sdf.value(center) < 0)
-    throw inputError(s.path, 0, "field 'target': the target's centre " + fmt3(center) +
+    throw inputError(s.path, 0, "field 'target': the target's centre " + formatPoint(center) +
                                     " lies inside the airway lumen (TBNA targets lie behind the wall)");
   return points;
 }
@@ -115,7 +110,7 @@ BiopsySiteInput readBiopsySite(const Scenario& s, const Airway& airway, const Ei
     b.branch = g.nearestBranch(targetCenter, &dist, &seg);
     const Route r = routeToPoint(g, targetCenter);
     b.point = r.points.back();
-    b.description = "nearest centerline point to the target " + fmt3(b.point);
+    b.description = "nearest centerline point to the target " + formatPoint(b.point);
   } else {
     const JsonFields f = root.object("biopsy_site");
     f.allowOnly({"point_mm", "branch", "offset_mm"});
@@ -124,7 +119,7 @@ BiopsySiteInput readBiopsySite(const Scenario& s, const Airway& airway, const Ei
       if (f.has("offset_mm")) f.fail("offset_mm", "only with 'branch'");
       b.point = f.vector3("point_mm");
       b.branch = g.nearestBranch(b.point);
-      b.description = "point " + fmt3(b.point);
+      b.description = "point " + formatPoint(b.point);
       if (!(airway.sdf.value(b.point) < 0)) f.fail("point_mm", "lies outside the airway lumen");
     } else {
       if (!f.raw("branch").is_number_integer()) f.fail("branch", "expected a branch id (integer)");
