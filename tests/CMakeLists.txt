@@ -13,6 +13,7 @@ endforeach()
 
 # End-to-end tests of the command line: tests/cli/*.sh, each run against build/endoguide.
 file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
+list(FILTER cli_tests EXCLUDE REGEX "/lib\\.sh$")  # sourced by the tests, not one itself
 foreach(script ${cli_tests})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME cli.${name} COMMAND bash ${script} $<TARGET_FILE:endoguide> ${CMAKE_SOURCE_DIR})
