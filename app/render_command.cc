@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "app/commands.h"
+#include "app/depth_option.h"
 #include "model/error.h"
 #include "model/instrument_model.h"
 #include "model/scenario.h"
@@ -36,14 +37,7 @@ Action addRenderCommand(CLI::App& cli) {
     if (o->xray) settings.xray = true;
     const Airway airway = loadScenarioAnatomy(scenario);
     const InstrumentScenario is = readInstrumentScenario(scenario, airway);
-    if (!depth->count() && !is.depthMm)
-      throw inputError(o->scenario, 0, "option '--depth': required (or insertion.depth_mm in the scenario)");
-    const double d = depth->count() ? o->depth : *is.depthMm;
-    if (!(d > 0 && std::isfinite(d))) throw inputError(o->scenario, 0, "option '--depth': must be > 0");
-    if (d > is.spec.shaftLength)
-      throw inputError(o->scenario, 0, "option '--depth': " + std::to_string(d) +
-                                           " mm is beyond the instrument's working length of " +
-                                           std::to_string(is.spec.shaftLength) + " mm");
+    const double d = resolveDepth(depth, o->depth, is, o->scenario);
     Renderer renderer(settings.width, settings.height);  // checks the size, opens OSMesa
     const SimulationResult r = shapesAtDepth(airway, is, d);
     const RenderAirway renderAirway(airway);

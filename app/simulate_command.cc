@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "app/commands.h"
+#include "app/depth_option.h"
 #include "model/atomic_file.h"
 #include "model/error.h"
 #include "model/instrument_json.h"
@@ -40,14 +41,7 @@ Action addSimulateCommand(CLI::App& cli) {
       is.params.pLastSegment = 0;
     }
     if (o->threads >= 0) is.params.threads = o->threads;
-    if (!depth->count() && !is.depthMm)
-      throw inputError(o->scenario, 0, "option '--depth': required (or insertion.depth_mm in the scenario)");
-    const double d = depth->count() ? o->depth : *is.depthMm;
-    if (!(d > 0 && std::isfinite(d))) throw inputError(o->scenario, 0, "option '--depth': must be > 0");
-    if (d > is.spec.shaftLength)
-      throw inputError(o->scenario, 0, "option '--depth': " + std::to_string(d) +
-                                           " mm is beyond the instrument's working length of " +
-                                           std::to_string(is.spec.shaftLength) + " mm");
+    const double d = resolveDepth(depth, o->depth, is, o->scenario);
     const SimulationResult r = simulate(airway, is.spec, is.params, d, is.start, is.tube ? &*is.tube : nullptr);
     const nlohmann::json json = simulationToJson(r, is.params, is.spec);
     if (!o->vtp.empty()) writeShapesVtp(r.shapes, o->vtp);
