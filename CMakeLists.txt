@@ -29,7 +29,7 @@ find_package(VTK 9 REQUIRED COMPONENTS
   FiltersModeling ImagingCore ImagingGeneral ImagingMorphological IOXML IOImage IOGeometry
   IOLegacy)
 
-configure_file(model/version.h.in ${CMAKE_BINARY_DIR}/generated/endoguide/version.h @ONLY)
+configure_file(model/base/version.h.in ${CMAKE_BINARY_DIR}/generated/endoguide/version.h @ONLY)
 
 add_subdirectory(model)
 add_subdirectory(render)

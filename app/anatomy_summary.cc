@@ -3,13 +3,15 @@
 #include <Eigen/Geometry>
 #include <cstdio>
 
-#include "model/text_format.h"
+#include "model/base/text_format.h"
 
 namespace endoguide::app {
 
 namespace {
 
-nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+nlohmann::json vec(const Eigen::Vector3d& v) {
+  return {v.x(), v.y(), v.z()};
+}
 
 }  // namespace
 
@@ -18,7 +20,8 @@ nlohmann::json anatomySummary(const Airway& airway) {
   Eigen::AlignedBox3d box;
   for (const Branch& b : airway.centerline.branches)
     for (std::size_t i = 0; i < b.points.size(); ++i)
-      box.extend(b.points[i] - Eigen::Vector3d::Constant(b.radii[i])).extend(b.points[i] + Eigen::Vector3d::Constant(b.radii[i]));
+      box.extend(b.points[i] - Eigen::Vector3d::Constant(b.radii[i]))
+          .extend(b.points[i] + Eigen::Vector3d::Constant(b.radii[i]));
   nlohmann::json bronchi = nlohmann::json::array();
   for (int i = 0; i < 2 && lm.hasCarina; ++i)
     bronchi.push_back({{"branch", airway.centerline.branches[lm.mainBronchi[i]].id},
@@ -34,10 +37,13 @@ nlohmann::json anatomySummary(const Airway& airway) {
       {"carina_ridge_mm", vec(lm.carinaRidge)},
       {"has_carina", lm.hasCarina},
       {"main_bronchi", bronchi},
-      {"sdf", {{"spacing_mm", airway.sdf.spacing},
-               {"dims", {airway.sdf.dims.x(), airway.sdf.dims.y(), airway.sdf.dims.z()}},
-               {"band_mm", airway.sdf.band}}},
-      {"mesh", {{"vertices", airway.surface.vertices.size()}, {"triangles", airway.surface.triangles.size()}}},
+      {"sdf",
+       {{"spacing_mm", airway.sdf.spacing},
+        {"dims", {airway.sdf.dims.x(), airway.sdf.dims.y(), airway.sdf.dims.z()}},
+        {"band_mm", airway.sdf.band}}},
+      {"mesh",
+       {{"vertices", airway.surface.vertices.size()},
+        {"triangles", airway.surface.triangles.size()}}},
       {"build_ms", airway.buildMs},
   };
 }
@@ -54,8 +60,9 @@ std::string anatomySummaryText(const Airway& airway) {
                 "sdf          %d x %d x %d voxels at %.2f mm\n"
                 "surface      %zu vertices, %zu triangles\n"
                 "built in     %.0f ms\n",
-                airway.source.c_str(), airway.centerline.branches.size(), airway.centerline.generations(),
-                formatPoint(lm.entry).c_str(), lm.hasCarina ? formatPoint(lm.carina).c_str() : "none (unbranched)",
+                airway.source.c_str(), airway.centerline.branches.size(),
+                airway.centerline.generations(), formatPoint(lm.entry).c_str(),
+                lm.hasCarina ? formatPoint(lm.carina).c_str() : "none (unbranched)",
                 formatPoint(lm.carinaRidge).c_str(), s.dims.x(), s.dims.y(), s.dims.z(), s.spacing,
                 airway.surface.vertices.size(), airway.surface.triangles.size(), airway.buildMs);
   return buf;

@@ -3,7 +3,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "model/airway.h"
+#include "model/anatomy/airway.h"
 
 namespace endoguide::app {
 

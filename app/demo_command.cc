@@ -14,12 +14,16 @@ std::vector<std::filesystem::path> runPlan(const std::string& scenario, const st
 
 Action addDemoCommand(CLI::App& cli) {
   auto out = std::make_shared<std::string>("demo-out");
-  CLI::App* sub = cli.add_subcommand("demo", "Run the built-in default case: a TBNA protocol in the lung phantom with the GIF-100");
+  CLI::App* sub = cli.add_subcommand(
+      "demo",
+      "Run the built-in default case: a TBNA protocol in the lung phantom with the GIF-100");
   sub->add_option("--out", *out, "output directory")->capture_default_str();
   return [out] {
-    const std::string scenario = std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/scenarios/demo-lung-gif100.json";
+    const std::string scenario =
+        std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/scenarios/demo-lung-gif100.json";
     std::cout << "demo: " << scenario << "\n";
-    for (const auto& path : runPlan(scenario, *out, {})) std::cout << "wrote " << path.string() << "\n";
+    for (const auto& path : runPlan(scenario, *out, {}))
+      std::cout << "wrote " << path.string() << "\n";
   };
 }
 

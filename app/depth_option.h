@@ -4,11 +4,11 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
-#include "model/instrument_model.h"
+#include "model/instrument/instrument_model.h"
 
 namespace endoguide::app {
 
-double resolveDepth(const CLI::Option* depthOption, double depthMm, const InstrumentScenario& is,
-                    const std::string& scenarioPath);
+double resolveDepth(const CLI::Option* depthOption, double depthMm,
+                    const InstrumentScenario& instrument, const std::string& scenarioPath);
 
 }  // namespace endoguide::app

@@ -6,10 +6,10 @@
 #include <iostream>
 
 #include "app/commands.h"
-#include "model/atomic_file.h"
-#include "model/error.h"
-#include "model/instrument_model.h"
-#include "model/scenario.h"
+#include "model/base/atomic_file.h"
+#include "model/base/error.h"
+#include "model/instrument/instrument_model.h"
+#include "model/scenario/scenario.h"
 #include "render/progress.h"
 #include "render/render_settings.h"
 #include "render/renderer.h"
@@ -35,7 +35,8 @@ Route routeFor(const Airway& airway, const std::string& to) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used != to.size() || to.empty()) throw inputError("--to", 0, "'" + to + "': expected a branch id or X,Y,Z in mm");
+  if (used != to.size() || to.empty())
+    throw inputError("--to", 0, "'" + to + "': expected a branch id or X,Y,Z in mm");
   const int index = id >= 0 && id <= INT32_MAX ? g.indexOfId(int(id)) : -1;
   if (index < 0) throw inputError("--to", 0, "no branch with id " + to + " in " + airway.source);
   return routeToBranch(g, index);
@@ -50,10 +51,12 @@ Action addFlythroughCommand(CLI::App& cli) {
     bool noVideo = false;
   };
   auto o = std::make_shared<Options>();
-  CLI::App* sub = cli.add_subcommand("flythrough", "Virtual bronchoscopy movie along the centerline route to a branch or point");
+  CLI::App* sub = cli.add_subcommand(
+      "flythrough", "Virtual bronchoscopy movie along the centerline route to a branch or point");
   sub->add_option("scenario", o->scenario, "SCENARIO.json (or only an anatomy)")->required();
   sub->add_option("--to", o->to, "BRANCH_ID | X,Y,Z (mm)")->required();
-  sub->add_option("--out", o->out, "output directory (flythrough.mp4, flythrough.json)")->required();
+  sub->add_option("--out", o->out, "output directory (flythrough.mp4, flythrough.json)")
+      ->required();
   sub->add_option("--frames", o->frames, "frames along the route")->capture_default_str();
   sub->add_option("--size", o->size, "WxH pixels (default: render.size, else 512x512)");
   sub->add_flag("--no-video", o->noVideo, "render and time only, write no movie");
@@ -62,7 +65,8 @@ Action addFlythroughCommand(CLI::App& cli) {
     const auto t0 = Clock::now();
     const Scenario scenario = readScenario(o->scenario);
     RenderSettings settings = readRenderSettings(scenario);
-    if (!o->size.empty()) std::tie(settings.width, settings.height) = parseImageSize(o->size, "--size");
+    if (!o->size.empty())
+      std::tie(settings.width, settings.height) = parseImageSize(o->size, "--size");
     if (o->frames < 2 || o->frames > 100000) throw inputError("--frames", 0, "must be 2..100000");
     Renderer renderer(settings.width, settings.height);
     const Airway airway = loadScenarioAnatomy(scenario);
@@ -76,7 +80,8 @@ Action addFlythroughCommand(CLI::App& cli) {
     const std::filesystem::path dir(o->out);
     std::unique_ptr<MovieWriter> movie;
     if (!o->noVideo)
-      movie = std::make_unique<MovieWriter>(dir / "flythrough.mp4", cv::Size(settings.width, settings.height), settings.fps);
+      movie = std::make_unique<MovieWriter>(
+          dir / "flythrough.mp4", cv::Size(settings.width, settings.height), settings.fps);
     Scene scene;
     scene.airway = &renderAirway;
     scene.lesion = scenarioLesion(scenario);
@@ -86,7 +91,7 @@ Action addFlythroughCommand(CLI::App& cli) {
     ProgressBar bar("flythrough", o->frames);
     for (int k = 0; k < o->frames; ++k) {
       const auto tr = Clock::now();
-      const Frame f = renderer.render(scene, cams[k], style);
+      const RenderedImage f = renderer.render(scene, cams[k], style);
       renderMs += std::chrono::duration<double, std::milli>(Clock::now() - tr).count();
       drawn += f.triangles;
       if (movie) movie->write(f.color);
@@ -111,9 +116,10 @@ Action addFlythroughCommand(CLI::App& cli) {
     j["codec_fourcc"] = movie ? nlohmann::json(movie->fourcc()) : nlohmann::json(nullptr);
     j["elapsed_ms"] = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     writeTextAtomically(dir / "flythrough.json", j.dump(1) + "\n");
-    std::cout << "flythrough of " << o->frames << " frames along " << route.length() << " mm: "
-              << j["render_fps"].get<double>() << " frames/s rendering, " << j["elapsed_ms"].get<double>()
-              << " ms in all: wrote " << (dir / "flythrough.json").string() << "\n";
+    std::cout << "flythrough of " << o->frames << " frames along " << route.length()
+              << " mm: " << j["render_fps"].get<double>() << " frames/s rendering, "
+              << j["elapsed_ms"].get<double>() << " ms in all: wrote "
+              << (dir / "flythrough.json").string() << "\n";
   };
 }
 

@@ -6,12 +6,13 @@
 #include <iostream>
 
 #include "app/commands.h"
-#include "model/atomic_file.h"
-#include "model/error.h"
-#include "model/instrument_json.h"
-#include "model/scenario.h"
-#include "render/instrument_view.h"
+#include "model/base/atomic_file.h"
+#include "model/base/error.h"
+#include "model/instrument/instrument_json.h"
+#include "model/scenario/instrument_scenario.h"
+#include "model/scenario/scenario.h"
 #include "render/insertion_movie.h"
+#include "render/instrument_view.h"
 
 namespace endoguide::app {
 
@@ -33,13 +34,15 @@ double pick(const CLI::Option* option, double value, const std::optional<double>
     return value;
   }
   if (fallback) return *fallback;
-  throw inputError(scenario, 0, std::string("option '") + name + "': required (or insertion." +
-                                    (name + 2) + "_mm in the scenario)");
+  throw inputError(scenario, 0,
+                   std::string("option '") + name + "': required (or insertion." + (name + 2) +
+                       "_mm in the scenario)");
 }
 
 // Everything computed; only now the files are written.
-void writeOutputs(const InsertOptions& o, const InsertionResult& r, const InstrumentScenario& is,
-                  const Airway& airway, const Scenario& scenario) {
+void writeOutputs(const InsertOptions& o, const InsertionResult& r,
+                  const InstrumentScenario& instrument, const Airway& airway,
+                  const Scenario& scenario) {
   std::filesystem::create_directories(o.out);
   if (o.video || o.frames) {
     MovieOptions m;
@@ -47,14 +50,15 @@ void writeOutputs(const InsertOptions& o, const InsertionResult& r, const Instru
     m.video = o.video;
     m.frames = o.frames;
     m.settings = readRenderSettings(scenario);
-    if (!o.size.empty()) std::tie(m.settings.width, m.settings.height) = parseImageSize(o.size, "--size");
-    m.fovDeg = tipFovDeg(m.settings, is.spec);
+    if (!o.size.empty())
+      std::tie(m.settings.width, m.settings.height) = parseImageSize(o.size, "--size");
+    m.fovDeg = tipFovDeg(m.settings, instrument.spec);
     const MovieStats st = writeInsertionMovie(airway, r, m, o.out);
-    std::cout << "movie: " << st.frames << " frames in " << st.totalMs << " ms (rendering " << st.renderMs
-              << " ms, encoding " << st.encodeMs << " ms)\n";
+    std::cout << "movie: " << st.frames << " frames in " << st.totalMs << " ms (rendering "
+              << st.renderMs << " ms, encoding " << st.encodeMs << " ms)\n";
   }
   const std::filesystem::path path = std::filesystem::path(o.out) / "insertion.json";
-  writeTextAtomically(path, insertionToJson(r, is.params, is.spec).dump(1) + "\n");
+  writeTextAtomically(path, insertionToJson(r, instrument.params, instrument.spec).dump(1) + "\n");
   std::cout << "wrote " << path.string() << "\n";
 }
 
@@ -62,16 +66,20 @@ void writeOutputs(const InsertOptions& o, const InsertionResult& r, const Instru
 
 Action addInsertCommand(CLI::App& cli) {
   auto o = std::make_shared<InsertOptions>();
-  CLI::App* sub = cli.add_subcommand("insert", "Simulate an insertion over a depth range; report where the scope gets stuck");
+  CLI::App* sub = cli.add_subcommand(
+      "insert", "Simulate an insertion over a depth range; report where the scope gets stuck");
   sub->add_option("scenario", o->scenario, "SCENARIO.json")->required();
-  CLI::Option* from = sub->add_option("--from", o->from, "first depth, mm (default: insertion.from_mm)");
+  CLI::Option* from =
+      sub->add_option("--from", o->from, "first depth, mm (default: insertion.from_mm)");
   CLI::Option* to = sub->add_option("--to", o->to, "last depth, mm (default: insertion.to_mm)");
   CLI::Option* step = sub->add_option("--step", o->step, "step, mm (default: insertion.step_mm)");
   sub->add_option("--threads", o->threads, "worker threads (0 = all cores)");
   sub->add_option("--out", o->out, "output directory (insertion.json)")->required();
-  sub->add_flag("--video", o->video, "also write DIR/insertion.mp4 (H.264, one frame per depth step)");
+  sub->add_flag("--video", o->video,
+                "also write DIR/insertion.mp4 (H.264, one frame per depth step)");
   sub->add_flag("--frames", o->frames, "also write DIR/frames/00001.png ...");
-  sub->add_option("--view", o->view, "movie view: tip | external | both (side by side)")->capture_default_str();
+  sub->add_option("--view", o->view, "movie view: tip | external | both (side by side)")
+      ->capture_default_str();
   sub->add_option("--size", o->size, "movie view size WxH (default: render.size, else 512x512)");
   return [o, from, to, step] {
     const Scenario scenario = readScenario(o->scenario);
@@ -79,22 +87,24 @@ Action addInsertCommand(CLI::App& cli) {
     options.buildSurface = o->video || o->frames;  // the movie needs the wall
     if (o->video || o->frames) parseMovieView(o->view, "--view");
     const Airway airway = loadScenarioAnatomy(scenario, options);
-    InstrumentScenario is = readInstrumentScenario(scenario, airway);
-    if (o->threads >= 0) is.params.threads = o->threads;
-    const double a = pick(from, o->from, is.fromMm, o->scenario, "--from");
-    const double b = pick(to, o->to, is.toMm, o->scenario, "--to");
-    const double s = pick(step, o->step, is.stepMm, o->scenario, "--step");
+    InstrumentScenario instrument = readInstrumentScenario(scenario, airway);
+    if (o->threads >= 0) instrument.params.threads = o->threads;
+    const double a = pick(from, o->from, instrument.fromMm, o->scenario, "--from");
+    const double b = pick(to, o->to, instrument.toMm, o->scenario, "--to");
+    const double s = pick(step, o->step, instrument.stepMm, o->scenario, "--step");
     if (b < a) throw inputError(o->scenario, 0, "option '--to': must be >= --from");
-    if (b > is.spec.shaftLength)
-      throw inputError(o->scenario, 0, "option '--to': beyond the instrument's working length of " +
-                                           std::to_string(is.spec.shaftLength) + " mm");
-    const InsertionResult r = simulateInsertion(airway, is.spec, is.params, a, b, s, is.start,
-                                                is.tube ? &*is.tube : nullptr);
-    std::cout << is.spec.name << ": " << r.steps.size() << " steps " << a << " -> " << b << " mm in "
-              << r.totalMs << " ms, " << r.recursiveCalls << " recursive calls; last reachable "
-              << r.lastReachableMm << " mm" << (r.stuck ? ", stuck at " + std::to_string(r.stuckAtMm) + " mm" : "")
-              << "\n";
-    writeOutputs(*o, r, is, airway, scenario);
+    if (b > instrument.spec.shaftLength)
+      throw inputError(o->scenario, 0,
+                       "option '--to': beyond the instrument's working length of " +
+                           std::to_string(instrument.spec.shaftLength) + " mm");
+    const InsertionResult r =
+        simulateInsertion(airway, instrument.spec, instrument.params, a, b, s, instrument.start,
+                          instrument.tube ? &*instrument.tube : nullptr);
+    std::cout << instrument.spec.name << ": " << r.steps.size() << " steps " << a << " -> " << b
+              << " mm in " << r.totalMs << " ms, " << r.recursiveCalls
+              << " recursive calls; last reachable " << r.lastReachableMm << " mm"
+              << (r.stuck ? ", stuck at " + std::to_string(r.stuckAtMm) + " mm" : "") << "\n";
+    writeOutputs(*o, r, instrument, airway, scenario);
   };
 }
 

@@ -4,11 +4,11 @@
 
 #include "app/anatomy_summary.h"
 #include "app/commands.h"
-#include "model/atomic_file.h"
-#include "model/error.h"
-#include "model/centerline_io.h"
-#include "model/mesh_airway.h"
-#include "model/scenario.h"
+#include "model/anatomy/centerline_io.h"
+#include "model/anatomy/mesh_airway.h"
+#include "model/base/atomic_file.h"
+#include "model/base/error.h"
+#include "model/scenario/scenario.h"
 
 namespace endoguide::app {
 
@@ -18,7 +18,8 @@ Action addInspectCommand(CLI::App& cli) {
     double scale = 0;
   };
   auto o = std::make_shared<Options>();
-  CLI::App* sub = cli.add_subcommand("inspect", "Build an anatomy (branch table, mesh or scenario) and summarize it");
+  CLI::App* sub = cli.add_subcommand(
+      "inspect", "Build an anatomy (branch table, mesh or scenario) and summarize it");
   sub->add_option("input", o->input, "ANATOMY-FILE (.csv tree, mesh) or SCENARIO.json")->required();
   sub->add_option("--json", o->json, "write the summary as JSON");
   sub->add_option("--mesh", o->mesh, "write the lumen surface (.stl, .ply, .vtp)");

@@ -5,11 +5,13 @@
 
 #include "app/commands.h"
 #include "endoguide/version.h"
-#include "model/error.h"
+#include "model/base/error.h"
 
 int main(int argc, char** argv) {
   using namespace endoguide;
-  CLI::App cli{"endoguide: plans bronchoscopic needle biopsies (TBNA) from airways, a bronchoscope and a target"};
+  CLI::App cli{
+      "endoguide: plans bronchoscopic needle biopsies (TBNA) from airways, a bronchoscope and a "
+      "target"};
   cli.set_version_flag("--version", std::string("endoguide ") + kVersion);
   cli.require_subcommand(1);
   std::vector<std::pair<CLI::App*, app::Action>> commands;

@@ -34,16 +34,23 @@ Action addPlanCommand(CLI::App& cli) {
     std::optional<double> coverage;
   };
   auto o = std::make_shared<Options>();
-  CLI::App* sub = cli.add_subcommand("plan", "Plan a TBNA protocol: needles, probabilities, instructions, PDF sheet");
-  sub->add_option("scenario", o->scenario, "SCENARIO.json (anatomy, endoscope, target, biopsy_site, needles)")->required();
-  sub->add_option("--out", o->out, "output directory: protocol.json, scans.csv, protocol.pdf, views/")->required();
+  CLI::App* sub = cli.add_subcommand(
+      "plan", "Plan a TBNA protocol: needles, probabilities, instructions, PDF sheet");
+  sub->add_option("scenario", o->scenario,
+                  "SCENARIO.json (anatomy, endoscope, target, biopsy_site, needles)")
+      ->required();
+  sub->add_option("--out", o->out,
+                  "output directory: protocol.json, scans.csv, protocol.pdf, views/")
+      ->required();
   sub->add_option("--k", o->k, "most needles on the protocol (overrides needles.k; default 5)");
-  sub->add_option("--coverage", o->coverage, "stop once the cumulative probability reaches this, in (0, 1] (default 0.99)");
+  sub->add_option("--coverage", o->coverage,
+                  "stop once the cumulative probability reaches this, in (0, 1] (default 0.99)");
   return [o] {
     PlanOptions options;
     options.k = o->k;
     options.coverage = o->coverage;
-    for (const auto& path : runPlan(o->scenario, o->out, options)) std::cout << "wrote " << path.string() << "\n";
+    for (const auto& path : runPlan(o->scenario, o->out, options))
+      std::cout << "wrote " << path.string() << "\n";
   };
 }
 

@@ -9,17 +9,17 @@
 #include <sstream>
 
 #include "app/commands.h"
-#include "model/atomic_file.h"
-#include "model/branch_table.h"
-#include "model/centerline_io.h"
-#include "model/ct_airway.h"
-#include "model/ct_dicom.h"
-#include "model/ct_io.h"
-#include "model/ct_lesion.h"
-#include "model/error.h"
-#include "model/mesh_airway.h"
-#include "model/phantoms.h"
-#include "model/synthetic_ct.h"
+#include "model/anatomy/branch_table.h"
+#include "model/anatomy/centerline_io.h"
+#include "model/anatomy/mesh_airway.h"
+#include "model/anatomy/phantoms.h"
+#include "model/base/atomic_file.h"
+#include "model/base/error.h"
+#include "model/ct/ct_airway.h"
+#include "model/ct/ct_dicom.h"
+#include "model/ct/ct_io.h"
+#include "model/ct/ct_lesion.h"
+#include "model/ct/synthetic_ct.h"
 
 namespace endoguide::app {
 
@@ -28,7 +28,8 @@ namespace fs = std::filesystem;
 namespace {
 
 // "X,Y,Z" (or N numbers) -> numbers; InputError naming the option.
-std::vector<double> parseNumbers(const std::string& text, std::size_t n, const std::string& source, const char* option) {
+std::vector<double> parseNumbers(const std::string& text, std::size_t n, const std::string& source,
+                                 const char* option) {
   std::vector<double> v;
   std::stringstream in(text);
   std::string item;
@@ -36,14 +37,19 @@ std::vector<double> parseNumbers(const std::string& text, std::size_t n, const s
     try {
       std::size_t used = 0;
       v.push_back(std::stod(item, &used));
-      if (item.find_first_not_of(" \t", used) != std::string::npos) throw std::invalid_argument(item);
+      if (item.find_first_not_of(" \t", used) != std::string::npos)
+        throw std::invalid_argument(item);
     } catch (const std::exception&) {
-      throw inputError(source, 0, std::string("option '") + option + "': not a number: '" + item + "'");
+      throw inputError(source, 0,
+                       std::string("option '") + option + "': not a number: '" + item + "'");
     }
-    if (!std::isfinite(v.back())) throw inputError(source, 0, std::string("option '") + option + "': not finite");
+    if (!std::isfinite(v.back()))
+      throw inputError(source, 0, std::string("option '") + option + "': not finite");
   }
   if (v.size() != n)
-    throw inputError(source, 0, std::string("option '") + option + "': expected " + std::to_string(n) + " comma-separated numbers");
+    throw inputError(source, 0,
+                     std::string("option '") + option + "': expected " + std::to_string(n) +
+                         " comma-separated numbers");
   return v;
 }
 
@@ -52,7 +58,9 @@ Eigen::Vector3d vec3(const std::string& text, const std::string& source, const c
   return {v[0], v[1], v[2]};
 }
 
-nlohmann::json json3(const Eigen::Vector3d& p) { return {p.x(), p.y(), p.z()}; }
+nlohmann::json json3(const Eigen::Vector3d& p) {
+  return {p.x(), p.y(), p.z()};
+}
 
 std::string pointsCsv(const std::vector<Eigen::Vector3d>& points) {
   std::string text = "x,y,z\n";
@@ -71,9 +79,13 @@ Action addSegmentCommand(CLI::App& cli) {
     std::string input, out, seed, lesionSeed, lesionWindow = "-400,400";
   };
   auto o = std::make_shared<Options>();
-  CLI::App* sub = cli.add_subcommand("segment", "Segment the airways (and a lesion) of a CT: surface, centerline, summary");
-  sub->add_option("ct", o->input, "CT: DICOM series directory, .nii, .nii.gz, .nrrd, .nhdr, .mha, .mhd")->required();
-  sub->add_option("--seed", o->seed, "trachea seed X,Y,Z (mm, LPS world frame); found automatically if omitted");
+  CLI::App* sub = cli.add_subcommand(
+      "segment", "Segment the airways (and a lesion) of a CT: surface, centerline, summary");
+  sub->add_option("ct", o->input,
+                  "CT: DICOM series directory, .nii, .nii.gz, .nrrd, .nhdr, .mha, .mhd")
+      ->required();
+  sub->add_option("--seed", o->seed,
+                  "trachea seed X,Y,Z (mm, LPS world frame); found automatically if omitted");
   sub->add_option("--lesion-seed", o->lesionSeed, "lesion seed X,Y,Z (mm)");
   sub->add_option("--lesion-window", o->lesionWindow, "lesion HU window LO,HI (default -400,400)");
   sub->add_option("--out", o->out, "output directory (created)")->required();
@@ -84,14 +96,17 @@ Action addSegmentCommand(CLI::App& cli) {
     LesionOptions lesionOptions;
     const auto window = parseNumbers(o->lesionWindow, 2, o->input, "--lesion-window");
     lesionOptions.loHu = window[0], lesionOptions.hiHu = window[1];
-    if (!(window[0] < window[1])) throw inputError(o->input, 0, "option '--lesion-window': LO must be < HI");
+    if (!(window[0] < window[1]))
+      throw inputError(o->input, 0, "option '--lesion-window': LO must be < HI");
     const std::optional<Eigen::Vector3d> lesionSeed =
-        o->lesionSeed.empty() ? std::nullopt : std::optional(vec3(o->lesionSeed, o->input, "--lesion-seed"));
-    if (fs::exists(o->out) && !fs::is_directory(o->out)) throw inputError(o->out, 0, "option '--out': not a directory");
+        o->lesionSeed.empty() ? std::nullopt
+                              : std::optional(vec3(o->lesionSeed, o->input, "--lesion-seed"));
+    if (fs::exists(o->out) && !fs::is_directory(o->out))
+      throw inputError(o->out, 0, "option '--out': not a directory");
 
     const CtVolume ct = readCtVolume(o->input);
     const CtAirway result = airwayFromCt(ct, options);
-    std::optional<Lesion> lesion;
+    std::optional<SegmentedLesion> lesion;
     if (lesionSeed) lesion = segmentLesion(ct, *lesionSeed, lesionOptions);
     const Airway& airway = result.airway;
 
@@ -110,12 +125,15 @@ Action addSegmentCommand(CLI::App& cli) {
     j["seed_found"] = result.seedFound;
     j["leak_stopped"] = result.leakStopped;
     j["triangles"] = airway.surface.triangles.size();
-    j["lesion"] = lesion ? nlohmann::json{{"center_mm", json3(lesion->center)},
-                                          {"volume_mm3", lesion->volumeMm3},
-                                          {"radius_mm", std::cbrt(3 * lesion->volumeMm3 / (4 * M_PI))},
-                                          {"voxels", lesion->voxels.size()}}
-                         : nlohmann::json(nullptr);
-    j["stages_ms"] = {{"segment", result.segmentMs}, {"sdf", result.sdfMs}, {"surface", result.surfaceMs},
+    j["lesion"] = lesion
+                      ? nlohmann::json{{"center_mm", json3(lesion->center)},
+                                       {"volume_mm3", lesion->volumeMm3},
+                                       {"radius_mm", std::cbrt(3 * lesion->volumeMm3 / (4 * M_PI))},
+                                       {"voxels", lesion->voxels.size()}}
+                      : nlohmann::json(nullptr);
+    j["stages_ms"] = {{"segment", result.segmentMs},
+                      {"sdf", result.sdfMs},
+                      {"surface", result.surfaceMs},
                       {"centerline", result.centerlineMs}};
     // Everything is computed; only now is anything written.
     fs::create_directories(o->out);
@@ -127,12 +145,16 @@ Action addSegmentCommand(CLI::App& cli) {
       writeSurfaceMesh(lesion->mesh, (dir / "lesion.stl").string());
       writeTextAtomically(dir / "lesion_points.csv", pointsCsv(lesion->points));
     }
-    j["elapsed_ms"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    j["elapsed_ms"] =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     writeTextAtomically(dir / "segment.json", j.dump(2) + "\n");
-    std::printf("segment: %s: %dx%dx%d, threshold %.0f HU%s, %ld voxels, %zu branches, %d generations, %.0f ms\n",
-                o->input.c_str(), ct.dims.x(), ct.dims.y(), ct.dims.z(), result.thresholdHu,
-                result.leakStopped ? " (leak stopped)" : "", long(result.voxels), airway.centerline.branches.size(),
-                airway.centerline.generations(), j["elapsed_ms"].get<double>());
+    std::printf(
+        "segment: %s: %dx%dx%d, threshold %.0f HU%s, %ld voxels, %zu branches, %d generations, "
+        "%.0f ms\n",
+        o->input.c_str(), ct.dims.x(), ct.dims.y(), ct.dims.z(), result.thresholdHu,
+        result.leakStopped ? " (leak stopped)" : "", long(result.voxels),
+        airway.centerline.branches.size(), airway.centerline.generations(),
+        j["elapsed_ms"].get<double>());
   };
 }
 
@@ -142,30 +164,39 @@ Action addSyntheticCtCommand(CLI::App& cli) {
     SyntheticCtOptions ct;
   };
   auto o = std::make_shared<Options>();
-  CLI::App* sub = cli.add_subcommand("synthetic-ct", "Voxelize a branch table into a synthetic chest CT (test data)");
+  CLI::App* sub = cli.add_subcommand(
+      "synthetic-ct", "Voxelize a branch table into a synthetic chest CT (test data)");
   sub->add_option("--tree", o->tree, "branch table (.csv); default: the built-in Schmidt tree");
   sub->add_option("--nifti", o->nifti, "write the CT as NIfTI (.nii, .nii.gz)");
   sub->add_option("--dicom", o->dicom, "write the CT as a DICOM series into this (new) directory");
-  sub->add_option("--json", o->json, "write the ground truth (carina, lesion, trachea point) as JSON");
+  sub->add_option("--json", o->json,
+                  "write the ground truth (carina, lesion, trachea point) as JSON");
   sub->add_option("--spacing", o->ct.spacing, "voxel edge, mm (default 0.8)");
   sub->add_option("--generations", o->ct.maxGeneration, "deepest generation kept");
-  sub->add_option("--slice-factor", o->ct.sliceFactor, "slices this many voxels thick (anisotropic CT; default 1)");
+  sub->add_option("--slice-factor", o->ct.sliceFactor,
+                  "slices this many voxels thick (anisotropic CT; default 1)");
   sub->add_option("--dims", o->dims, "voxel counts X,Y,Z (default: the tree's box)");
   sub->add_option("--noise", o->ct.noiseSigma, "noise sd, HU (default 20)");
   sub->add_option("--lesion-radius", o->ct.lesionRadius, "lesion radius, mm (0: none; default 6)");
-  sub->add_option("--lesion-center", o->lesionCenter, "lesion centre X,Y,Z, mm (default: beside a lobar bronchus)");
+  sub->add_option("--lesion-center", o->lesionCenter,
+                  "lesion centre X,Y,Z, mm (default: beside a lobar bronchus)");
   sub->add_option("--seed", o->ct.seed, "noise seed");
   return [o] {
     const std::string name = "synthetic-ct";
-    if (o->nifti.empty() && o->dicom.empty()) throw inputError(name, 0, "give --nifti and/or --dicom");
-    if (!(o->ct.spacing >= 0.2 && o->ct.spacing <= 5)) throw inputError(name, 0, "option '--spacing': must be in [0.2, 5] mm");
-    if (!(o->ct.sliceFactor >= 1 && o->ct.sliceFactor <= 8)) throw inputError(name, 0, "option '--slice-factor': must be 1..8");
+    if (o->nifti.empty() && o->dicom.empty())
+      throw inputError(name, 0, "give --nifti and/or --dicom");
+    if (!(o->ct.spacing >= 0.2 && o->ct.spacing <= 5))
+      throw inputError(name, 0, "option '--spacing': must be in [0.2, 5] mm");
+    if (!(o->ct.sliceFactor >= 1 && o->ct.sliceFactor <= 8))
+      throw inputError(name, 0, "option '--slice-factor': must be 1..8");
     if (!o->dims.empty()) {
       const auto d = parseNumbers(o->dims, 3, name, "--dims");
       o->ct.dims = Eigen::Vector3i(int(d[0]), int(d[1]), int(d[2]));
-      if (o->ct.dims->minCoeff() < 8) throw inputError(name, 0, "option '--dims': need >= 8 voxels per axis");
+      if (o->ct.dims->minCoeff() < 8)
+        throw inputError(name, 0, "option '--dims': need >= 8 voxels per axis");
     }
-    if (!o->lesionCenter.empty()) o->ct.lesionCenter = vec3(o->lesionCenter, name, "--lesion-center");
+    if (!o->lesionCenter.empty())
+      o->ct.lesionCenter = vec3(o->lesionCenter, name, "--lesion-center");
     const std::string treePath = o->tree.empty() ? builtinTreePath() : o->tree;
     const SyntheticCt s = makeSyntheticCt(readBranchTable(treePath), o->ct);
     if (!o->nifti.empty()) writeNifti(s.ct, o->nifti);
@@ -180,7 +211,8 @@ Action addSyntheticCtCommand(CLI::App& cli) {
       j["trachea_point_mm"] = json3(s.tracheaPoint);
       j["generations"] = s.tree.generations();
       j["branches"] = s.tree.branches.size();
-      j["lesion"] = s.lesionRadius > 0 ? nlohmann::json{{"center_mm", json3(s.lesionCenter)}, {"radius_mm", s.lesionRadius}}
+      j["lesion"] = s.lesionRadius > 0 ? nlohmann::json{{"center_mm", json3(s.lesionCenter)},
+                                                        {"radius_mm", s.lesionRadius}}
                                        : nlohmann::json(nullptr);
       writeTextAtomically(o->json, j.dump(2) + "\n");
     }

@@ -4,11 +4,12 @@
 
 #include "app/commands.h"
 #include "app/depth_option.h"
-#include "model/atomic_file.h"
-#include "model/error.h"
-#include "model/instrument_json.h"
-#include "model/instrument_vtp.h"
-#include "model/scenario.h"
+#include "model/base/atomic_file.h"
+#include "model/base/error.h"
+#include "model/instrument/instrument_json.h"
+#include "model/instrument/instrument_vtp.h"
+#include "model/scenario/instrument_scenario.h"
+#include "model/scenario/scenario.h"
 
 namespace endoguide::app {
 
@@ -20,12 +21,17 @@ Action addSimulateCommand(CLI::App& cli) {
     int p = 0, threads = -1;
   };
   auto o = std::make_shared<Options>();
-  CLI::App* sub = cli.add_subcommand("simulate", "Simulate the endoscope at an insertion depth: its shapes of lowest energy");
-  sub->add_option("scenario", o->scenario, "SCENARIO.json (anatomy, endoscope, start, route, model)")->required();
-  CLI::Option* depth = sub->add_option("--depth", o->depth, "insertion depth, mm (default: insertion.depth_mm)");
+  CLI::App* sub = cli.add_subcommand(
+      "simulate", "Simulate the endoscope at an insertion depth: its shapes of lowest energy");
+  sub->add_option("scenario", o->scenario,
+                  "SCENARIO.json (anatomy, endoscope, start, route, model)")
+      ->required();
+  CLI::Option* depth =
+      sub->add_option("--depth", o->depth, "insertion depth, mm (default: insertion.depth_mm)");
   sub->add_flag("--exact", o->exact, "exact FST (Alg. 1.3) instead of ~FST");
   CLI::Option* p = sub->add_option("--p", o->p, "selectivity: number of shapes (the workspace)");
-  sub->add_option("--threads", o->threads, "worker threads (0 = all cores; results do not depend on it)");
+  sub->add_option("--threads", o->threads,
+                  "worker threads (0 = all cores; results do not depend on it)");
   sub->add_option("--out", o->out, "write the shapes as JSON")->required();
   sub->add_option("--vtp", o->vtp, "also write the shapes as VTK PolyData (.vtp)");
   return [o, depth, p] {
@@ -33,22 +39,24 @@ Action addSimulateCommand(CLI::App& cli) {
     AirwayOptions options;
     options.buildSurface = false;
     const Airway airway = loadScenarioAnatomy(scenario, options);
-    InstrumentScenario is = readInstrumentScenario(scenario, airway);
-    if (o->exact) is.params.method = ModelMethod::Exact;
+    InstrumentScenario instrument = readInstrumentScenario(scenario, airway);
+    if (o->exact) instrument.params.method = ModelMethod::Exact;
     if (p->count()) {
       if (o->p < 1) throw inputError(o->scenario, 0, "option '--p': must be >= 1");
-      is.params.p = o->p;
-      is.params.pLastSegment = 0;
+      instrument.params.p = o->p;
+      instrument.params.pLastSegment = 0;
     }
-    if (o->threads >= 0) is.params.threads = o->threads;
-    const double d = resolveDepth(depth, o->depth, is, o->scenario);
-    const SimulationResult r = simulate(airway, is.spec, is.params, d, is.start, is.tube ? &*is.tube : nullptr);
-    const nlohmann::json json = simulationToJson(r, is.params, is.spec);
+    if (o->threads >= 0) instrument.params.threads = o->threads;
+    const double d = resolveDepth(depth, o->depth, instrument, o->scenario);
+    const SimulationResult r =
+        simulate(airway, instrument.spec, instrument.params, d, instrument.start,
+                 instrument.tube ? &*instrument.tube : nullptr);
+    const nlohmann::json json = simulationToJson(r, instrument.params, instrument.spec);
     if (!o->vtp.empty()) writeShapesVtp(r.shapes, o->vtp);
     writeTextAtomically(o->out, json.dump(1) + "\n");
-    std::cout << is.spec.name << " at " << d << " mm: " << r.links << " links, " << r.shapes.size()
-              << " shapes, " << r.recursiveCalls << " recursive calls, " << r.elapsedMs << " ms"
-              << (r.stuck ? ", STUCK (no shape fits)" : "") << "\n";
+    std::cout << instrument.spec.name << " at " << d << " mm: " << r.links << " links, "
+              << r.shapes.size() << " shapes, " << r.recursiveCalls << " recursive calls, "
+              << r.elapsedMs << " ms" << (r.stuck ? ", STUCK (no shape fits)" : "") << "\n";
     if (!r.stuck)
       std::cout << "best energy " << r.shapes[0].energy << ", tip at "
                 << r.shapes[0].worldFromTip().translation().transpose() << " mm\n";

@@ -1,10 +1,28 @@
-# model/: anatomy and instrument; no pixels, no needles' protocol.
-file(GLOB model_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-add_library(endoguide_model STATIC ${model_sources})
-target_include_directories(endoguide_model PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
-# GDCM (Debian libgdcm-dev): DICOM CT series, read and written (model/ct_dicom.cc).
-find_package(GDCM REQUIRED)
-target_link_libraries(endoguide_model PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE assimp::assimp ${VTK_LIBRARIES} gdcmMSFF)
-target_include_directories(endoguide_model PRIVATE ${GDCM_INCLUDE_DIRS})
-target_compile_definitions(endoguide_model PUBLIC ENDOGUIDE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# model/: the patient and the instrument as geometry, in sub-layers
+# (model/README.md): base <- geometry <- anatomy <- {ct, instrument} <- scenario.
+# One static library each; endoguide_model is all of them.
+function(endoguide_model_layer layer)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*.cc)
+  add_library(endoguide_${layer} STATIC ${sources})
+  target_include_directories(endoguide_${layer} PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
+  target_link_libraries(endoguide_${layer} PUBLIC ${ARGN})
+endfunction()
+
+endoguide_model_layer(base Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
+endoguide_model_layer(geometry endoguide_base)
+endoguide_model_layer(anatomy endoguide_geometry)
+endoguide_model_layer(ct endoguide_anatomy)
+endoguide_model_layer(instrument endoguide_anatomy)
+endoguide_model_layer(scenario endoguide_ct endoguide_instrument)
+
+# VTK, GDCM and assimp stay private to the layers that use them.
+target_link_libraries(endoguide_geometry PRIVATE ${VTK_LIBRARIES})      # surface_from_sdf
+target_link_libraries(endoguide_anatomy PRIVATE assimp::assimp ${VTK_LIBRARIES})  # mesh files, VTP
+find_package(GDCM REQUIRED)  # Debian libgdcm-dev: DICOM CT series, read and written
+target_link_libraries(endoguide_ct PRIVATE ${VTK_LIBRARIES} gdcmMSFF)
+target_include_directories(endoguide_ct PRIVATE ${GDCM_INCLUDE_DIRS})
+target_link_libraries(endoguide_instrument PRIVATE ${VTK_LIBRARIES})    # instrument_vtp
+target_compile_definitions(endoguide_base PUBLIC ENDOGUIDE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+add_library(endoguide_model INTERFACE)
+target_link_libraries(endoguide_model INTERFACE endoguide_scenario)

@@ -32,7 +32,8 @@ void unite(Word* into, const Word* set, int words) {
 std::vector<int> undominatedCells(const CoverageProblem& pr) {
   std::vector<int> order(pr.cells());
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return pr.count[a] > pr.count[b]; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return pr.count[a] > pr.count[b]; });
   std::vector<int> kept;
   for (int c : order) {
     if (pr.count[c] == 0) break;
@@ -54,8 +55,12 @@ std::vector<int> undominatedCells(const CoverageProblem& pr) {
 class Search {
  public:
   Search(const CoverageProblem& pr, int k, std::int64_t maxWork, int stopAt)
-      : pr_(pr), k_(k), maxWork_(maxWork), stopAt_(stopAt),
-        covered_(std::size_t(k + 1) * pr.words, 0), picks_(k) {}
+      : pr_(pr),
+        k_(k),
+        maxWork_(maxWork),
+        stopAt_(stopAt),
+        covered_(std::size_t(k + 1) * pr.words, 0),
+        picks_(k) {}
 
   void run(const std::vector<int>& candidates, int lowerBound) {
     best_.covered = lowerBound;

@@ -59,8 +59,7 @@ namespace {
 // Grid cell -> dense cell number; a flat table when the grid is small, a hash map otherwise.
 class CellNumbers {
  public:
-  explicit CellNumbers(std::int64_t gridCells)
-      : dense_(gridCells <= (std::int64_t(1) << 22)) {
+  explicit CellNumbers(std::int64_t gridCells) : dense_(gridCells <= (std::int64_t(1) << 22)) {
     if (dense_) table_.assign(std::size_t(gridCells), -1);
   }
   int& operator[](std::int64_t linear) {
@@ -92,7 +91,8 @@ CoverageProblem buildCoverage(const Scans& scans, const NeedleCellSize& cellSize
   const std::int64_t nx = g.dims.x(), nxy = nx * g.dims.y();
   for (std::size_t r = 0; r < scans.rows(); ++r) {
     const int p = scans.viewpoint[r];
-    if (p < 0 || p >= scans.viewpoints) throw std::logic_error("buildCoverage: viewpoint out of range");
+    if (p < 0 || p >= scans.viewpoints)
+      throw std::logic_error("buildCoverage: viewpoint out of range");
     const std::int64_t lin = floorToInt((alpha[r] - g.origin.x()) / g.cell.x() + 0.5) +
                              nx * floorToInt((beta[r] - g.origin.y()) / g.cell.y() + 0.5) +
                              nxy * floorToInt((d[r] - g.origin.z()) / g.cell.z() + 0.5);

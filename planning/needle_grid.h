@@ -42,12 +42,12 @@ NeedleGrid needleGridFor(const Scans& scans, const NeedleCellSize& cell);
 // bitset over the viewpoints. Cells are in Matlab's column-major grid order,
 // so "first maximum" means the same cell as max(Proj(:)) in Appendix A.3.
 struct CoverageProblem {
-  int viewpoints = 0;                    // |P|
-  int words = 0;                         // 64-bit words per bitset: ceil(|P| / 64)
-  NeedleGrid grid;                       // the grid the cells live on
-  std::vector<Eigen::Vector3i> index;    // (cells) grid index per cell
-  std::vector<std::uint64_t> bits;       // (cells * words) V_i, bit p = viewpoint p
-  std::vector<int> count;                // (cells) |V_i|
+  int viewpoints = 0;                  // |P|
+  int words = 0;                       // 64-bit words per bitset: ceil(|P| / 64)
+  NeedleGrid grid;                     // the grid the cells live on
+  std::vector<Eigen::Vector3i> index;  // (cells) grid index per cell
+  std::vector<std::uint64_t> bits;     // (cells * words) V_i, bit p = viewpoint p
+  std::vector<int> count;              // (cells) |V_i|
 
   int cells() const { return int(index.size()); }
   const std::uint64_t* set(int c) const { return bits.data() + std::size_t(c) * words; }

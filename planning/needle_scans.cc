@@ -9,16 +9,19 @@ namespace endoguide {
 
 namespace {
 
-void scanViewpoint(const TipGeometry& tip, const Eigen::Isometry3d& frame, const Eigen::Vector3d& passive,
-                   int p, const std::vector<Eigen::Vector3d>& targets, const SdfGrid* sdf,
+void scanViewpoint(const TipGeometry& tip, const Eigen::Isometry3d& frame,
+                   const Eigen::Vector3d& passive, int p,
+                   const std::vector<Eigen::Vector3d>& targets, const SdfGrid* sdf,
                    const ScanOptions& o, Scans& out) {
   if (o.model == TipModel::Collision) {
     CollisionTip coll(tip, *sdf, frame, o.wallMarginMm, passive);
     for (const Eigen::Vector3d& t : targets)
-      if (const auto n = coll.align(t)) out.add(n->alphaDeg - o.alphaZeroDeg, n->betaDeg, n->dMm, p);
+      if (const auto n = coll.align(t))
+        out.add(n->alphaDeg - o.alphaZeroDeg, n->betaDeg, n->dMm, p);
   } else {
     for (const Eigen::Vector3d& t : targets)
-      if (const auto n = alignFree(tip, frame, t)) out.add(n->alphaDeg - o.alphaZeroDeg, n->betaDeg, n->dMm, p);
+      if (const auto n = alignFree(tip, frame, t))
+        out.add(n->alphaDeg - o.alphaZeroDeg, n->betaDeg, n->dMm, p);
   }
 }
 
@@ -44,8 +47,10 @@ double alphaWindowCenter(const Scans& scans) {
 Scans scanTargets(const TipGeometry& tip, const std::vector<Eigen::Isometry3d>& frames,
                   const std::vector<Eigen::Vector3d>& targets, const SdfGrid* sdf,
                   const ScanOptions& o, const std::vector<Eigen::Vector3d>& passive) {
-  if (o.model == TipModel::Collision && !sdf) throw std::logic_error("scanTargets: f_coll needs the SDF");
-  if (!passive.empty() && passive.size() != frames.size()) throw std::logic_error("scanTargets: one passive direction per frame");
+  if (o.model == TipModel::Collision && !sdf)
+    throw std::logic_error("scanTargets: f_coll needs the SDF");
+  if (!passive.empty() && passive.size() != frames.size())
+    throw std::logic_error("scanTargets: one passive direction per frame");
   const int n = int(frames.size());
   int threads = o.threads > 0 ? o.threads : int(std::max(1u, std::thread::hardware_concurrency()));
   threads = std::max(1, std::min(threads, n));
@@ -54,8 +59,8 @@ Scans scanTargets(const TipGeometry& tip, const std::vector<Eigen::Isometry3d>& 
   for (int w = 0; w < threads; ++w)
     pool.emplace_back([&, w] {
       for (int p = w * n / threads; p < (w + 1) * n / threads; ++p)
-        scanViewpoint(tip, frames[p], passive.empty() ? Eigen::Vector3d::UnitZ() : passive[p], p, targets,
-                      sdf, o, parts[w]);
+        scanViewpoint(tip, frames[p], passive.empty() ? Eigen::Vector3d::UnitZ() : passive[p], p,
+                      targets, sdf, o, parts[w]);
     });
   for (auto& t : pool) t.join();
   Scans scans;
@@ -64,7 +69,8 @@ Scans scanTargets(const TipGeometry& tip, const std::vector<Eigen::Isometry3d>& 
   for (const Scans& s : parts) rows += s.rows();
   scans.reserve(rows);
   for (const Scans& s : parts)  // contiguous viewpoint ranges, in order
-    for (std::size_t r = 0; r < s.rows(); ++r) scans.add(s.alphaDeg[r], s.betaDeg[r], s.dMm[r], s.viewpoint[r]);
+    for (std::size_t r = 0; r < s.rows(); ++r)
+      scans.add(s.alphaDeg[r], s.betaDeg[r], s.dMm[r], s.viewpoint[r]);
   for (double& a : scans.alphaDeg) a = wrapInto(a, 0);
   const double center = alphaWindowCenter(scans);
   if (center != 0)

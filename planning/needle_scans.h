@@ -5,8 +5,8 @@
 #include <Eigen/Geometry>
 #include <vector>
 
-#include "model/sdf_grid.h"
-#include "model/tip_alignment.h"
+#include "model/geometry/sdf_grid.h"
+#include "model/instrument/tip_alignment.h"
 #include "planning/scans.h"
 
 namespace endoguide {
@@ -15,9 +15,9 @@ enum class TipModel { Free, Collision };
 
 struct ScanOptions {
   TipModel model = TipModel::Collision;  // f_coll needs the SDF
-  double wallMarginMm = 0;    // f_coll: the tip's axis keeps this clearance from the wall, mm
-  double alphaZeroDeg = 0;    // subtracted from every alpha (the rotation zero), deg
-  int threads = 0;            // 0 = hardware; the result does not depend on it
+  double wallMarginMm = 0;  // f_coll: the tip's axis keeps this clearance from the wall, mm
+  double alphaZeroDeg = 0;  // subtracted from every alpha (the rotation zero), deg
+  int threads = 0;          // 0 = hardware; the result does not depend on it
 };
 
 // Rows in viewpoint order, target order within a viewpoint.

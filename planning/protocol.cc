@@ -4,8 +4,9 @@
 #include <cmath>
 #include <sstream>
 
-#include "model/error.h"
-#include "model/tip_alignment.h"
+#include "model/base/error.h"
+#include "model/instrument/tip_alignment.h"
+#include "model/scenario/instrument_scenario.h"
 #include "planning/needle_grid.h"
 #include "planning/needle_scans.h"
 #include "planning/protocol_views.h"
@@ -49,17 +50,21 @@ int partIndex(const InstrumentShape& s, LinkPart part) {
 // rb (Eq. 3.1): the depth at which the tip comes nearest to b, inserting
 // along the route in 1 mm steps. InfeasibleError if the scope gets stuck
 // first or never comes within reach of b.
-void findBiopsyDepth(const Airway& airway, const InstrumentScenario& is, const BoundingTube& tube,
-                     Protocol& p) {
-  ModelParams best = is.params;
+void findBiopsyDepth(const Airway& airway, const InstrumentScenario& instrument,
+                     const BoundingTube& tube, Protocol& p) {
+  ModelParams best = instrument.params;
   best.p = 1;
   best.pLastSegment = 0;
   const double routeLen = tube.route().length();
-  const double from = std::ceil(std::max(is.spec.minimumDepth(), routeLen - 60));
-  const double to = std::min(is.spec.shaftLength, std::max(from + 1, routeLen + 40));
-  InsertionResult ins = simulateInsertion(airway, is.spec, best, from, to, 1.0, is.start, &tube);
-  if (ins.lastReachableMm < 0 && from > is.spec.minimumDepth() + 1)  // stuck before `from`: where?
-    ins = simulateInsertion(airway, is.spec, best, std::ceil(is.spec.minimumDepth()), from, 1.0, is.start, &tube);
+  const double from = std::ceil(std::max(instrument.spec.minimumDepth(), routeLen - 60));
+  const double to = std::min(instrument.spec.shaftLength, std::max(from + 1, routeLen + 40));
+  InsertionResult ins =
+      simulateInsertion(airway, instrument.spec, best, from, to, 1.0, instrument.start, &tube);
+  if (ins.lastReachableMm < 0 &&
+      from > instrument.spec.minimumDepth() + 1)  // stuck before `from`: where?
+    ins =
+        simulateInsertion(airway, instrument.spec, best, std::ceil(instrument.spec.minimumDepth()),
+                          from, 1.0, instrument.start, &tube);
   double bestDist = 1e300, bestDepth = -1;
   for (const InsertionStep& s : ins.steps) {
     if (s.result.shapes.empty()) continue;
@@ -71,11 +76,12 @@ void findBiopsyDepth(const Airway& airway, const InstrumentScenario& is, const B
   const double reach = std::max(5.0, r.radii.empty() ? 5.0 : r.radii.back());
   if (bestDepth < 0 || bestDist > reach || ins.steps.back().depthMm < from) {
     std::ostringstream why;
-    why << "the " << is.spec.name << " cannot reach the biopsy site " << p.site.description << " ("
-        << mm(routeLen) << " along the route): ";
+    why << "the " << instrument.spec.name << " cannot reach the biopsy site " << p.site.description
+        << " (" << mm(routeLen) << " along the route): ";
     if (ins.stuck) {
       why << "it gets stuck at " << mm(ins.stuckAtMm);
-      if (ins.lastReachableMm >= 0) why << " (last reachable depth " << mm(ins.lastReachableMm) << ")";
+      if (ins.lastReachableMm >= 0)
+        why << " (last reachable depth " << mm(ins.lastReachableMm) << ")";
       if (bestDepth >= 0) why << ", the tip no closer than " << mm(bestDist) << " to the site";
     } else if (bestDepth < 0) {
       why << "no shape fits between " << mm(from) << " and " << mm(to);
@@ -133,7 +139,8 @@ void chooseNeedles(const CoverageProblem& pr, Protocol& p, Stopwatch& watch) {
 
 }  // namespace
 
-Protocol planProtocol(const std::string& path, const PlanOptions& options, const ProtocolProgress& progress) {
+Protocol planProtocol(const std::string& path, const PlanOptions& options,
+                      const ProtocolProgress& progress) {
   constexpr int kStages = 7;
   auto stage = [&](int i, const std::string& what) {
     if (progress) progress(i, kStages, what);
@@ -152,23 +159,26 @@ Protocol planProtocol(const std::string& path, const PlanOptions& options, const
   const Airway airway = loadScenarioAnatomy(scenario);
   p.anatomySource = airway.source;
   if (!airway.landmarks.hasCarina)
-    throw inputError(path, 0, "field 'anatomy': has no main carina to register the bronchoscope to (Section 3.2.3)");
-  InstrumentScenario is = readInstrumentScenario(scenario, airway);
-  p.spec = is.spec;
-  const TipGeometry tip = tipGeometry(is.spec);
+    throw inputError(
+        path, 0,
+        "field 'anatomy': has no main carina to register the bronchoscope to (Section 3.2.3)");
+  InstrumentScenario instrument = readInstrumentScenario(scenario, airway);
+  p.spec = instrument.spec;
+  const TipGeometry tip = tipGeometry(instrument.spec);
   p.targetPoints = targetPoints(p.target, scenario, airway);
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
   for (const auto& t : p.targetPoints) center += t / double(p.targetPoints.size());
   p.site = readBiopsySite(scenario, airway, center);
   const bool hasP = scenario.json.contains("model") && scenario.json["model"].contains("p");
-  if (!hasP) is.params.p = options.defaultWorkspace;
+  if (!hasP) instrument.params.p = options.defaultWorkspace;
   watch.lap("anatomy");
 
   stage(1, "carina registration");
   std::optional<Renderer> renderer;
   renderer.emplace(render.width, render.height);
   const RenderAirway renderAirway(airway);
-  const CarinaRegistration reg = registerCarina(airway, renderAirway, is, render, *renderer);
+  const CarinaRegistration reg =
+      registerCarina(airway, renderAirway, instrument, render, *renderer);
   p.carinaTouchDepthMm = reg.touch.depthMm;
   p.rotationSiteDepthMm = reg.rotationSiteDepthMm;
   p.rollZeroDeg = reg.rollZeroDeg;
@@ -177,21 +187,24 @@ Protocol planProtocol(const std::string& path, const PlanOptions& options, const
   watch.lap("registration");
 
   stage(2, "insertion to the biopsy site");
-  const BoundingTube tube = is.tube ? *is.tube : BoundingTube(routeToPoint(airway.centerline, p.site.point), 3.0);
-  findBiopsyDepth(airway, is, tube, p);
+  const BoundingTube tube = instrument.tube
+                                ? *instrument.tube
+                                : BoundingTube(routeToPoint(airway.centerline, p.site.point), 3.0);
+  findBiopsyDepth(airway, instrument, tube, p);
   p.insertionDepthMm = std::abs(p.biopsyDepthMm - p.carinaTouchDepthMm);
   p.distal = p.biopsyDepthMm >= p.rotationSiteDepthMm;
   watch.lap("biopsy_depth");
 
   stage(3, "workspace");
-  InstrumentScenario along = is;
+  InstrumentScenario along = instrument;
   along.tube = tube;
   p.workspace = shapesAtDepth(airway, along, p.biopsyDepthMm).shapes;
   watch.lap("workspace");
 
   stage(4, "scans");
   std::vector<Eigen::Isometry3d> frames;
-  std::vector<Eigen::Vector3d> passive;  // sleeve 2's axis in sleeve 1's frame: where f_coll's swing starts
+  std::vector<Eigen::Vector3d>
+      passive;  // sleeve 2's axis in sleeve 1's frame: where f_coll's swing starts
   for (const InstrumentShape& s : p.workspace) {
     frames.push_back(s.worldFromLink[partIndex(s, LinkPart::Sleeve1)]);
     passive.push_back(frames.back().linear().transpose() *
@@ -203,9 +216,10 @@ Protocol planProtocol(const std::string& path, const PlanOptions& options, const
   so.alphaZeroDeg = p.rollZeroDeg;
   p.scans = scanTargets(tip, frames, p.targetPoints, &airway.sdf, so, passive);
   if (p.scans.rows() == 0)
-    throw InfeasibleError("no needle reaches the target from any of the " + std::to_string(frames.size()) +
-                          " candidate positions at " + mm(p.biopsyDepthMm) +
-                          " (tip model " + (so.model == TipModel::Free ? "free" : "collision") +
+    throw InfeasibleError("no needle reaches the target from any of the " +
+                          std::to_string(frames.size()) + " candidate positions at " +
+                          mm(p.biopsyDepthMm) + " (tip model " +
+                          (so.model == TipModel::Free ? "free" : "collision") +
                           "): the target is out of the needle's reach from this biopsy site");
   watch.lap("scans");
 
@@ -219,7 +233,8 @@ Protocol planProtocol(const std::string& path, const PlanOptions& options, const
   stage(6, "views");
   if (options.render) renderProtocolViews(airway, renderAirway, tip, render, *renderer, reg, p);
   watch.lap("render");
-  p.timingsMs.emplace_back("total", std::chrono::duration<double, std::milli>(Clock::now() - start).count());
+  p.timingsMs.emplace_back("total",
+                           std::chrono::duration<double, std::milli>(Clock::now() - start).count());
   return p;
 }
 

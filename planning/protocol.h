@@ -11,7 +11,7 @@
 #include <utility>
 #include <vector>
 
-#include "model/instrument_model.h"
+#include "model/instrument/instrument_model.h"
 #include "planning/k_coverage.h"
 #include "planning/protocol_inputs.h"
 #include "planning/scans.h"
@@ -20,22 +20,22 @@
 namespace endoguide {
 
 struct ProtocolNeedle {
-  int index = 0;            // 1-based, the order to execute (decreasing probability)
-  double alphaDeg = 0;      // shaft rotation from rotation zero (cell centre), deg
-  double betaDeg = 0;       // tip angle from a straight tip (cell centre), deg
-  double wheelDeg = 0;      // bending-wheel angle for beta (calibration table), deg
-  double dMm = 0;           // needle length beyond the outlet (cell centre), mm
-  double probability = 0;   // |V_i| / |P| after removing earlier needles' viewpoints
-  double cumulative = 0;    // sum of the probabilities so far
-  int viewpoints = 0;       // |V_i|, viewpoints newly covered
-  int representative = 0;   // covered viewpoint of lowest energy (0-based), for its tip view
+  int index = 0;           // 1-based, the order to execute (decreasing probability)
+  double alphaDeg = 0;     // shaft rotation from rotation zero (cell centre), deg
+  double betaDeg = 0;      // tip angle from a straight tip (cell centre), deg
+  double wheelDeg = 0;     // bending-wheel angle for beta (calibration table), deg
+  double dMm = 0;          // needle length beyond the outlet (cell centre), mm
+  double probability = 0;  // |V_i| / |P| after removing earlier needles' viewpoints
+  double cumulative = 0;   // sum of the probabilities so far
+  int viewpoints = 0;      // |V_i|, viewpoints newly covered
+  int representative = 0;  // covered viewpoint of lowest energy (0-based), for its tip view
 };
 
 struct ProtocolView {
-  std::string name;                   // file name under views/, e.g. "needle-1.png"
-  cv::Mat image;                      // BGR
+  std::string name;  // file name under views/, e.g. "needle-1.png"
+  cv::Mat image;     // BGR
   std::string caption;
-  std::optional<Eigen::Vector2d> aim; // pixel of the needle's aim point
+  std::optional<Eigen::Vector2d> aim;  // pixel of the needle's aim point
 };
 
 struct Protocol {
@@ -48,35 +48,36 @@ struct Protocol {
   std::vector<Eigen::Vector3d> targetPoints;  // T^Delta, world mm
 
   // Registration (Section 3.2.3).
-  double carinaTouchDepthMm = 0;      // rl: reference point r -> carina touch, mm
-  double rotationSiteDepthMm = 0;     // rl - 30 mm
-  double rollZeroDeg = 0;             // rotation zero, deg
+  double carinaTouchDepthMm = 0;   // rl: reference point r -> carina touch, mm
+  double rotationSiteDepthMm = 0;  // rl - 30 mm
+  double rollZeroDeg = 0;          // rotation zero, deg
   std::optional<double> rollGeometricDeg, rollImageDeg;
 
   // Insertion (Eq. 3.1).
-  double biopsyDepthMm = 0;           // rb: r -> biopsy site, mm
-  double insertionDepthMm = 0;        // l = |rb - rl|, mm
-  bool distal = true;                 // b distal of the rotation site (Figure 3.7, left column)
-  double tipToSiteMm = 0;             // best shape's tip -> b at rb, mm
+  double biopsyDepthMm = 0;     // rb: r -> biopsy site, mm
+  double insertionDepthMm = 0;  // l = |rb - rl|, mm
+  bool distal = true;           // b distal of the rotation site (Figure 3.7, left column)
+  double tipToSiteMm = 0;       // best shape's tip -> b at rb, mm
 
   // The needle strategy (Chapter 2).
   std::vector<InstrumentShape> workspace;  // P: candidate shapes at rb, lowest energy first
   Scans scans;
-  int cells = 0;                      // non-empty cells of N^Delta
-  int coverable = 0;                  // viewpoints any cell covers
+  int cells = 0;      // non-empty cells of N^Delta
+  int coverable = 0;  // viewpoints any cell covers
   std::vector<ProtocolNeedle> needles;
-  int exactK = 0;                     // the greedy-vs-exact comparison at this k
+  int exactK = 0;  // the greedy-vs-exact comparison at this k
   int greedyCovered = 0, exactCovered = 0;
   bool exactOptimal = true;
-  std::optional<int> setCoverNeedles; // fewest needles reaching settings.coverage; none if unreachable
+  std::optional<int>
+      setCoverNeedles;  // fewest needles reaching settings.coverage; none if unreachable
   int setCoverCovered = 0;
   bool setCoverOptimal = true;
 
   // Presentation.
-  std::vector<std::string> instructions;        // plain text, values filled in
-  std::vector<std::string> instructionMarkup;   // the same for the sheet (pango markup)
-  std::string conventions;                      // sign conventions in words
-  std::vector<ProtocolView> views;              // carina, overview, needle-1 ...
+  std::vector<std::string> instructions;                  // plain text, values filled in
+  std::vector<std::string> instructionMarkup;             // the same for the sheet (pango markup)
+  std::string conventions;                                // sign conventions in words
+  std::vector<ProtocolView> views;                        // carina, overview, needle-1 ...
   std::vector<std::pair<std::string, double>> timingsMs;  // in the order run
 };
 
@@ -84,10 +85,10 @@ struct Protocol {
 using ProtocolProgress = std::function<void(int, int, const std::string&)>;
 
 struct PlanOptions {
-  std::optional<int> k;               // --k overrides needles.k
-  std::optional<double> coverage;     // --coverage overrides needles.coverage
-  bool render = true;                 // false: no views (and no PDF pictures)
-  int defaultWorkspace = 150;         // p when the scenario's "model" has none (Figure 1.28)
+  std::optional<int> k;            // --k overrides needles.k
+  std::optional<double> coverage;  // --coverage overrides needles.coverage
+  bool render = true;              // false: no views (and no PDF pictures)
+  int defaultWorkspace = 150;      // p when the scenario's "model" has none (Figure 1.28)
 };
 
 // Algorithm 3.1 on a scenario file. InputError for bad input (file and

@@ -2,10 +2,10 @@
 
 #include <cstdio>
 
-#include "model/error.h"
-#include "model/json_fields.h"
-#include "model/mesh_airway.h"
-#include "model/text_format.h"
+#include "model/anatomy/mesh_airway.h"
+#include "model/base/error.h"
+#include "model/base/json_fields.h"
+#include "model/base/text_format.h"
 
 namespace endoguide {
 
@@ -15,9 +15,11 @@ namespace {
 Eigen::Matrix3d readAxes(const JsonFields& f) {
   const auto& v = f.raw("axes");
   Eigen::Matrix3d m;
-  if (!v.is_array() || v.size() != 3) f.fail("axes", "expected three axes [[x, y, z], [x, y, z], [x, y, z]]");
+  if (!v.is_array() || v.size() != 3)
+    f.fail("axes", "expected three axes [[x, y, z], [x, y, z], [x, y, z]]");
   for (int r = 0; r < 3; ++r) {
-    if (!v[r].is_array() || v[r].size() != 3) f.fail("axes", "expected three axes [[x, y, z], ...]");
+    if (!v[r].is_array() || v[r].size() != 3)
+      f.fail("axes", "expected three axes [[x, y, z], ...]");
     for (int c = 0; c < 3; ++c) {
       if (!v[r][c].is_number()) f.fail("axes", "expected numbers");
       m(c, r) = v[r][c].get<double>();  // column r = axis r
@@ -29,7 +31,8 @@ Eigen::Matrix3d readAxes(const JsonFields& f) {
   }
   if ((m.transpose() * m - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-3)
     f.fail("axes", "the axes must be orthogonal");
-  if (m.determinant() < 0) m.col(2) = -m.col(2);  // a right-handed frame; the ellipsoid is symmetric
+  if (m.determinant() < 0)
+    m.col(2) = -m.col(2);  // a right-handed frame; the ellipsoid is symmetric
   return m;
 }
 
@@ -43,7 +46,8 @@ int readPositiveInt(const JsonFields& f, const char* key, int fallback, int most
 
 TargetInput readTargetInput(const Scenario& s) {
   const JsonFields root = s.fields();
-  if (!root.has("target")) root.fail("target", "missing (an ellipsoid {center_mm, semi_axes_mm} or {mesh})");
+  if (!root.has("target"))
+    root.fail("target", "missing (an ellipsoid {center_mm, semi_axes_mm} or {mesh})");
   const JsonFields f = root.object("target");
   f.allowOnly({"center_mm", "semi_axes_mm", "radius_mm", "axes", "points", "seed", "mesh"});
   TargetInput t;
@@ -60,7 +64,8 @@ TargetInput readTargetInput(const Scenario& s) {
   }
   TargetEllipsoid e;
   e.center = f.vector3("center_mm");
-  if (f.has("semi_axes_mm") == f.has("radius_mm")) f.fail("semi_axes_mm", "exactly one of 'semi_axes_mm', 'radius_mm' (or 'mesh')");
+  if (f.has("semi_axes_mm") == f.has("radius_mm"))
+    f.fail("semi_axes_mm", "exactly one of 'semi_axes_mm', 'radius_mm' (or 'mesh')");
   if (f.has("radius_mm")) {
     e.semiAxes = Eigen::Vector3d::Constant(f.positive("radius_mm", 1));
   } else {
@@ -78,7 +83,8 @@ TargetInput readTargetInput(const Scenario& s) {
   return t;
 }
 
-std::vector<Eigen::Vector3d> targetPoints(const TargetInput& t, const Scenario& s, const Airway& airway) {
+std::vector<Eigen::Vector3d> targetPoints(const TargetInput& t, const Scenario& s,
+                                          const Airway& airway) {
   std::vector<Eigen::Vector3d> points;
   if (t.ellipsoid) {
     points = sampleEllipsoid(*t.ellipsoid);
@@ -93,14 +99,18 @@ std::vector<Eigen::Vector3d> targetPoints(const TargetInput& t, const Scenario& 
   for (const auto& p : points) center += p / double(points.size());
   for (const auto& p : points)
     if (!airway.sdf.contains(p))
-      throw inputError(s.path, 0, "field 'target': a target point " + formatPoint(p) + " lies outside the anatomy");
+      throw inputError(
+          s.path, 0,
+          "field 'target': a target point " + formatPoint(p) + " lies outside the anatomy");
   if (airway.sdf.value(center) < 0)
-    throw inputError(s.path, 0, "field 'target': the target's centre " + formatPoint(center) +
-                                    " lies inside the airway lumen (TBNA targets lie behind the wall)");
+    throw inputError(s.path, 0,
+                     "field 'target': the target's centre " + formatPoint(center) +
+                         " lies inside the airway lumen (TBNA targets lie behind the wall)");
   return points;
 }
 
-BiopsySiteInput readBiopsySite(const Scenario& s, const Airway& airway, const Eigen::Vector3d& targetCenter) {
+BiopsySiteInput readBiopsySite(const Scenario& s, const Airway& airway,
+                               const Eigen::Vector3d& targetCenter) {
   BiopsySiteInput b;
   const CenterlineGraph& g = airway.centerline;
   const JsonFields root = s.fields();
@@ -114,7 +124,8 @@ BiopsySiteInput readBiopsySite(const Scenario& s, const Airway& airway, const Ei
   } else {
     const JsonFields f = root.object("biopsy_site");
     f.allowOnly({"point_mm", "branch", "offset_mm"});
-    if (f.has("point_mm") == f.has("branch")) f.fail("point_mm", "exactly one of 'point_mm', 'branch'");
+    if (f.has("point_mm") == f.has("branch"))
+      f.fail("point_mm", "exactly one of 'point_mm', 'branch'");
     if (f.has("point_mm")) {
       if (f.has("offset_mm")) f.fail("offset_mm", "only with 'branch'");
       b.point = f.vector3("point_mm");
@@ -129,7 +140,8 @@ BiopsySiteInput readBiopsySite(const Scenario& s, const Airway& airway, const Ei
       const Branch& br = g.branches[b.branch];
       const double offset = f.number("offset_mm", br.length() / 2);
       if (offset < 0 || offset > br.length())
-        f.fail("offset_mm", "must be within the branch's length, [0, " + std::to_string(br.length()) + "] mm");
+        f.fail("offset_mm",
+               "must be within the branch's length, [0, " + std::to_string(br.length()) + "] mm");
       double left = offset;
       b.point = br.points.back();
       for (std::size_t i = 0; i + 1 < br.points.size(); ++i) {
@@ -174,8 +186,10 @@ NeedleSettings readNeedleSettings(const Scenario& s) {
     if (!(n.coverage > 0 && n.coverage <= 1)) f.fail("coverage", "must be in (0, 1]");
   }
   const std::string model = f.string("tip_model", "collision");
-  if (model == "free") n.tipModel = TipModel::Free;
-  else if (model != "collision") f.fail("tip_model", "expected \"collision\" or \"free\"");
+  if (model == "free")
+    n.tipModel = TipModel::Free;
+  else if (model != "collision")
+    f.fail("tip_model", "expected \"collision\" or \"free\"");
   n.wallMarginMm = f.number("wall_margin_mm", 0);
   if (n.wallMarginMm < 0) f.fail("wall_margin_mm", "must be >= 0");
   return n;

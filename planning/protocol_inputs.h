@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "model/airway.h"
-#include "model/scenario.h"
+#include "model/anatomy/airway.h"
+#include "model/scenario/scenario.h"
 #include "planning/needle_grid.h"
 #include "planning/needle_scans.h"
 #include "planning/target.h"
@@ -16,11 +16,12 @@
 namespace endoguide {
 
 struct TargetInput {
-  std::optional<TargetEllipsoid> ellipsoid;  // "center_mm", "semi_axes_mm" | "radius_mm", "axes", "points", "seed"
-  std::string mesh;                          // "mesh": lesion surface file (resolved), else ""
-  int points = 5000;                         // |T^Delta|
-  std::uint64_t seed = 1;                    // sampling seed
-  std::string description;                   // for the sheet's footer
+  std::optional<TargetEllipsoid>
+      ellipsoid;            // "center_mm", "semi_axes_mm" | "radius_mm", "axes", "points", "seed"
+  std::string mesh;         // "mesh": lesion surface file (resolved), else ""
+  int points = 5000;        // |T^Delta|
+  std::uint64_t seed = 1;   // sampling seed
+  std::string description;  // for the sheet's footer
 };
 
 struct BiopsySiteInput {
@@ -30,11 +31,11 @@ struct BiopsySiteInput {
 };
 
 struct NeedleSettings {
-  int k = 5;                         // most needles on the protocol (up to five aspirations are safe, Section 3)
-  NeedleCellSize cell;               // [deg, deg, mm]
-  double coverage = 0.99;            // stop once the cumulative probability reaches this; set-cover goal
+  int k = 5;            // most needles on the protocol (up to five aspirations are safe, Section 3)
+  NeedleCellSize cell;  // [deg, deg, mm]
+  double coverage = 0.99;  // stop once the cumulative probability reaches this; set-cover goal
   TipModel tipModel = TipModel::Collision;  // "tip_model": "collision" (f_coll) | "free" (f_free)
-  double wallMarginMm = 0;           // f_coll: clearance of the tip's axis from the wall, mm
+  double wallMarginMm = 0;                  // f_coll: clearance of the tip's axis from the wall, mm
 };
 
 // "target" (required). InputError for a missing or malformed field.
@@ -53,6 +54,7 @@ BiopsySiteInput readBiopsySite(const Scenario& scenario, const Airway& airway,
 NeedleSettings readNeedleSettings(const Scenario& scenario);
 
 // Command-line overrides (--k, --coverage), checked like the scenario's fields.
-void overrideNeedles(NeedleSettings& settings, std::optional<int> k, std::optional<double> coverage);
+void overrideNeedles(NeedleSettings& settings, std::optional<int> k,
+                     std::optional<double> coverage);
 
 }  // namespace endoguide

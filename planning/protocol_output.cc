@@ -5,7 +5,7 @@
 #include <sstream>
 
 #include "endoguide/version.h"
-#include "model/atomic_file.h"
+#include "model/base/atomic_file.h"
 #include "planning/protocol_views.h"
 #include "render/video.h"
 
@@ -13,9 +13,13 @@ namespace endoguide {
 
 namespace {
 
-nlohmann::json vec3(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+nlohmann::json vec3(const Eigen::Vector3d& v) {
+  return {v.x(), v.y(), v.z()};
+}
 
-nlohmann::json orNull(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+nlohmann::json orNull(const std::optional<double>& v) {
+  return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+}
 
 std::string pct(double v) {
   char b[32];
@@ -37,8 +41,10 @@ nlohmann::json protocolJson(const Protocol& p) {
   j["carina_touch_depth_mm"] = p.carinaTouchDepthMm;
   j["rotation_site_depth_mm"] = p.rotationSiteDepthMm;
   j["biopsy_depth_mm"] = p.biopsyDepthMm;
-  j["biopsy_site"] = {{"point_mm", vec3(p.site.point)}, {"description", p.site.description},
-                      {"variant", p.distal ? "distal" : "proximal"}, {"tip_to_site_mm", p.tipToSiteMm}};
+  j["biopsy_site"] = {{"point_mm", vec3(p.site.point)},
+                      {"description", p.site.description},
+                      {"variant", p.distal ? "distal" : "proximal"},
+                      {"tip_to_site_mm", p.tipToSiteMm}};
   j["roll_zero_deg"] = p.rollZeroDeg;
   j["roll_geometric_deg"] = orNull(p.rollGeometricDeg);
   j["roll_image_deg"] = orNull(p.rollImageDeg);
@@ -52,14 +58,21 @@ nlohmann::json protocolJson(const Protocol& p) {
   j["scan_rows"] = p.scans.rows();
   nlohmann::json needles = nlohmann::json::array();
   for (const ProtocolNeedle& n : p.needles)
-    needles.push_back({{"index", n.index}, {"alpha_deg", n.alphaDeg}, {"beta_deg", n.betaDeg},
-                       {"wheel_deg", n.wheelDeg}, {"needle_mm", n.dMm}, {"probability", n.probability},
-                       {"cumulative", n.cumulative}, {"viewpoints", n.viewpoints}});
+    needles.push_back({{"index", n.index},
+                       {"alpha_deg", n.alphaDeg},
+                       {"beta_deg", n.betaDeg},
+                       {"wheel_deg", n.wheelDeg},
+                       {"needle_mm", n.dMm},
+                       {"probability", n.probability},
+                       {"cumulative", n.cumulative},
+                       {"viewpoints", n.viewpoints}});
   j["needles"] = needles;
   j["k"] = p.settings.k;
   j["coverage_requested"] = p.settings.coverage;
-  j["greedy_vs_exact"] = {{"k", p.exactK}, {"greedy", P > 0 ? p.greedyCovered / P : 0.0},
-                          {"exact", P > 0 ? p.exactCovered / P : 0.0}, {"exact_proven_optimal", p.exactOptimal}};
+  j["greedy_vs_exact"] = {{"k", p.exactK},
+                          {"greedy", P > 0 ? p.greedyCovered / P : 0.0},
+                          {"exact", P > 0 ? p.exactCovered / P : 0.0},
+                          {"exact_proven_optimal", p.exactOptimal}};
   nlohmann::json cover = {{"coverage", p.settings.coverage}};
   if (p.setCoverNeedles) {
     cover["needles"] = *p.setCoverNeedles;
@@ -86,46 +99,56 @@ ProtocolSheet protocolSheet(const Protocol& p) {
   s.instructions = p.instructionMarkup;
   s.conventions = escapeMarkup(p.conventions);
   for (const ProtocolNeedle& n : p.needles)
-    s.needles.push_back({n.index, n.alphaDeg, n.betaDeg, n.wheelDeg, n.dMm, n.probability, n.cumulative});
+    s.needles.push_back(
+        {n.index, n.alphaDeg, n.betaDeg, n.wheelDeg, n.dMm, n.probability, n.cumulative});
   const double P = double(p.workspace.size());
   char b[400];
   std::snprintf(b, sizeof b,
                 "%d needle(s) cover %s of %d candidate positions (%s can reach the target at all). "
                 "Greedy k = %d: %s, exact: %s%s.",
-                int(p.needles.size()), pct(p.greedyCovered / P).c_str(), int(P), pct(p.coverable / P).c_str(),
-                p.exactK, pct(p.greedyCovered / P).c_str(), pct(p.exactCovered / P).c_str(),
-                p.exactOptimal ? "" : " (search budget reached)");
+                int(p.needles.size()), pct(p.greedyCovered / P).c_str(), int(P),
+                pct(p.coverable / P).c_str(), p.exactK, pct(p.greedyCovered / P).c_str(),
+                pct(p.exactCovered / P).c_str(), p.exactOptimal ? "" : " (search budget reached)");
   s.summary = b;
   if (p.setCoverNeedles)
-    s.summary += " " + pct(p.settings.coverage) + " need " + std::to_string(*p.setCoverNeedles) + " needle(s)" +
-                 (p.setCoverOptimal ? "." : " (greedy bound).");
+    s.summary += " " + pct(p.settings.coverage) + " need " + std::to_string(*p.setCoverNeedles) +
+                 " needle(s)" + (p.setCoverOptimal ? "." : " (greedy bound).");
   for (const ProtocolView& v : p.views) {
     const SheetImage im{v.image, escapeMarkup(v.caption), v.aim, false};
-    if (v.name == "carina.png") s.carinaView = im;
-    else if (v.name == "overview.png") s.overview = im;
-    else s.tipViews.push_back(im);
+    if (v.name == "carina.png")
+      s.carinaView = im;
+    else if (v.name == "overview.png")
+      s.overview = im;
+    else
+      s.tipViews.push_back(im);
   }
   char cell[96];
-  std::snprintf(cell, sizeof cell, "%g° × %g° × %g mm", p.settings.cell.alphaDeg, p.settings.cell.betaDeg,
-                p.settings.cell.dMm);
+  std::snprintf(cell, sizeof cell, "%g° × %g° × %g mm", p.settings.cell.alphaDeg,
+                p.settings.cell.betaDeg, p.settings.cell.dMm);
   char depth[128];
-  std::snprintf(depth, sizeof depth, "touch %.0f mm, site %.0f mm, l = %.0f mm, rotation zero %+.1f°",
+  std::snprintf(depth, sizeof depth,
+                "touch %.0f mm, site %.0f mm, l = %.0f mm, rotation zero %+.1f°",
                 p.carinaTouchDepthMm, p.biopsyDepthMm, p.insertionDepthMm, p.rollZeroDeg);
-  s.inputs = {{"scenario", p.scenarioPath},
-              {"anatomy", p.anatomySource},
-              {"endoscope", p.spec.name + (p.spec.file.empty() ? "" : " (" + std::filesystem::path(p.spec.file).filename().string() + ")")},
-              {"target", p.target.description},
-              {"biopsy site", p.site.description},
-              {"model", depth},
-              {"candidates", std::to_string(p.workspace.size())},
-              {"cells", cell},
-              {"tip model", p.settings.tipModel == TipModel::Free ? "f_free" : "f_coll"},
-              {"k", std::to_string(p.settings.k)}};
+  s.inputs = {
+      {"scenario", p.scenarioPath},
+      {"anatomy", p.anatomySource},
+      {"endoscope",
+       p.spec.name + (p.spec.file.empty()
+                          ? ""
+                          : " (" + std::filesystem::path(p.spec.file).filename().string() + ")")},
+      {"target", p.target.description},
+      {"biopsy site", p.site.description},
+      {"model", depth},
+      {"candidates", std::to_string(p.workspace.size())},
+      {"cells", cell},
+      {"tip model", p.settings.tipModel == TipModel::Free ? "f_free" : "f_coll"},
+      {"k", std::to_string(p.settings.k)}};
   s.version = kVersion;
   return s;
 }
 
-std::vector<std::filesystem::path> writeProtocolOutputs(const Protocol& p, const std::filesystem::path& dir) {
+std::vector<std::filesystem::path> writeProtocolOutputs(const Protocol& p,
+                                                        const std::filesystem::path& dir) {
   std::filesystem::create_directories(dir / "views");
   std::vector<std::filesystem::path> written;
   for (const ProtocolView& v : p.views) {
@@ -144,21 +167,26 @@ std::vector<std::filesystem::path> writeProtocolOutputs(const Protocol& p, const
 std::string protocolSummaryText(const Protocol& p) {
   std::ostringstream o;
   char b[256];
-  std::snprintf(b, sizeof b, "%s: carina touch %.0f mm, rotation zero %+.1f deg, biopsy site %.0f mm (l = %.0f mm, %s)\n",
-                p.spec.name.c_str(), p.carinaTouchDepthMm, p.rollZeroDeg, p.biopsyDepthMm, p.insertionDepthMm,
-                p.distal ? "distal" : "proximal");
+  std::snprintf(
+      b, sizeof b,
+      "%s: carina touch %.0f mm, rotation zero %+.1f deg, biopsy site %.0f mm (l = %.0f mm, %s)\n",
+      p.spec.name.c_str(), p.carinaTouchDepthMm, p.rollZeroDeg, p.biopsyDepthMm, p.insertionDepthMm,
+      p.distal ? "distal" : "proximal");
   o << b;
-  std::snprintf(b, sizeof b, "%zu candidate positions, %zu scan rows, %d cells\n", p.workspace.size(), p.scans.rows(), p.cells);
+  std::snprintf(b, sizeof b, "%zu candidate positions, %zu scan rows, %d cells\n",
+                p.workspace.size(), p.scans.rows(), p.cells);
   o << b;
   o << "needle  alpha  wheel  (beta)   d mm   prob    cum\n";
   for (const ProtocolNeedle& n : p.needles) {
-    std::snprintf(b, sizeof b, "%6d %+6.0f %+6.0f  (%4.0f) %6.0f %6.1f%% %6.1f%%\n", n.index, n.alphaDeg, n.wheelDeg,
-                  n.betaDeg, n.dMm, 100 * n.probability, 100 * n.cumulative);
+    std::snprintf(b, sizeof b, "%6d %+6.0f %+6.0f  (%4.0f) %6.0f %6.1f%% %6.1f%%\n", n.index,
+                  n.alphaDeg, n.wheelDeg, n.betaDeg, n.dMm, 100 * n.probability,
+                  100 * n.cumulative);
     o << b;
   }
   const double P = double(p.workspace.size());
-  std::snprintf(b, sizeof b, "greedy vs exact (k = %d): %.1f%% vs %.1f%%%s\n", p.exactK, 100 * p.greedyCovered / P,
-                100 * p.exactCovered / P, p.exactOptimal ? "" : " (budget)");
+  std::snprintf(b, sizeof b, "greedy vs exact (k = %d): %.1f%% vs %.1f%%%s\n", p.exactK,
+                100 * p.greedyCovered / P, 100 * p.exactCovered / P,
+                p.exactOptimal ? "" : " (budget)");
   o << b;
   return o.str();
 }

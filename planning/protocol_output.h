@@ -18,7 +18,8 @@ nlohmann::json protocolJson(const Protocol& p);
 ProtocolSheet protocolSheet(const Protocol& p);
 
 // Writes everything into `dir` (created); returns the paths written.
-std::vector<std::filesystem::path> writeProtocolOutputs(const Protocol& p, const std::filesystem::path& dir);
+std::vector<std::filesystem::path> writeProtocolOutputs(const Protocol& p,
+                                                        const std::filesystem::path& dir);
 
 // The short table printed at the end of `plan` / `demo`.
 std::string protocolSummaryText(const Protocol& p);

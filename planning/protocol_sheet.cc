@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "model/atomic_file.h"
+#include "model/base/atomic_file.h"
 
 namespace endoguide {
 
@@ -73,7 +73,8 @@ class Writer {
 
   // The image scaled into w x h (aspect kept, centred), framed, with its
   // vertical line and aim point; the caption below. Returns the height used.
-  double image(double x, double y, double w, double h, const SheetImage& im, double captionSize = 7.5) {
+  double image(double x, double y, double w, double h, const SheetImage& im,
+               double captionSize = 7.5) {
     double iw = w, ih = h;
     if (!im.image.empty()) {
       const double scale = std::min(w / im.image.cols, h / im.image.rows);
@@ -81,13 +82,15 @@ class Writer {
     }
     const double ix = x + (w - iw) / 2;
     cairo_save(cr_);
-    if (!im.image.empty()) drawMat(im.image, ix, y, iw, ih);
+    if (!im.image.empty())
+      drawMat(im.image, ix, y, iw, ih);
     else {
       cairo_set_source_rgb(cr_, 0.92, 0.92, 0.92);
       cairo_rectangle(cr_, ix, y, iw, ih);
       cairo_fill(cr_);
     }
-    const double sx = im.image.empty() ? 1 : iw / im.image.cols, sy = im.image.empty() ? 1 : ih / im.image.rows;
+    const double sx = im.image.empty() ? 1 : iw / im.image.cols,
+                 sy = im.image.empty() ? 1 : ih / im.image.rows;
     if (im.verticalLine) {
       cairo_set_source_rgb(cr_, kLine.r, kLine.g, kLine.b);
       cairo_set_line_width(cr_, 1.2);
@@ -105,14 +108,16 @@ class Writer {
     cairo_stroke(cr_);
     cairo_restore(cr_);
     double used = ih;
-    if (!im.caption.empty()) used += 2 + text(x, y + ih + 2, w, im.caption, captionSize, kInk, PANGO_ALIGN_CENTER);
+    if (!im.caption.empty())
+      used += 2 + text(x, y + ih + 2, w, im.caption, captionSize, kInk, PANGO_ALIGN_CENTER);
     return used;
   }
 
   // Cumulative probability (line) and per-needle probability (bars) against needles.
   void chart(double x, double y, double w, double h) {
     const auto& n = s_.needles;
-    const double th = text(x, y, w, "<b>Probability of success</b> · line: cumulative · bars: each needle", 7);
+    const double th =
+        text(x, y, w, "<b>Probability of success</b> · line: cumulative · bars: each needle", 7);
     const double left = x + 30, bottom = y + h - 16, top = y + th + 8, right = x + w - 6;
     cairo_set_line_width(cr_, 0.4);
     for (int pct = 0; pct <= 100; pct += 25) {
@@ -130,7 +135,8 @@ class Writer {
       cairo_set_source_rgb(cr_, 0.72, 0.82, 0.93);
       cairo_rectangle(cr_, cx - step * 0.3, bottom - bh, step * 0.6, bh);
       cairo_fill(cr_);
-      text(cx - step / 2, bottom + 3, step, std::to_string(n[i].index), 6.5, kGrey, PANGO_ALIGN_CENTER);
+      text(cx - step / 2, bottom + 3, step, std::to_string(n[i].index), 6.5, kGrey,
+           PANGO_ALIGN_CENTER);
     }
     setColor(kAccent);
     cairo_set_line_width(cr_, 1.4);
@@ -157,8 +163,8 @@ class Writer {
 
   // The needle table; returns its height.
   double table(double x, double y) {
-    const char* heads[] = {"Needle", "Shaft rotation α", "Bending wheel", "(tip angle β)",
-                           "Needle length d", "Probability", "Cumulative", "Done"};
+    const char* heads[] = {"Needle",          "Shaft rotation α", "Bending wheel", "(tip angle β)",
+                           "Needle length d", "Probability",      "Cumulative",    "Done"};
     const double widths[] = {42, 92, 74, 64, 84, 64, 64, 43};
     const double rowH = 14.5;
     double cx = x;
@@ -166,7 +172,8 @@ class Writer {
     cairo_rectangle(cr_, x, y, kContentW, rowH + 2);
     cairo_fill(cr_);
     for (int c = 0; c < 8; ++c) {
-      text(cx, y + 3, widths[c] - 4, std::string("<b>") + heads[c] + "</b>", 7.5, kInk, PANGO_ALIGN_RIGHT);
+      text(cx, y + 3, widths[c] - 4, std::string("<b>") + heads[c] + "</b>", 7.5, kInk,
+           PANGO_ALIGN_RIGHT);
       cx += widths[c];
     }
     double yy = y + rowH + 2;
@@ -199,14 +206,16 @@ class Writer {
     const double y = kPageH - kMargin - kFooterH + 6;
     rule(y - 3, 0.4);
     std::string inputs;
-    for (const auto& [k, v] : s_.inputs) inputs += "<b>" + escapeMarkup(k) + "</b> " + escapeMarkup(v) + " · ";
+    for (const auto& [k, v] : s_.inputs)
+      inputs += "<b>" + escapeMarkup(k) + "</b> " + escapeMarkup(v) + " · ";
     if (!inputs.empty()) inputs.resize(inputs.size() - std::string(" · ").size());
     const double h = text(kMargin, y, kContentW, inputs, 6.2, kGrey);
     text(kMargin, y + h + 1.5, kContentW * 0.75,
          "endoguide " + escapeMarkup(s_.version) + " · model-based TBNA planning (Chapter 3.2) · " +
              escapeMarkup(s_.notice),
          6.2, kWarn);
-    text(kMargin, y + h + 1.5, kContentW, "page " + std::to_string(page), 6.2, kGrey, PANGO_ALIGN_RIGHT);
+    text(kMargin, y + h + 1.5, kContentW, "page " + std::to_string(page), 6.2, kGrey,
+         PANGO_ALIGN_RIGHT);
   }
 
  private:
@@ -219,7 +228,8 @@ class Writer {
       const cv::Vec3b* src = bgr.ptr<cv::Vec3b>(r);
       unsigned char* dst = data + std::size_t(r) * stride;
       for (int c = 0; c < bgr.cols; ++c) {  // xRGB little-endian: B, G, R, x
-        dst[4 * c] = src[c][0], dst[4 * c + 1] = src[c][1], dst[4 * c + 2] = src[c][2], dst[4 * c + 3] = 255;
+        dst[4 * c] = src[c][0], dst[4 * c + 1] = src[c][1], dst[4 * c + 2] = src[c][2],
+                dst[4 * c + 3] = 255;
       }
     }
     cairo_surface_mark_dirty(img);
@@ -285,12 +295,14 @@ class Layout {
   void header(bool first) {
     y_ = kMargin;
     const std::string title = "<b>" + escapeMarkup(s_.title) + "</b>";
-    const double h = w_.text(kMargin, y_, kContentW * 0.6, title + (first ? "" : " (continued)"), 16, kAccent);
-    w_.text(kMargin + kContentW * 0.3, y_ + 5, kContentW * 0.7, escapeMarkup(s_.subtitle), 8.5, kInk,
-            PANGO_ALIGN_RIGHT, false, true);
+    const double h =
+        w_.text(kMargin, y_, kContentW * 0.6, title + (first ? "" : " (continued)"), 16, kAccent);
+    w_.text(kMargin + kContentW * 0.3, y_ + 5, kContentW * 0.7, escapeMarkup(s_.subtitle), 8.5,
+            kInk, PANGO_ALIGN_RIGHT, false, true);
     y_ += h + 3;
     // The research-use notice, boxed.
-    const double nh = w_.text(kMargin + 6, y_ + 3, kContentW - 12, "<b>" + escapeMarkup(s_.notice) + "</b>", 7.5, kWarn);
+    const double nh = w_.text(kMargin + 6, y_ + 3, kContentW - 12,
+                              "<b>" + escapeMarkup(s_.notice) + "</b>", 7.5, kWarn);
     w_.setColor(kWarn);
     cairo_set_line_width(cr_, 0.8);
     cairo_rectangle(cr_, kMargin, y_, kContentW, nh + 6);
@@ -324,7 +336,9 @@ class Layout {
   void needleTable() {
     const double h = 16.5 + 14.5 * s_.needles.size() + 30;
     ensure(h);
-    y_ += w_.text(kMargin, y_, kContentW, "<b>Needles</b> (steps 8-10, in this order)", 10, kAccent) + 3;
+    y_ +=
+        w_.text(kMargin, y_, kContentW, "<b>Needles</b> (steps 8-10, in this order)", 10, kAccent) +
+        3;
     y_ += w_.table(kMargin, y_) + 3;
     if (!s_.summary.empty()) y_ += w_.text(kMargin, y_, kContentW, s_.summary, 7.5, kGrey) + 4;
     y_ += 4;
@@ -339,14 +353,17 @@ class Layout {
     const double gap = 6, cw = (kContentW - gap * (perRow - 1)) / perRow;
     ensure(14 + cw + 24);
     y_ += w_.text(kMargin, y_, kContentW,
-                  "<b>Tip views</b> after steps 8-9 (green: where needle i goes in; the target seen through "
+                  "<b>Tip views</b> after steps 8-9 (green: where needle i goes in; the target "
+                  "seen through "
                   "the wall) and <b>overview</b>",
-                  9, kAccent) + 3;
+                  9, kAccent) +
+          3;
     for (std::size_t i = 0; i < images.size(); i += perRow) {
       ensure(cw + 24);
       double rowH = 0;
       for (std::size_t j = i; j < std::min(images.size(), i + perRow); ++j)
-        rowH = std::max(rowH, w_.image(kMargin + (j - i) * (cw + gap), y_, cw, cw, *images[j], 6.8));
+        rowH =
+            std::max(rowH, w_.image(kMargin + (j - i) * (cw + gap), y_, cw, cw, *images[j], 6.8));
       y_ += rowH + 6;
     }
   }
@@ -363,10 +380,14 @@ class Layout {
 std::string escapeMarkup(const std::string& text) {
   std::string out;
   for (char c : text) {
-    if (c == '&') out += "&amp;";
-    else if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else out += c;
+    if (c == '&')
+      out += "&amp;";
+    else if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else
+      out += c;
   }
   return out;
 }
@@ -379,7 +400,8 @@ void writeProtocolPdf(const ProtocolSheet& sheet, const std::filesystem::path& p
     // No timestamp: an empty creation date leaves /CreationDate out (cairo 1.16).
     cairo_pdf_surface_set_metadata(surface, CAIRO_PDF_METADATA_CREATE_DATE, "");
     cairo_pdf_surface_set_metadata(surface, CAIRO_PDF_METADATA_TITLE, sheet.title.c_str());
-    cairo_pdf_surface_set_metadata(surface, CAIRO_PDF_METADATA_CREATOR, ("endoguide " + sheet.version).c_str());
+    cairo_pdf_surface_set_metadata(surface, CAIRO_PDF_METADATA_CREATOR,
+                                   ("endoguide " + sheet.version).c_str());
     cairo_t* cr = cairo_create(surface);
     Layout(cr, sheet).run();
     const cairo_status_t status = cairo_status(cr);
@@ -388,7 +410,9 @@ void writeProtocolPdf(const ProtocolSheet& sheet, const std::filesystem::path& p
     const cairo_status_t fin = cairo_surface_status(surface);
     cairo_surface_destroy(surface);
     if (status != CAIRO_STATUS_SUCCESS || fin != CAIRO_STATUS_SUCCESS)
-      throw std::runtime_error(std::string("PDF: ") + cairo_status_to_string(status != CAIRO_STATUS_SUCCESS ? status : fin));
+      throw std::runtime_error(
+          std::string("PDF: ") +
+          cairo_status_to_string(status != CAIRO_STATUS_SUCCESS ? status : fin));
   });
 }
 

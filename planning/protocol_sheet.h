@@ -17,35 +17,37 @@
 namespace endoguide {
 
 struct SheetNeedle {
-  int index = 0;             // 1-based, in the order to execute
-  double alphaDeg = 0;       // shaft rotation from rotation zero, deg
-  double betaDeg = 0;        // tip angle from a straight tip, deg
-  double wheelDeg = 0;       // bending-wheel angle, deg
-  double dMm = 0;            // needle beyond the outlet, mm
-  double probability = 0;    // in [0, 1]
-  double cumulative = 0;     // in [0, 1]
+  int index = 0;           // 1-based, in the order to execute
+  double alphaDeg = 0;     // shaft rotation from rotation zero, deg
+  double betaDeg = 0;      // tip angle from a straight tip, deg
+  double wheelDeg = 0;     // bending-wheel angle, deg
+  double dMm = 0;          // needle beyond the outlet, mm
+  double probability = 0;  // in [0, 1]
+  double cumulative = 0;   // in [0, 1]
 };
 
 struct SheetImage {
-  cv::Mat image;                         // CV_8UC3 BGR (empty: a framed placeholder)
-  std::string caption;                   // under the image
-  std::optional<Eigen::Vector2d> aim;    // pixel (column, row) of the needle's aim point
-  bool verticalLine = false;             // draw the vertical reference line through the centre
+  cv::Mat image;                       // CV_8UC3 BGR (empty: a framed placeholder)
+  std::string caption;                 // under the image
+  std::optional<Eigen::Vector2d> aim;  // pixel (column, row) of the needle's aim point
+  bool verticalLine = false;           // draw the vertical reference line through the centre
 };
 
 struct ProtocolSheet {
   std::string title = "TBNA protocol";
-  std::string subtitle;                            // case / scenario name
-  std::vector<std::string> instructions;           // numbered lines, values filled in (pango markup allowed)
-  std::string conventions;                         // sign conventions for the operator
+  std::string subtitle;                   // case / scenario name
+  std::vector<std::string> instructions;  // numbered lines, values filled in (pango markup allowed)
+  std::string conventions;                // sign conventions for the operator
   std::vector<SheetNeedle> needles;
-  std::string summary;                             // one line under the table (coverage, greedy vs exact)
-  SheetImage carinaView;                           // registration view, carina vertical
-  SheetImage overview;                             // external view of workspace and target
-  std::vector<SheetImage> tipViews;                // (needles) tip view per needle
+  std::string summary;               // one line under the table (coverage, greedy vs exact)
+  SheetImage carinaView;             // registration view, carina vertical
+  SheetImage overview;               // external view of workspace and target
+  std::vector<SheetImage> tipViews;  // (needles) tip view per needle
   std::vector<std::pair<std::string, std::string>> inputs;  // footer: what went in
-  std::string version;                             // endoguide version
-  std::string notice = "For research use only. Not for clinical use: not a medical device, not validated on patients.";
+  std::string version;                                      // endoguide version
+  std::string notice =
+      "For research use only. Not for clinical use: not a medical device, not validated on "
+      "patients.";
 };
 
 // Writes the sheet atomically (one A4 page, more if the content needs it).

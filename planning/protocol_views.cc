@@ -28,11 +28,12 @@ std::optional<Lesion> lesionOf(const Protocol& p) {
 
 }  // namespace
 
-void renderProtocolViews(const Airway& airway, const RenderAirway& renderAirway, const TipGeometry& tip,
-                         const RenderSettings& settings, Renderer& renderer,
+void renderProtocolViews(const Airway& airway, const RenderAirway& renderAirway,
+                         const TipGeometry& tip, const RenderSettings& settings, Renderer& renderer,
                          const CarinaRegistration& reg, Protocol& p) {
   char text[160];
-  std::snprintf(text, sizeof text, "rotation site %.0f mm (carina touch %.0f mm - 30), rotation zero %+.1f°",
+  std::snprintf(text, sizeof text,
+                "rotation site %.0f mm (carina touch %.0f mm - 30), rotation zero %+.1f°",
                 p.rotationSiteDepthMm, p.carinaTouchDepthMm, p.rollZeroDeg);
   p.views.push_back({"carina.png", reg.view, text, std::nullopt});
 
@@ -44,7 +45,8 @@ void renderProtocolViews(const Airway& airway, const RenderAirway& renderAirway,
   // Frame the region of interest: the bending sections, the last shaft links and the target.
   Eigen::AlignedBox3d box;
   for (const InstrumentShape& s : p.workspace) {
-    for (int i = std::max(0, sleeve1Of(s) - 2); i < s.links(); ++i) box.extend(s.worldFromLink[i].translation());
+    for (int i = std::max(0, sleeve1Of(s) - 2); i < s.links(); ++i)
+      box.extend(s.worldFromLink[i].translation());
     box.extend(s.worldFromTip().translation());
   }
   if (outside.lesion) {
@@ -55,9 +57,10 @@ void renderProtocolViews(const Airway& airway, const RenderAirway& renderAirway,
   box.max().array() += 15;
   const Camera ext = externalCamera(airway.landmarks, box, renderer.width(), renderer.height(),
                                     settings.externalDirection);
-  std::snprintf(text, sizeof text, "workspace: %d shapes at %.0f mm, target (magenta)", int(p.workspace.size()),
-                p.biopsyDepthMm);
-  p.views.push_back({"overview.png", renderer.render(outside, ext, externalStyle(settings)).color, text, std::nullopt});
+  std::snprintf(text, sizeof text, "workspace: %d shapes at %.0f mm, target (magenta)",
+                int(p.workspace.size()), p.biopsyDepthMm);
+  p.views.push_back({"overview.png", renderer.render(outside, ext, externalStyle(settings)).color,
+                     text, std::nullopt});
 
   Scene inside;
   inside.airway = &renderAirway;

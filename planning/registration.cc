@@ -3,35 +3,38 @@
 #include <cmath>
 #include <cstdio>
 
-#include "model/error.h"
+#include "model/base/error.h"
 #include "render/carina_view.h"
 #include "render/instrument_view.h"
 
 namespace endoguide {
 
 CarinaRegistration registerCarina(const Airway& airway, const RenderAirway& renderAirway,
-                                  const InstrumentScenario& is, const RenderSettings& settings,
-                                  Renderer& renderer) {
+                                  const InstrumentScenario& instrument,
+                                  const RenderSettings& settings, Renderer& renderer) {
   if (!airway.landmarks.hasCarina)
     throw InfeasibleError("the anatomy has no main carina to register the bronchoscope to");
-  ModelParams best = is.params;  // the registration needs the best shape only
+  ModelParams best = instrument.params;  // the registration needs the best shape only
   best.p = 1;
   best.pLastSegment = 0;
   CarinaRegistration r;
-  r.touch = carinaTouchDepth(airway, is.spec, best, is.start);
+  r.touch = carinaTouchDepth(airway, instrument.spec, best, instrument.start);
   r.rotationSiteDepthMm = r.touch.depthMm - kRotationSiteBackMm;
-  if (r.rotationSiteDepthMm < is.spec.minimumDepth())
+  if (r.rotationSiteDepthMm < instrument.spec.minimumDepth())
     throw InfeasibleError("the rotation site (" + std::to_string(r.rotationSiteDepthMm) +
-                          " mm) is shorter than the " + is.spec.name + "'s bending section");
-  const SimulationResult site = simulate(airway, is.spec, best, r.rotationSiteDepthMm, is.start, nullptr);
+                          " mm) is shorter than the " + instrument.spec.name +
+                          "'s bending section");
+  const SimulationResult site =
+      simulate(airway, instrument.spec, best, r.rotationSiteDepthMm, instrument.start, nullptr);
   if (site.shapes.empty())
-    throw InfeasibleError("no shape of the " + is.spec.name + " fits at the rotation site, " +
-                          std::to_string(r.rotationSiteDepthMm) + " mm");
+    throw InfeasibleError("no shape of the " + instrument.spec.name +
+                          " fits at the rotation site, " + std::to_string(r.rotationSiteDepthMm) +
+                          " mm");
   r.rotationSiteShape = site.shapes.front();
   Scene scene;
   scene.airway = &renderAirway;
-  const Camera cam = tipCamera(r.rotationSiteShape, tipFovDeg(settings, is.spec), 0);
-  const Frame frame = renderer.render(scene, cam, tipStyle(settings), true);
+  const Camera cam = tipCamera(r.rotationSiteShape, tipFovDeg(settings, instrument.spec), 0);
+  const RenderedImage frame = renderer.render(scene, cam, tipStyle(settings), true);
   const auto geo = geometricCarinaRoll(airway, cam, renderer.width(), renderer.height());
   const auto img = imageCarinaRoll(frame.depth);
   if (!geo && !img) throw InfeasibleError("the main carina is not in view from the rotation site");
@@ -41,10 +44,12 @@ CarinaRegistration registerCarina(const Airway& airway, const RenderAirway& rend
   // The view turned to rotation zero, the reference line through the ridge.
   const Camera rolled = cam.rolled(r.rollZeroDeg);
   r.view = renderer.render(scene, rolled, tipStyle(settings)).color;
-  const auto ridge = projectToPixel(rolled, renderer.width(), renderer.height(), airway.landmarks.carinaRidge);
+  const auto ridge =
+      projectToPixel(rolled, renderer.width(), renderer.height(), airway.landmarks.carinaRidge);
   char caption[96];
   std::snprintf(caption, sizeof caption, "rotation zero %.1f deg", r.rollZeroDeg);
-  drawCarinaOverlay(r.view, geometricCarinaRoll(airway, rolled, renderer.width(), renderer.height()),
+  drawCarinaOverlay(r.view,
+                    geometricCarinaRoll(airway, rolled, renderer.width(), renderer.height()),
                     caption, ridge ? ridge->x() : -1);
   return r;
 }

@@ -4,8 +4,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "model/atomic_file.h"
-#include "model/error.h"
+#include "model/base/atomic_file.h"
+#include "model/base/error.h"
 
 namespace endoguide {
 

@@ -10,14 +10,16 @@
 namespace endoguide {
 
 // Rounds to the nearest multiple of 1e-6: exactly what "%.6f" prints and strtod reads back.
-inline double quantizeMicro(double v) { return std::round(v * 1e6) / 1e6; }
+inline double quantizeMicro(double v) {
+  return std::round(v * 1e6) / 1e6;
+}
 
 struct Scans {
-  int viewpoints = 0;             // |P|, number of candidate positions
-  std::vector<double> alphaDeg;   // (l) shaft rotation, deg, signed (-180, 180]
-  std::vector<double> betaDeg;    // (l) tip deflection from a straight tip, deg
-  std::vector<double> dMm;        // (l) needle length beyond the working-channel outlet, mm
-  std::vector<int> viewpoint;     // (l) 0-based viewpoint index (1-based in CSV, Eq. 2.12)
+  int viewpoints = 0;            // |P|, number of candidate positions
+  std::vector<double> alphaDeg;  // (l) shaft rotation, deg, signed (-180, 180]
+  std::vector<double> betaDeg;   // (l) tip deflection from a straight tip, deg
+  std::vector<double> dMm;       // (l) needle length beyond the working-channel outlet, mm
+  std::vector<int> viewpoint;    // (l) 0-based viewpoint index (1-based in CSV, Eq. 2.12)
 
   std::size_t rows() const { return viewpoint.size(); }
   void add(double alpha, double beta, double d, int p) {

@@ -6,16 +6,16 @@
 #include <cstdint>
 #include <vector>
 
-#include "model/triangle_mesh.h"
+#include "model/geometry/triangle_mesh.h"
 
 namespace endoguide {
 
 struct TargetEllipsoid {
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();         // world, mm
-  Eigen::Vector3d semiAxes = Eigen::Vector3d(5, 2, 2);      // along axes' columns, mm
-  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();       // columns: unit principal axes (world)
-  int points = 5000;                                        // |T^Delta|
-  std::uint64_t seed = 1;                                   // sampling seed
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();     // world, mm
+  Eigen::Vector3d semiAxes = Eigen::Vector3d(5, 2, 2);  // along axes' columns, mm
+  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();   // columns: unit principal axes (world)
+  int points = 5000;                                    // |T^Delta|
+  std::uint64_t seed = 1;                               // sampling seed
 };
 
 // Points uniformly inside the ellipsoid, the same for the same seed on
@@ -28,6 +28,8 @@ std::vector<Eigen::Vector3d> sampleInsideMesh(const TriangleMesh& mesh, int poin
                                               std::uint64_t seed = 1);
 
 // Uniform [0, 1) from a 64-bit generator word, platform-independent.
-inline double unitFromBits(std::uint64_t bits) { return double(bits >> 11) * 0x1.0p-53; }
+inline double unitFromBits(std::uint64_t bits) {
+  return double(bits >> 11) * 0x1.0p-53;
+}
 
 }  // namespace endoguide

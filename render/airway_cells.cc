@@ -60,12 +60,15 @@ SegmentGrid buildGrid(const std::vector<Segment>& segs) {
   for (int i = 0; i < int(segs.size()); ++i) {
     const Segment& s = segs[i];
     const double pad = 1.5 * std::max(s.ra, s.rb) + 3;
-    const Eigen::Vector3d lo = s.a.cwiseMin(s.b).array() - pad, hi = s.a.cwiseMax(s.b).array() + pad;
+    const Eigen::Vector3d lo = s.a.cwiseMin(s.b).array() - pad,
+                          hi = s.a.cwiseMax(s.b).array() + pad;
     const Eigen::Vector3i l = ((lo - g.origin) / g.cell).array().floor().cast<int>().max(0);
-    const Eigen::Vector3i h = ((hi - g.origin) / g.cell).array().floor().cast<int>().min(g.dims.array() - 1);
+    const Eigen::Vector3i h =
+        ((hi - g.origin) / g.cell).array().floor().cast<int>().min(g.dims.array() - 1);
     for (int z = l.z(); z <= h.z(); ++z)
       for (int y = l.y(); y <= h.y(); ++y)
-        for (int x = l.x(); x <= h.x(); ++x) g.bins[x + g.dims.x() * (y + g.dims.y() * z)].push_back(i);
+        for (int x = l.x(); x <= h.x(); ++x)
+          g.bins[x + g.dims.x() * (y + g.dims.y() * z)].push_back(i);
   }
   return g;
 }
@@ -115,7 +118,10 @@ struct Projector {
     int behind = 0, beyond = 0;
     for (int i = 0; i < n; ++i) {
       const Eigen::Vector3d c = cameraFromWorld * pts[i];
-      if (c.z() < nearMm) { ++behind; continue; }
+      if (c.z() < nearMm) {
+        ++behind;
+        continue;
+      }
       if (c.z() > farMm) ++beyond;
       const double x = ortho ? c.y() / orthoW : c.y() / c.z() / tanHalf.x();
       const double y = ortho ? c.x() / orthoH : c.x() / c.z() / tanHalf.y();
@@ -179,10 +185,12 @@ AirwayCells partitionAirway(const TriangleMesh& mesh, const CenterlineGraph& gra
   for (int t = 0; t < m; ++t) {
     const Eigen::Vector3i& tri = mesh.triangles[t];
     const Eigen::Vector3d c =
-        ((mesh.vertices[tri[0]] + mesh.vertices[tri[1]] + mesh.vertices[tri[2]]) / 3).cast<double>();
+        ((mesh.vertices[tri[0]] + mesh.vertices[tri[1]] + mesh.vertices[tri[2]]) / 3)
+            .cast<double>();
     const int bin = grid.binOf(c);
     double arc = 0;
-    int s = bin >= 0 && !grid.bins[bin].empty() ? nearestSegment(segs, grid.bins[bin], c, &arc) : -1;
+    int s =
+        bin >= 0 && !grid.bins[bin].empty() ? nearestSegment(segs, grid.bins[bin], c, &arc) : -1;
     if (s < 0) s = nearestSegment(segs, all, c, &arc);
     const int b = segs[s].branch;
     chunkOf[t] = std::min(offset[b] + int(arc / chunkLength), offset[b + 1] - 1);
@@ -240,7 +248,9 @@ void frustumChunks(const AirwayCells& cells, const Camera& camera, int width, in
     if (r.empty()) continue;
     bool hit = windows.empty();
     for (std::size_t i = 0; i < windows.size() && !hit; ++i)
-      hit = !(r & Rect{windows[i].min().x(), windows[i].min().y(), windows[i].max().x(), windows[i].max().y()}).empty();
+      hit = !(r & Rect{windows[i].min().x(), windows[i].min().y(), windows[i].max().x(),
+                       windows[i].max().y()})
+                 .empty();
     if (hit) chunks.push_back(k);
   }
 }
@@ -249,7 +259,8 @@ void visibleChunks(const AirwayCells& cells, const Camera& camera, int width, in
                    std::vector<int>& chunks) {
   double distance = 0;
   const int start = cells.graph->nearestBranch(camera.position(), &distance);
-  if (start < 0 || camera.orthoHeight > 0) return frustumChunks(cells, camera, width, height, chunks);
+  if (start < 0 || camera.orthoHeight > 0)
+    return frustumChunks(cells, camera, width, height, chunks);
   const Branch& b = cells.graph->branches[start];
   const double rmax = *std::max_element(b.radii.begin(), b.radii.end());
   if (distance > 1.5 * rmax + 2) return frustumChunks(cells, camera, width, height, chunks);

@@ -10,30 +10,30 @@
 #include <cstdint>
 #include <vector>
 
-#include "model/centerline.h"
-#include "model/triangle_mesh.h"
+#include "model/anatomy/centerline.h"
+#include "model/geometry/triangle_mesh.h"
 #include "render/camera.h"
 
 namespace endoguide {
 
 struct AirwayChunk {
-  int cell = 0;                     // branch index
-  std::uint32_t firstIndex = 0;     // offset into AirwayCells::indices
-  std::uint32_t indexCount = 0;     // 3 x triangles
-  Eigen::AlignedBox3f bounds;       // mm
+  int cell = 0;                  // branch index
+  std::uint32_t firstIndex = 0;  // offset into AirwayCells::indices
+  std::uint32_t indexCount = 0;  // 3 x triangles
+  Eigen::AlignedBox3f bounds;    // mm
 };
 
 struct Portal {
-  int parent = 0, child = 0;        // the two cells it joins (branch indices)
-  Eigen::Vector3d center, normal;   // mm; unit, into the child
-  double radius = 0;                // mm, generous: the lumen cross-section fits inside
+  int parent = 0, child = 0;       // the two cells it joins (branch indices)
+  Eigen::Vector3d center, normal;  // mm; unit, into the child
+  double radius = 0;               // mm, generous: the lumen cross-section fits inside
 };
 
 struct AirwayCells {
-  std::vector<std::uint32_t> indices;   // (3 m) triangle vertex indices, grouped by chunk
-  std::vector<AirwayChunk> chunks;      // grouped by cell
-  std::vector<int> cellFirstChunk;      // (cells + 1) chunks of cell c: [first[c], first[c + 1])
-  std::vector<Portal> portals;          // one per non-root branch
+  std::vector<std::uint32_t> indices;  // (3 m) triangle vertex indices, grouped by chunk
+  std::vector<AirwayChunk> chunks;     // grouped by cell
+  std::vector<int> cellFirstChunk;     // (cells + 1) chunks of cell c: [first[c], first[c + 1])
+  std::vector<Portal> portals;         // one per non-root branch
   std::vector<std::vector<int>> cellPortals;  // (cells) portals touching each cell
   const CenterlineGraph* graph = nullptr;     // not owned
 

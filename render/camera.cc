@@ -26,7 +26,8 @@ void pointAt(const std::vector<Eigen::Vector3d>& pts, const std::vector<double>&
 Camera Camera::rolled(double deg) const {
   Camera c = *this;
   c.worldFromCamera.linear() =
-      worldFromCamera.linear() * Eigen::AngleAxisd(deg * kDegToRad, Eigen::Vector3d::UnitZ()).matrix();
+      worldFromCamera.linear() *
+      Eigen::AngleAxisd(deg * kDegToRad, Eigen::Vector3d::UnitZ()).matrix();
   return c;
 }
 

@@ -6,17 +6,17 @@
 #include <optional>
 #include <vector>
 
-#include "model/centerline.h"
-#include "model/instrument_shape.h"
+#include "model/anatomy/centerline.h"
+#include "model/instrument/instrument_shape.h"
 
 namespace endoguide {
 
 struct Camera {
   Eigen::Isometry3d worldFromCamera = Eigen::Isometry3d::Identity();  // +z forward, +x up, mm
-  double fovDeg = 120;          // perspective: full field of view across the image diagonal, deg
-  double orthoHeight = 0;       // > 0: orthographic, mm visible across the image height
+  double fovDeg = 120;     // perspective: full field of view across the image diagonal, deg
+  double orthoHeight = 0;  // > 0: orthographic, mm visible across the image height
   double nearMm = 0.5, farMm = 600;  // clip planes along +z, mm
-  double distortion = 0;        // barrel distortion in [0, 1]: 0 pinhole, 1 equidistant (f-theta)
+  double distortion = 0;  // barrel distortion in [0, 1]: 0 pinhole, 1 equidistant (f-theta)
 
   Eigen::Vector3d position() const { return worldFromCamera.translation(); }
   Eigen::Vector3d forward() const { return worldFromCamera.linear().col(2); }

@@ -1,8 +1,7 @@
 #include "render/carina_view.h"
 
-#include <opencv2/imgproc.hpp>
-
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <vector>
 
 namespace endoguide {
@@ -16,7 +15,8 @@ double wrapRoll(double deg) {
 
 double rollToHorizontal(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   // Rolling the camera by r turns the picture by r counter-clockwise; a line
-  // at angle phi (counter-clockwise from the image's right, rows down) becomes horizontal at r = -phi.
+  // at angle phi (counter-clockwise from the image's right, rows down) becomes horizontal at r =
+  // -phi.
   const Eigen::Vector2d d = b - a;
   const double phi = std::atan2(-d.y(), d.x()) * 180 / M_PI;
   return wrapRoll(-phi);
@@ -74,7 +74,8 @@ std::optional<CarinaOpenings> imageCarinaRoll(const cv::Mat& depth) {
     if (big.size() != 2) continue;
     CarinaOpenings out;
     for (int k = 0; k < 2; ++k)
-      out.centers[k] = {centroids.at<double>(big[k], 0) + 0.5, centroids.at<double>(big[k], 1) + 0.5};
+      out.centers[k] = {centroids.at<double>(big[k], 0) + 0.5,
+                        centroids.at<double>(big[k], 1) + 0.5};
     out.rollDeg = rollToHorizontal(out.centers[0], out.centers[1]);
     return out;
   }

@@ -16,7 +16,7 @@
 #include <optional>
 #include <string>
 
-#include "model/airway.h"
+#include "model/anatomy/airway.h"
 #include "render/camera.h"
 
 namespace endoguide {

@@ -1,8 +1,7 @@
 #include "render/distortion.h"
 
-#include <opencv2/imgproc.hpp>
-
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 namespace endoguide {
 

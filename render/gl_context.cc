@@ -12,9 +12,19 @@ GlContext& GlContext::shared() {
 }
 
 GlContext::GlContext() {
-  const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0, OSMESA_STENCIL_BITS, 0,
-                         OSMESA_PROFILE, OSMESA_CORE_PROFILE, OSMESA_CONTEXT_MAJOR_VERSION, 4,
-                         OSMESA_CONTEXT_MINOR_VERSION, 5, 0};
+  const int attribs[] = {OSMESA_FORMAT,
+                         OSMESA_RGBA,
+                         OSMESA_DEPTH_BITS,
+                         0,
+                         OSMESA_STENCIL_BITS,
+                         0,
+                         OSMESA_PROFILE,
+                         OSMESA_CORE_PROFILE,
+                         OSMESA_CONTEXT_MAJOR_VERSION,
+                         4,
+                         OSMESA_CONTEXT_MINOR_VERSION,
+                         5,
+                         0};
   OSMesaContext c = OSMesaCreateContextAttribs(attribs, nullptr);
   if (!c)
     throw RenderUnavailable(
@@ -34,7 +44,8 @@ GlContext::~GlContext() {
 
 void checkGl(const char* what) {
   const GLenum e = glGetError();
-  if (e != GL_NO_ERROR) throw std::runtime_error(std::string("OpenGL error ") + std::to_string(e) + " in " + what);
+  if (e != GL_NO_ERROR)
+    throw std::runtime_error(std::string("OpenGL error ") + std::to_string(e) + " in " + what);
 }
 
 }  // namespace endoguide

@@ -27,7 +27,7 @@ class GlContext {
 
  private:
   GlContext();
-  void* context_ = nullptr;      // OSMesaContext
+  void* context_ = nullptr;       // OSMesaContext
   unsigned char dummy_[16] = {};  // the 1x1 RGBA buffer OSMesa binds
   std::string version_, renderer_;
 };

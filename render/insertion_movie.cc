@@ -3,7 +3,7 @@
 #include <chrono>
 #include <memory>
 
-#include "model/error.h"
+#include "model/base/error.h"
 #include "render/progress.h"
 #include "render/renderer.h"
 #include "render/video.h"
@@ -53,12 +53,14 @@ MovieStats writeInsertionMovie(const Airway& airway, const InsertionResult& resu
   Renderer renderer(s.width, s.height);
   Eigen::AlignedBox3d box = sweptBox(result);
   if (box.isEmpty()) throw InfeasibleError("no insertion step has a shape: nothing to film");
-  const Camera external = externalCamera(airway.landmarks, box, s.width, s.height, s.externalDirection);
+  const Camera external =
+      externalCamera(airway.landmarks, box, s.width, s.height, s.externalDirection);
   const ViewStyle tip = tipStyle(s), ext = externalStyle(s);
   const cv::Size size(options.view == MovieView::Both ? 2 * s.width : s.width, s.height);
   std::unique_ptr<MovieWriter> movie;
   std::unique_ptr<FrameSequence> frames;
-  if (options.video) movie = std::make_unique<MovieWriter>(dir / (options.name + ".mp4"), size, s.fps);
+  if (options.video)
+    movie = std::make_unique<MovieWriter>(dir / (options.name + ".mp4"), size, s.fps);
   if (options.frames) frames = std::make_unique<FrameSequence>(dir);
   ProgressBar bar("movie", int(result.steps.size()));
   const InstrumentShape* last = nullptr;
@@ -72,11 +74,13 @@ MovieStats writeInsertionMovie(const Airway& airway, const InsertionResult& resu
     const auto tr = Clock::now();
     scene.instrument = {*last};
     cv::Mat picture;
-    if (options.view != MovieView::Tip) picture = renderer.renderOverCachedAirway(scene, external, ext).color;
+    if (options.view != MovieView::Tip)
+      picture = renderer.renderOverCachedAirway(scene, external, ext).color;
     if (options.view != MovieView::External) {
       Scene inside = scene;
       inside.rings.clear();
-      const cv::Mat view = renderer.render(inside, tipCamera(*last, options.fovDeg, s.distortion), tip).color;
+      const cv::Mat view =
+          renderer.render(inside, tipCamera(*last, options.fovDeg, s.distortion), tip).color;
       picture = picture.empty() ? view : sideBySide(picture, view);
     }
     stats.renderMs += msSince(tr);

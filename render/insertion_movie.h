@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <string>
 
-#include "model/airway.h"
-#include "model/instrument_model.h"
+#include "model/anatomy/airway.h"
+#include "model/instrument/instrument_model.h"
 #include "render/render_settings.h"
 
 namespace endoguide {
@@ -18,11 +18,11 @@ MovieView parseMovieView(const std::string& text, const std::string& option);
 
 struct MovieOptions {
   MovieView view = MovieView::Both;
-  bool video = true;                 // DIR/<name>.mp4
-  bool frames = false;               // DIR/frames/00001.png ...
-  std::string name = "insertion";    // movie file stem
-  RenderSettings settings;           // size per view, fov, fps, styles
-  double fovDeg = 120;               // tip camera, deg
+  bool video = true;                   // DIR/<name>.mp4
+  bool frames = false;                 // DIR/frames/00001.png ...
+  std::string name = "insertion";      // movie file stem
+  RenderSettings settings;             // size per view, fov, fps, styles
+  double fovDeg = 120;                 // tip camera, deg
   const BoundingTube* tube = nullptr;  // rings drawn in the external view (optional)
 };
 

@@ -3,15 +3,11 @@
 // instrument model, and where the scope got stuck if it cannot get there.
 #include <string>
 
-#include "model/instrument_model.h"
+#include "model/instrument/instrument_model.h"
 #include "render/camera.h"
 #include "render/render_settings.h"
 
 namespace endoguide {
-
-// The shapes at `depthMm`; InfeasibleError saying where the scope got
-// stuck (the last reachable depth and its tip) if no shape fits.
-SimulationResult shapesAtDepth(const Airway& airway, const InstrumentScenario& is, double depthMm);
 
 // The tip camera's field of view: the render section's, else the spec's, else 120 deg.
 double tipFovDeg(const RenderSettings& settings, const EndoscopeSpec& spec);

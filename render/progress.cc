@@ -7,15 +7,21 @@
 namespace endoguide {
 
 ProgressBar::ProgressBar(std::string label, int total)
-    : label_(std::move(label)), total_(total), tty_(isatty(2)), start_(std::chrono::steady_clock::now()),
+    : label_(std::move(label)),
+      total_(total),
+      tty_(isatty(2)),
+      start_(std::chrono::steady_clock::now()),
       last_(start_) {}
 
-ProgressBar::~ProgressBar() { finish(); }
+ProgressBar::~ProgressBar() {
+  finish();
+}
 
 void ProgressBar::update(int done) {
   if (!tty_ || finished_) return;
   const auto now = std::chrono::steady_clock::now();
-  if (now - start_ < std::chrono::seconds(1) || (now - last_ < std::chrono::milliseconds(100) && done < total_))
+  if (now - start_ < std::chrono::seconds(1) ||
+      (now - last_ < std::chrono::milliseconds(100) && done < total_))
     return;
   last_ = now;
   shown_ = true;

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "model/error.h"
+#include "model/base/error.h"
 #include "render/renderer.h"
 
 namespace endoguide {
@@ -23,17 +23,23 @@ RenderSettings readRenderSettings(const Scenario& scenario) {
       r.fail("size", "each side must be 1.." + std::to_string(kMaxImageSize) + " pixels");
   }
   s.fovDeg = r.number("fov_deg", 0);
-  if (r.has("fov_deg") && !(s.fovDeg > 0 && s.fovDeg < 179)) r.fail("fov_deg", "must be in (0, 179)");
+  if (r.has("fov_deg") && !(s.fovDeg > 0 && s.fovDeg < 179))
+    r.fail("fov_deg", "must be in (0, 179)");
   s.distortion = r.number("distortion", 0);
   if (!(s.distortion >= 0 && s.distortion <= 1)) r.fail("distortion", "must be in [0, 1]");
   s.lightMm = r.positive("light_mm", s.lightMm);
   s.xray = r.boolean("xray", false);
   const std::string style = r.string("external_airway", "translucent");
-  if (style == "translucent") s.externalAirway = AirwayStyle::Translucent;
-  else if (style == "contours") s.externalAirway = AirwayStyle::Contours;
-  else if (style == "tissue") s.externalAirway = AirwayStyle::Tissue;
-  else if (style == "hidden") s.externalAirway = AirwayStyle::Hidden;
-  else r.fail("external_airway", "expected translucent, contours, tissue or hidden");
+  if (style == "translucent")
+    s.externalAirway = AirwayStyle::Translucent;
+  else if (style == "contours")
+    s.externalAirway = AirwayStyle::Contours;
+  else if (style == "tissue")
+    s.externalAirway = AirwayStyle::Tissue;
+  else if (style == "hidden")
+    s.externalAirway = AirwayStyle::Hidden;
+  else
+    r.fail("external_airway", "expected translucent, contours, tissue or hidden");
   if (r.has("external_direction")) {
     const Eigen::Vector3d d = r.vector3("external_direction");
     if (!(d.norm() > 0)) r.fail("external_direction", "must not be zero");
@@ -49,26 +55,32 @@ std::pair<int, int> parseImageSize(const std::string& text, const std::string& o
   if (std::sscanf(text.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X'))
     throw inputError(option, 0, "'" + text + "': expected WxH, e.g. 512x512");
   if (w < 1 || h < 1 || w > kMaxImageSize || h > kMaxImageSize)
-    throw inputError(option, 0, "'" + text + "': each side must be 1.." + std::to_string(kMaxImageSize) + " pixels");
+    throw inputError(
+        option, 0,
+        "'" + text + "': each side must be 1.." + std::to_string(kMaxImageSize) + " pixels");
   return {w, h};
 }
 
 std::optional<Lesion> scenarioLesion(const Scenario& scenario) {
-  if (!scenario.json.contains("target") || !scenario.json["target"].is_object()) return std::nullopt;
+  if (!scenario.json.contains("target") || !scenario.json["target"].is_object())
+    return std::nullopt;
   const nlohmann::json& t = scenario.json["target"];
   if (!t.contains("center_mm")) return std::nullopt;
   const JsonFields f(t, scenario.path, "target");
   Lesion l;
   l.center = f.vector3("center_mm");
-  if (t.contains("radius_mm")) l.radius = f.positive("radius_mm", 5);
-  else if (t.contains("semi_axes_mm")) l.radius = f.vector3("semi_axes_mm").cwiseAbs().maxCoeff();
+  if (t.contains("radius_mm"))
+    l.radius = f.positive("radius_mm", 5);
+  else if (t.contains("semi_axes_mm"))
+    l.radius = f.vector3("semi_axes_mm").cwiseAbs().maxCoeff();
   return l;
 }
 
 Eigen::Vector3d frontalDirection(const Landmarks& lm) {
   const Eigen::Vector3d axis = lm.tracheaAxis.normalized();
-  Eigen::Vector3d side = lm.hasCarina ? Eigen::Vector3d(lm.mainBronchusDirection[0] - lm.mainBronchusDirection[1])
-                                      : defaultUp(axis);
+  Eigen::Vector3d side =
+      lm.hasCarina ? Eigen::Vector3d(lm.mainBronchusDirection[0] - lm.mainBronchusDirection[1])
+                   : defaultUp(axis);
   side -= side.dot(axis) * axis;
   if (side.norm() < 1e-6) side = defaultUp(axis);
   Eigen::Vector3d d = axis.cross(side.normalized());

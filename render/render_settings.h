@@ -5,21 +5,21 @@
 #include <optional>
 #include <string>
 
-#include "model/scenario.h"
+#include "model/scenario/scenario.h"
 #include "render/camera.h"
 #include "render/scene.h"
 
 namespace endoguide {
 
 struct RenderSettings {
-  int width = 512, height = 512;     // pixels
-  double fovDeg = 0;                 // tip camera, deg; 0 = the endoscope spec's (else 120)
-  double distortion = 0;             // barrel distortion in [0, 1] (render/distortion.h)
-  double lightMm = 15;               // headlight: full brightness at this distance, mm
-  bool xray = false;                 // tip views show the target through the wall
+  int width = 512, height = 512;  // pixels
+  double fovDeg = 0;              // tip camera, deg; 0 = the endoscope spec's (else 120)
+  double distortion = 0;          // barrel distortion in [0, 1] (render/distortion.h)
+  double lightMm = 15;            // headlight: full brightness at this distance, mm
+  bool xray = false;              // tip views show the target through the wall
   AirwayStyle externalAirway = AirwayStyle::Translucent;  // external views
   std::optional<Eigen::Vector3d> externalDirection;       // view direction, world; default: frontal
-  double fps = 25;                   // movies, frames per second
+  double fps = 25;                                        // movies, frames per second
 };
 
 // Reads "render" (absent: defaults); InputError naming the field.

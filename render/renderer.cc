@@ -1,13 +1,12 @@
 #include "render/renderer.h"
 
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <opencv2/imgproc.hpp>
 #include <optional>
 
-#include "model/error.h"
+#include "model/base/error.h"
 #include "render/distortion.h"
 #include "render/gl_context.h"
 #include "render/gl_resources.h"
@@ -164,8 +163,9 @@ void cylinderMesh(std::vector<float>& v, std::vector<GLuint>& idx) {
     add(c, s, 0, c, s, 0);
     add(c, s, 1, c, s, 0);
   }
-  for (int i = 0; i < n; ++i) idx.insert(idx.end(), {GLuint(2 * i), GLuint(2 * i + 2), GLuint(2 * i + 1),
-                                                     GLuint(2 * i + 1), GLuint(2 * i + 2), GLuint(2 * i + 3)});
+  for (int i = 0; i < n; ++i)
+    idx.insert(idx.end(), {GLuint(2 * i), GLuint(2 * i + 2), GLuint(2 * i + 1), GLuint(2 * i + 1),
+                           GLuint(2 * i + 2), GLuint(2 * i + 3)});
   for (int cap = 0; cap < 2; ++cap) {
     const float z = float(cap), nz = cap ? 1.f : -1.f;
     const GLuint center = add(0, 0, z, 0, 0, nz);
@@ -225,14 +225,14 @@ struct Renderer::Impl {
   UnitMesh cylinder, sphere;
   GlVertexArray lineVao;
   GlBuffer lineVertices;
-  GLuint fbo = 0, colorRb = 0, depthRb = 0;           // single-sampled, read back
-  GLuint msFbo = 0, msColorRb = 0, msDepthRb = 0;     // multisampled, resolved into fbo
+  GLuint fbo = 0, colorRb = 0, depthRb = 0;        // single-sampled, read back
+  GLuint msFbo = 0, msColorRb = 0, msDepthRb = 0;  // multisampled, resolved into fbo
   int msSamples = 0;
   std::vector<int> chunks;
   std::vector<GLsizei> counts;
   std::vector<const void*> offsets;
   cv::Mat bgra;
-  std::optional<cv::Rect> window;  // pixels: draw and read back only this
+  std::optional<cv::Rect> window;                // pixels: draw and read back only this
   std::vector<Eigen::AlignedBox2d> windowParts;  // NDC: the airway chunks drawn must overlap one
   // renderOverCachedAirway's picture of the bare airway and what it was drawn for.
   cv::Mat cache;
@@ -288,7 +288,8 @@ struct Renderer::Impl {
     glBindBuffer(GL_ARRAY_BUFFER, instances.id);
     glBufferData(GL_ARRAY_BUFFER, list.size() * sizeof(Instance), list.data(), GL_STREAM_DRAW);
     glBindVertexArray(mesh.vao.id);
-    glDrawElementsInstanced(GL_TRIANGLES, mesh.indexCount, GL_UNSIGNED_INT, nullptr, GLsizei(list.size()));
+    glDrawElementsInstanced(GL_TRIANGLES, mesh.indexCount, GL_UNSIGNED_INT, nullptr,
+                            GLsizei(list.size()));
   }
 
   void drawLines(const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector4f& color,
@@ -346,22 +347,25 @@ struct Renderer::Impl {
       end = c.firstIndex + c.indexCount;
     }
     glBindVertexArray(gpu.vao.id);
-    glMultiDrawElements(GL_TRIANGLES, counts.data(), GL_UNSIGNED_INT, offsets.data(), GLsizei(counts.size()));
+    glMultiDrawElements(GL_TRIANGLES, counts.data(), GL_UNSIGNED_INT, offsets.data(),
+                        GLsizei(counts.size()));
     return triangles;
   }
 };
 
 Renderer::Renderer(int width, int height) : width_(width), height_(height) {
   if (width <= 0 || height <= 0 || width > kMaxImageSize || height > kMaxImageSize)
-    throw inputError("--size", 0, std::to_string(width) + "x" + std::to_string(height) +
-                                      ": each side must be 1.." + std::to_string(kMaxImageSize) + " pixels");
+    throw inputError("--size", 0,
+                     std::to_string(width) + "x" + std::to_string(height) +
+                         ": each side must be 1.." + std::to_string(kMaxImageSize) + " pixels");
   GlContext::shared();
   impl_ = std::make_unique<Impl>(width, height);
 }
 
 Renderer::~Renderer() = default;
 
-Frame Renderer::render(const Scene& scene, const Camera& camera, const ViewStyle& style, bool withDepth) {
+RenderedImage Renderer::render(const Scene& scene, const Camera& camera, const ViewStyle& style,
+                               bool withDepth) {
   Impl& im = *impl_;
   const int w = width_, h = height_;
   if (style.samples > 0 && im.msSamples != style.samples) {
@@ -390,7 +394,7 @@ Frame Renderer::render(const Scene& scene, const Camera& camera, const ViewStyle
   glFrontFace(GL_CW);  // rows are flipped: counter-clockwise in the world is clockwise on screen
   const Eigen::Matrix4f viewProj = projectionMatrix(camera, w, h) * viewMatrix(camera);
   const bool ortho = camera.orthoHeight > 0;
-  Frame frame;
+  RenderedImage frame;
 
   // Opaque airway: from inside, the walls' inner (back) faces face the camera.
   if (scene.airway && style.airway == AirwayStyle::Tissue) {
@@ -404,7 +408,8 @@ Frame Renderer::render(const Scene& scene, const Camera& camera, const ViewStyle
 
   // Opaque instruments, tentacles, lesion.
   std::vector<Instance> cyl, sph;
-  for (const InstrumentShape& s : scene.instrument) addShape(s, 1, nullptr, 1, style.instrumentStripe, cyl);
+  for (const InstrumentShape& s : scene.instrument)
+    addShape(s, 1, nullptr, 1, style.instrumentStripe, cyl);
   const Eigen::Vector3f grey(0.55f, 0.55f, 0.6f), lesionColor(0.85f, 0.15f, 0.85f);
   for (const InstrumentShape& s : scene.tentacles) addShape(s, 0.35f, &grey, 1, false, cyl);
   if (scene.lesion) {
@@ -435,7 +440,8 @@ Frame Renderer::render(const Scene& scene, const Camera& camera, const ViewStyle
       for (int i = 0; i < n; ++i)
         for (int j : {i, i + 1}) {
           const double a = 2 * M_PI * j / n;
-          pts.push_back((ring.center + ring.radius * (std::cos(a) * u + std::sin(a) * v)).cast<float>());
+          pts.push_back(
+              (ring.center + ring.radius * (std::cos(a) * u + std::sin(a) * v)).cast<float>());
         }
     }
     im.drawLines(pts, {0.1f, 0.55f, 0.85f, 1}, viewProj);
@@ -473,7 +479,8 @@ Frame Renderer::render(const Scene& scene, const Camera& camera, const ViewStyle
   if (ms) {
     glBindFramebuffer(GL_READ_FRAMEBUFFER, im.msFbo);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, im.fbo);
-    glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+    glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT,
+                      GL_NEAREST);
   }
   glBindFramebuffer(GL_FRAMEBUFFER, im.fbo);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
@@ -490,7 +497,10 @@ Frame Renderer::render(const Scene& scene, const Camera& camera, const ViewStyle
       float* row = frame.depth.ptr<float>(y);
       for (int x = 0; x < w; ++x) {
         const double d = row[x];
-        if (d >= 1.0) { row[x] = std::numeric_limits<float>::infinity(); continue; }
+        if (d >= 1.0) {
+          row[x] = std::numeric_limits<float>::infinity();
+          continue;
+        }
         row[x] = float(ortho ? n + d * (f - n) : 2 * n * f / (f + n - (2 * d - 1) * (f - n)));
       }
     }
@@ -532,7 +542,8 @@ cv::Rect dynamicRect(const Scene& scene, const Camera& camera, int w, int h,
       for (int i = 0; i < s.links(); ++i) {
         const double r = 0.5 * s.diameter[i];
         for (int c = 0; c < 8; ++c)
-          add(s.worldFromLink[i] * Eigen::Vector3d(c & 1 ? r : -r, c & 2 ? r : -r, c & 4 ? s.length[i] : 0));
+          add(s.worldFromLink[i] *
+              Eigen::Vector3d(c & 1 ? r : -r, c & 2 ? r : -r, c & 4 ? s.length[i] : 0));
         close();
       }
   };
@@ -541,22 +552,27 @@ cv::Rect dynamicRect(const Scene& scene, const Camera& camera, int w, int h,
   addShapes(scene.tentacles);
   if (scene.lesion)
     for (int c = 0; c < 8; ++c)
-      add(scene.lesion->center + scene.lesion->radius * Eigen::Vector3d(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1));
+      add(scene.lesion->center +
+          scene.lesion->radius * Eigen::Vector3d(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1));
   close();
   for (const TubeRing& ring : scene.rings) {
     for (int c = 0; c < 8; ++c)
-      add(ring.center + ring.radius * Eigen::Vector3d(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1));
+      add(ring.center +
+          ring.radius * Eigen::Vector3d(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1));
     close();
   }
   if (box.isEmpty()) return {};
-  const int x0 = std::max(0, int(std::floor(box.min().x())) - 2), y0 = std::max(0, int(std::floor(box.min().y())) - 2);
-  const int x1 = std::min(w, int(std::ceil(box.max().x())) + 2), y1 = std::min(h, int(std::ceil(box.max().y())) + 2);
+  const int x0 = std::max(0, int(std::floor(box.min().x())) - 2),
+            y0 = std::max(0, int(std::floor(box.min().y())) - 2);
+  const int x1 = std::min(w, int(std::ceil(box.max().x())) + 2),
+            y1 = std::min(h, int(std::ceil(box.max().y())) + 2);
   return x1 > x0 && y1 > y0 ? cv::Rect(x0, y0, x1 - x0, y1 - y0) : cv::Rect();
 }
 
 }  // namespace
 
-Frame Renderer::renderOverCachedAirway(const Scene& scene, const Camera& camera, const ViewStyle& style) {
+RenderedImage Renderer::renderOverCachedAirway(const Scene& scene, const Camera& camera,
+                                               const ViewStyle& style) {
   Impl& im = *impl_;
   const Eigen::Matrix4f viewProj = projectionMatrix(camera, width_, height_) * viewMatrix(camera);
   if (im.cache.empty() || im.cacheAirway != scene.airway || im.cacheViewProj != viewProj ||
@@ -568,13 +584,13 @@ Frame Renderer::renderOverCachedAirway(const Scene& scene, const Camera& camera,
     im.cacheViewProj = viewProj;
     im.cacheStyle = style.airway;
   }
-  Frame frame;
+  RenderedImage frame;
   frame.color = im.cache.clone();
   const cv::Rect rect = dynamicRect(scene, camera, width_, height_, im.windowParts);
   if (rect.empty()) return frame;
   im.window = rect;
   try {
-    const Frame part = render(scene, camera, style);
+    const RenderedImage part = render(scene, camera, style);
     part.color.copyTo(frame.color(rect));
     frame.triangles = part.triangles;
   } catch (...) {

@@ -1,18 +1,19 @@
 #pragma once
 // Draws a Scene through a Camera into an offscreen framebuffer of the shared
 // OSMesa context and reads it back.
-#include <opencv2/core.hpp>
 #include <memory>
+#include <opencv2/core.hpp>
 
 #include "render/camera.h"
 #include "render/scene.h"
 
 namespace endoguide {
 
-struct Frame {
-  cv::Mat color;     // CV_8UC3, BGR (OpenCV's order), row 0 at the top
-  cv::Mat depth;     // CV_32F distance along the view axis, mm; +inf where nothing was hit; empty unless asked
-  int triangles = 0; // airway triangles drawn after culling
+struct RenderedImage {
+  cv::Mat color;      // CV_8UC3, BGR (OpenCV's order), row 0 at the top
+  cv::Mat depth;      // CV_32F distance along the view axis, mm; +inf where nothing was hit; empty
+                      // unless asked
+  int triangles = 0;  // airway triangles drawn after culling
 };
 
 class Renderer {
@@ -24,14 +25,15 @@ class Renderer {
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
 
-  Frame render(const Scene& scene, const Camera& camera, const ViewStyle& style,
-               bool withDepth = false);
+  RenderedImage render(const Scene& scene, const Camera& camera, const ViewStyle& style,
+                       bool withDepth = false);
 
   // render() for a fixed camera over an airway that does not change between
   // calls (movies, external views): the airway alone is drawn once and
   // kept; each call redraws only the rectangle the instrument, workspace,
   // lesion and rings cover (with every airway chunk that overlaps it).
-  Frame renderOverCachedAirway(const Scene& scene, const Camera& camera, const ViewStyle& style);
+  RenderedImage renderOverCachedAirway(const Scene& scene, const Camera& camera,
+                                       const ViewStyle& style);
 
   int width() const { return width_; }
   int height() const { return height_; }

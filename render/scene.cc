@@ -18,7 +18,8 @@ bool windsOutward(const TriangleMesh& mesh, const SdfGrid& sdf) {
   long votes = 0;
   for (std::size_t t = 0; t < m; t += step) {
     const Eigen::Vector3i& tri = mesh.triangles[t];
-    const Eigen::Vector3f a = mesh.vertices[tri[0]], b = mesh.vertices[tri[1]], c = mesh.vertices[tri[2]];
+    const Eigen::Vector3f a = mesh.vertices[tri[0]], b = mesh.vertices[tri[1]],
+                          c = mesh.vertices[tri[2]];
     const Eigen::Vector3d n = (b - a).cross(c - a).cast<double>();
     const double g = n.dot(sdf.gradient(((a + b + c) / 3).cast<double>()));
     votes += g > 0 ? 1 : g < 0 ? -1 : 0;
@@ -33,7 +34,8 @@ RenderAirway::RenderAirway(const Airway& airway, double contourStep)
       cells_(partitionAirway(airway.surface, airway.centerline)),
       contours_(sliceContours(airway.surface, contourStep)) {
   if (!airway.sdf.values.empty() && !windsOutward(airway.surface, airway.sdf))
-    for (std::size_t i = 0; i + 2 < cells_.indices.size(); i += 3) std::swap(cells_.indices[i + 1], cells_.indices[i + 2]);
+    for (std::size_t i = 0; i + 2 < cells_.indices.size(); i += 3)
+      std::swap(cells_.indices[i + 1], cells_.indices[i + 2]);
 }
 
 RenderAirway::~RenderAirway() = default;
@@ -57,7 +59,8 @@ RenderAirway::Gpu& RenderAirway::gpu() const {
   }
   glBindVertexArray(gpu_->vao.id);
   glBindBuffer(GL_ARRAY_BUFFER, gpu_->vertices.id);
-  glBufferData(GL_ARRAY_BUFFER, interleaved.size() * sizeof(float), interleaved.data(), GL_STATIC_DRAW);
+  glBufferData(GL_ARRAY_BUFFER, interleaved.size() * sizeof(float), interleaved.data(),
+               GL_STATIC_DRAW);
   glEnableVertexAttribArray(0);
   glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
   glEnableVertexAttribArray(1);
@@ -103,7 +106,9 @@ std::vector<Eigen::Vector3f> sliceContours(const TriangleMesh& mesh, double step
   return lines;
 }
 
-ViewStyle tipViewStyle() { return ViewStyle{}; }
+ViewStyle tipViewStyle() {
+  return ViewStyle{};
+}
 
 ViewStyle externalViewStyle() {
   ViewStyle s;
@@ -116,10 +121,14 @@ ViewStyle externalViewStyle() {
 
 Eigen::Vector3f partColor(LinkPart part) {
   switch (part) {
-    case LinkPart::Shaft: return {0.15f, 0.35f, 0.95f};
-    case LinkPart::Sleeve1: return {0.90f, 0.12f, 0.10f};
-    case LinkPart::Bending: return {0.98f, 0.85f, 0.10f};
-    case LinkPart::Sleeve2: return {0.10f, 0.75f, 0.20f};
+    case LinkPart::Shaft:
+      return {0.15f, 0.35f, 0.95f};
+    case LinkPart::Sleeve1:
+      return {0.90f, 0.12f, 0.10f};
+    case LinkPart::Bending:
+      return {0.98f, 0.85f, 0.10f};
+    case LinkPart::Sleeve2:
+      return {0.10f, 0.75f, 0.20f};
   }
   return {1, 1, 1};
 }

@@ -8,9 +8,9 @@
 #include <optional>
 #include <vector>
 
-#include "model/airway.h"
-#include "model/bounding_tube.h"
-#include "model/instrument_shape.h"
+#include "model/anatomy/airway.h"
+#include "model/instrument/bounding_tube.h"
+#include "model/instrument/instrument_shape.h"
 #include "render/airway_cells.h"
 
 namespace endoguide {
@@ -26,10 +26,12 @@ class RenderAirway {
 
   const Airway& airway() const { return airway_; }
   const AirwayCells& cells() const { return cells_; }
-  const std::vector<Eigen::Vector3f>& contours() const { return contours_; }  // (2 k) line end points, mm
+  const std::vector<Eigen::Vector3f>& contours() const {
+    return contours_;
+  }  // (2 k) line end points, mm
   int triangles() const { return int(airway_.surface.triangles.size()); }
 
-  struct Gpu;                       // GL objects, created lazily in the shared context
+  struct Gpu;  // GL objects, created lazily in the shared context
   Gpu& gpu() const;
 
  private:
@@ -52,23 +54,23 @@ enum class AirwayStyle { Tissue, Translucent, Contours, Hidden };
 
 struct ViewStyle {
   AirwayStyle airway = AirwayStyle::Tissue;
-  bool xray = false;               // show the lesion through the wall
-  bool headlight = true;           // light at the camera with inverse-square falloff (tip views)
-  double lightDistance = 15;       // headlight: full brightness at this distance, mm
-  bool instrumentStripe = true;    // the white line on every link (torsion, Figure 1.25)
+  bool xray = false;             // show the lesion through the wall
+  bool headlight = true;         // light at the camera with inverse-square falloff (tip views)
+  double lightDistance = 15;     // headlight: full brightness at this distance, mm
+  bool instrumentStripe = true;  // the white line on every link (torsion, Figure 1.25)
   Eigen::Vector3f background = Eigen::Vector3f::Zero();  // RGB in [0, 1]
-  int samples = 0;                 // multisampling (0 = off)
+  int samples = 0;                                       // multisampling (0 = off)
 };
 
-ViewStyle tipViewStyle();        // tissue, headlight, black background
-ViewStyle externalViewStyle();   // translucent airway, white background, 4x multisampling
+ViewStyle tipViewStyle();       // tissue, headlight, black background
+ViewStyle externalViewStyle();  // translucent airway, white background, 4x multisampling
 
 struct Scene {
-  const RenderAirway* airway = nullptr;         // not owned; may be null
-  std::vector<InstrumentShape> instrument;      // opaque, coloured by part
-  std::vector<InstrumentShape> workspace;       // translucent overlay (p shapes)
-  std::vector<InstrumentShape> tentacles;       // thin grey chains
-  std::vector<TubeRing> rings;                  // bounding-tube rings
+  const RenderAirway* airway = nullptr;     // not owned; may be null
+  std::vector<InstrumentShape> instrument;  // opaque, coloured by part
+  std::vector<InstrumentShape> workspace;   // translucent overlay (p shapes)
+  std::vector<InstrumentShape> tentacles;   // thin grey chains
+  std::vector<TubeRing> rings;              // bounding-tube rings
   std::optional<Lesion> lesion;
 };
 

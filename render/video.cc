@@ -1,14 +1,14 @@
 #include "render/video.h"
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <unistd.h>
 
 #include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <system_error>
 
-#include "model/atomic_file.h"
-#include "model/error.h"
+#include "model/base/atomic_file.h"
+#include "model/base/error.h"
 
 namespace endoguide {
 
@@ -20,9 +20,11 @@ void writePng(const fs::path& path, const cv::Mat& image) {
   });
 }
 
-MovieWriter::MovieWriter(const fs::path& path, cv::Size size, double fps) : path_(path), size_(size) {
+MovieWriter::MovieWriter(const fs::path& path, cv::Size size, double fps)
+    : path_(path), size_(size) {
   const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
-  if (!fs::is_directory(parent)) throw inputError(path.string(), 0, "output directory does not exist");
+  if (!fs::is_directory(parent))
+    throw inputError(path.string(), 0, "output directory does not exist");
   tmp_ = parent / ("." + path.stem().string() + ".tmp" + std::to_string(getpid()) + ".mp4");
   padded_ = {size.width + size.width % 2, size.height + size.height % 2};
   for (const char* tag : {"avc1", "H264"}) {
@@ -34,7 +36,8 @@ MovieWriter::MovieWriter(const fs::path& path, cv::Size size, double fps) : path
   }
   std::error_code ignored;
   fs::remove(tmp_, ignored);
-  throw std::runtime_error("no H.264 encoder: OpenCV's FFmpeg backend could not open " + path.string());
+  throw std::runtime_error("no H.264 encoder: OpenCV's FFmpeg backend could not open " +
+                           path.string());
 }
 
 MovieWriter::~MovieWriter() {
@@ -80,7 +83,8 @@ FrameSequence::~FrameSequence() {
 void FrameSequence::write(const cv::Mat& bgr) {
   char name[32];
   std::snprintf(name, sizeof name, "%05d.png", ++frames_);
-  if (!cv::imwrite((tmp_ / name).string(), bgr)) throw inputError((tmp_ / name).string(), 0, "cannot write PNG");
+  if (!cv::imwrite((tmp_ / name).string(), bgr))
+    throw inputError((tmp_ / name).string(), 0, "cannot write PNG");
 }
 
 void FrameSequence::finish() {

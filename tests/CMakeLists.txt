@@ -30,3 +30,8 @@ if(ENDOGUIDE_BENCHMARKS)
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
   endforeach()
 endif()
+
+# The layer rule, read from the code's includes (model/README.md).
+add_test(NAME structure.include_layers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/structure/include_layers.sh ${CMAKE_SOURCE_DIR})
+add_test(NAME structure.include_layers_catches COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/structure/include_layers_catches.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties(structure.include_layers structure.include_layers_catches PROPERTIES LABELS unit)

@@ -5,9 +5,9 @@
 
 #include <random>
 
-#include "model/airway.h"
-#include "model/branch_table.h"
-#include "model/phantoms.h"
+#include "model/anatomy/airway.h"
+#include "model/anatomy/branch_table.h"
+#include "model/anatomy/phantoms.h"
 
 namespace endoguide {
 namespace {
@@ -32,7 +32,12 @@ void BM_RealTreeAirway(benchmark::State& state) {
   state.counters["triangles"] = double(triangles);
   state.counters["peak_rss_MB"] = peakRssMb();
 }
-BENCHMARK(BM_RealTreeAirway)->Arg(1)->Arg(0)->ArgName("surface")->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_RealTreeAirway)
+    ->Arg(1)
+    ->Arg(0)
+    ->ArgName("surface")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(2);
 
 void BM_SdfValue(benchmark::State& state) {
   static const Airway airway = [] {

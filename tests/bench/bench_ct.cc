@@ -10,11 +10,11 @@
 
 #include <filesystem>
 
-#include "model/branch_table.h"
-#include "model/ct_airway.h"
-#include "model/ct_io.h"
-#include "model/phantoms.h"
-#include "model/synthetic_ct.h"
+#include "model/anatomy/branch_table.h"
+#include "model/anatomy/phantoms.h"
+#include "model/ct/ct_airway.h"
+#include "model/ct/ct_io.h"
+#include "model/ct/synthetic_ct.h"
 
 namespace endoguide {
 namespace {
@@ -29,7 +29,8 @@ double peakRssMb() {
 const std::string& benchmarkCt() {
   static const std::string path = [] {
     const std::string p = (std::filesystem::temp_directory_path() /
-                           ("endoguide-bench-ct-" + std::to_string(getpid()) + ".nii")).string();
+                           ("endoguide-bench-ct-" + std::to_string(getpid()) + ".nii"))
+                              .string();
     const pid_t child = fork();
     if (child == 0) {
       SyntheticCtOptions o;

@@ -8,14 +8,16 @@
 #include <Eigen/Dense>
 #include <cstdio>
 
-#include "model/bounding_tube.h"
-#include "model/instrument_model.h"
-#include "model/phantoms.h"
+#include "model/anatomy/phantoms.h"
+#include "model/instrument/bounding_tube.h"
+#include "model/instrument/instrument_model.h"
 
 namespace endoguide {
 namespace {
 
-std::string asset(const std::string& rel) { return std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/" + rel; }
+std::string asset(const std::string& rel) {
+  return std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/" + rel;
+}
 
 struct LungCase {
   Airway airway;
@@ -72,12 +74,20 @@ void BM_ContinuousInsertion_Gif100_140_380(benchmark::State& state) {
   state.counters["last_reachable_mm"] = r.lastReachableMm;
   state.counters["calls"] = double(r.recursiveCalls);
 }
-BENCHMARK(BM_ContinuousInsertion_Gif100_140_380)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_ContinuousInsertion_Gif100_140_380)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 
-EndoscopeSpec testCatheter(double link, double diameter, double loop, int u, int v, double thetaDeg = 0) {
+EndoscopeSpec testCatheter(double link, double diameter, double loop, int u, int v,
+                           double thetaDeg = 0) {
   nlohmann::json j = {{"name", "bench"},
-                      {"shaft", {{"length_mm", 1000}, {"diameter_mm", diameter}, {"link_length_mm", link},
-                                 {"min_loop_radius_mm", loop}}},
+                      {"shaft",
+                       {{"length_mm", 1000},
+                        {"diameter_mm", diameter},
+                        {"link_length_mm", link},
+                        {"min_loop_radius_mm", loop}}},
                       {"material", {{"alpha", 1.0}, {"beta", 0.5}}},
                       {"joint", {{"u", u}, {"v", v}}}};
   if (thetaDeg > 0) j["joint"]["theta_deg"] = thetaDeg;
@@ -140,13 +150,16 @@ void BM_Experiment_1_1_1_2_RecursiveCalls(benchmark::State& state) {
       const double depth = links * 2.4;
       n.push_back(links);
       fst.push_back(double(simulate(vessel, fstSpec, exact, depth, downZ(-0.5)).recursiveCalls));
-      tilde.push_back(double(simulate(vessel, approxSpec, approx, depth, downZ(-0.5)).recursiveCalls));
+      tilde.push_back(
+          double(simulate(vessel, approxSpec, approx, depth, downZ(-0.5)).recursiveCalls));
     }
   }
   const Eigen::VectorXd p4 = polyfit(n, fst, 4), p1 = polyfit(n, tilde, 1);
   std::printf("Experiments 1.1/1.2 (recursive calls, n = 1..31):\n  n    FST   ~FST\n");
-  for (std::size_t i = 0; i < n.size(); ++i) std::printf("  %2.0f %8.0f %8.0f\n", n[i], fst[i], tilde[i]);
-  std::printf("  FST fit:  y = %.3g x^4 + %.3g x^3 + %.3g x^2 + %.3g x + %.3g\n", p4[0], p4[1], p4[2], p4[3], p4[4]);
+  for (std::size_t i = 0; i < n.size(); ++i)
+    std::printf("  %2.0f %8.0f %8.0f\n", n[i], fst[i], tilde[i]);
+  std::printf("  FST fit:  y = %.3g x^4 + %.3g x^3 + %.3g x^2 + %.3g x + %.3g\n", p4[0], p4[1],
+              p4[2], p4[3], p4[4]);
   std::printf("  ~FST fit: y = %.4g x + %.4g\n", p1[0], p1[1]);
   state.counters["fst_calls_n31"] = fst.back();
   state.counters["approx_calls_n31"] = tilde.back();

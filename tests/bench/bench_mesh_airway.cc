@@ -5,11 +5,11 @@
 #include <chrono>
 #include <cstdio>
 
-#include "model/branch_table.h"
-#include "model/lumen_centerline.h"
-#include "model/mesh_airway.h"
-#include "model/mesh_sdf.h"
-#include "model/phantoms.h"
+#include "model/anatomy/branch_table.h"
+#include "model/anatomy/lumen_centerline.h"
+#include "model/anatomy/mesh_airway.h"
+#include "model/anatomy/phantoms.h"
+#include "model/geometry/mesh_sdf.h"
 
 namespace endoguide {
 namespace {
@@ -35,7 +35,8 @@ const TriangleMesh& lumenMesh() {
     AirwayOptions o;
     o.sdfSpacing = 0.52;  // about 400k triangles
     TriangleMesh m = airwayFromCenterline(realTree(8), "tree", o).surface;
-    std::fprintf(stderr, "mesh: %zu vertices, %zu triangles\n", m.vertices.size(), m.triangles.size());
+    std::fprintf(stderr, "mesh: %zu vertices, %zu triangles\n", m.vertices.size(),
+                 m.triangles.size());
     return m;
   }();
   return mesh;
@@ -76,7 +77,8 @@ void BM_ExtractCenterline(benchmark::State& state) {
   SdfGrid grid = makeGrid(box.min().cast<double>(), box.max().cast<double>(), 0.5, 8.0f);
   rasterizeMesh(closed.mesh, grid);
   const CenterlineGraph tree = realTree(0);
-  for (auto _ : state) benchmark::DoNotOptimize(extractCenterline(grid, tree.branches[0].points.front()));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(extractCenterline(grid, tree.branches[0].points.front()));
 }
 BENCHMARK(BM_ExtractCenterline)->Unit(benchmark::kMillisecond)->Iterations(1);
 

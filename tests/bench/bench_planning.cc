@@ -5,8 +5,8 @@
 
 #include <random>
 
-#include "model/endoscope_spec.h"
-#include "model/tip_alignment.h"
+#include "model/instrument/endoscope_spec.h"
+#include "model/instrument/tip_alignment.h"
 #include "planning/k_coverage.h"
 #include "planning/needle_grid.h"
 #include "planning/needle_scans.h"
@@ -28,14 +28,16 @@ struct Instance {
 const Instance& instance() {
   static const Instance inst = [] {
     Instance in;
-    in.tip = tipGeometry(readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/endoscopes/olympus-gif-100.json"));
+    in.tip = tipGeometry(readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) +
+                                           "/assets/endoscopes/olympus-gif-100.json"));
     std::mt19937_64 rng(2002);
     auto u = [&](double s) { return s * (2 * unitFromBits(rng()) - 1); };
     for (int p = 0; p < 283; ++p) {
       Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
       f.linear() = (Eigen::AngleAxisd(u(0.25), Eigen::Vector3d::UnitZ()) *
                     Eigen::AngleAxisd(u(0.08), Eigen::Vector3d::UnitX()) *
-                    Eigen::AngleAxisd(u(0.08), Eigen::Vector3d::UnitY())).toRotationMatrix();
+                    Eigen::AngleAxisd(u(0.08), Eigen::Vector3d::UnitY()))
+                       .toRotationMatrix();
       f.translation() = Eigen::Vector3d(u(3), u(3), u(4));
       in.frames.push_back(f);
     }
@@ -57,7 +59,8 @@ void BM_Scans283x5000(benchmark::State& state) {
   ScanOptions o;
   o.model = TipModel::Free;
   o.threads = int(state.range(0));
-  for (auto _ : state) benchmark::DoNotOptimize(scanTargets(in.tip, in.frames, in.targets, nullptr, o));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(scanTargets(in.tip, in.frames, in.targets, nullptr, o));
   state.counters["rows"] = double(in.scans.rows());
 }
 BENCHMARK(BM_Scans283x5000)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
@@ -107,9 +110,11 @@ void BM_KcpExactOverlapping(benchmark::State& state) {
     Scans s;
     s.viewpoints = 283;
     for (int p = 0; p < 283; ++p) {
-      const double a0 = 25 * unitFromBits(rng()), b0 = 20 + 25 * unitFromBits(rng()), d0 = 10 * unitFromBits(rng());
+      const double a0 = 25 * unitFromBits(rng()), b0 = 20 + 25 * unitFromBits(rng()),
+                   d0 = 10 * unitFromBits(rng());
       for (int i = 0; i < 5000; ++i)
-        s.add(a0 + 6 * unitFromBits(rng()), b0 + 6 * unitFromBits(rng()), d0 + 2 * unitFromBits(rng()), p);
+        s.add(a0 + 6 * unitFromBits(rng()), b0 + 6 * unitFromBits(rng()),
+              d0 + 2 * unitFromBits(rng()), p);
     }
     return buildCoverage(s, {});
   }();

@@ -3,6 +3,7 @@
 // 9.1 in its own process under Xvfb in the same run, and a 240-step
 // insertion movie (simulation, rendering, encoding).
 #include <benchmark/benchmark.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -11,13 +12,13 @@
 #include <fstream>
 #include <memory>
 #include <string>
-#include <unistd.h>
 
-#include "model/branch_table.h"
-#include "model/instrument_model.h"
-#include "model/mesh_airway.h"
-#include "model/phantoms.h"
-#include "model/scenario.h"
+#include "model/anatomy/branch_table.h"
+#include "model/anatomy/mesh_airway.h"
+#include "model/anatomy/phantoms.h"
+#include "model/instrument/instrument_model.h"
+#include "model/scenario/instrument_scenario.h"
+#include "model/scenario/scenario.h"
 #include "render/insertion_movie.h"
 #include "render/renderer.h"
 
@@ -32,8 +33,9 @@ constexpr int kPathFrames = 240;
 struct RealTree {
   Airway airway = airwayFromCenterline(readBranchTable(builtinTreePath()), "real tree", {});
   RenderAirway render{airway};
-  std::vector<Camera> path = routeCameras(routeToBranch(airway.centerline, airway.centerline.indexOfId(1715)),
-                                          kPathFrames, defaultUp(airway.landmarks.tracheaAxis), 120);
+  std::vector<Camera> path =
+      routeCameras(routeToBranch(airway.centerline, airway.centerline.indexOfId(1715)), kPathFrames,
+                   defaultUp(airway.landmarks.tracheaAxis), 120);
 };
 
 RealTree& tree() {
@@ -60,16 +62,23 @@ void BM_TipView512RealTree(benchmark::State& state) {
   std::size_t k = 0;
   long tris = 0;
   for (auto _ : state) {
-    const Frame f = r.render(s, t.path[k++ % t.path.size()], tipViewStyle());
+    const RenderedImage f = r.render(s, t.path[k++ % t.path.size()], tipViewStyle());
     benchmark::DoNotOptimize(f.color.data);
     tris += f.triangles;
   }
   state.SetItemsProcessed(state.iterations());
-  state.counters["fps"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["fps"] =
+      benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["triangles_drawn"] = double(tris) / state.iterations();
   state.counters["mesh_triangles"] = t.render.triangles();
 }
-BENCHMARK(BM_TipView512RealTree)->Arg(1)->Arg(0)->ArgName("culling")->Unit(benchmark::kMillisecond)->MinTime(3)->UseRealTime();
+BENCHMARK(BM_TipView512RealTree)
+    ->Arg(1)
+    ->Arg(0)
+    ->ArgName("culling")
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(3)
+    ->UseRealTime();
 
 // Both renderers on the same mesh, path and size, one after the other in this
 // run; every 4th camera of the route (VTK draws the whole mesh, ~1 s a frame here).
@@ -77,7 +86,8 @@ void BM_TipView512VersusVtk(benchmark::State& state) {
   RealTree& t = tree();
   std::vector<Camera> path;
   for (std::size_t k = 0; k < t.path.size(); k += 4) path.push_back(t.path[k]);
-  const fs::path dir = fs::temp_directory_path() / ("endoguide_bench_render" + std::to_string(getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("endoguide_bench_render" + std::to_string(getpid()));
   fs::create_directories(dir);
   writeSurfaceMesh(t.airway.surface, (dir / "airway.vtp").string());
   {
@@ -90,8 +100,9 @@ void BM_TipView512VersusVtk(benchmark::State& state) {
   }
   const std::string peer = std::string(ENDOGUIDE_SOURCE_DIR) + "/tests/bench/vtk_render_peer.py";
   const std::string cmd = "xvfb-run -a -s '-screen 0 1280x1024x24' /usr/bin/python3 " + peer + " " +
-                          (dir / "airway.vtp").string() + " " + (dir / "cameras.txt").string() + " " +
-                          std::to_string(kSize) + " " + std::to_string(kSize) + " 2>/dev/null";
+                          (dir / "airway.vtp").string() + " " + (dir / "cameras.txt").string() +
+                          " " + std::to_string(kSize) + " " + std::to_string(kSize) +
+                          " 2>/dev/null";
   Renderer r(kSize, kSize);
   Scene s;
   s.airway = &t.render;
@@ -118,15 +129,18 @@ BENCHMARK(BM_TipView512VersusVtk)->Iterations(1)->Unit(benchmark::kSecond)->UseR
 // Table 1.3 row 2: GIF-100 in the lung phantom, 140 -> 380 mm in 1 mm steps,
 // filmed side by side (external | tip), 512x512 each, H.264.
 void BM_InsertionMovie240(benchmark::State& state) {
-  const Scenario sc = readScenario(std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/scenarios/gif100-lung-phantom.json");
+  const Scenario sc = readScenario(std::string(ENDOGUIDE_SOURCE_DIR) +
+                                   "/assets/scenarios/gif100-lung-phantom.json");
   const Airway airway = loadScenarioAnatomy(sc);
-  const InstrumentScenario is = readInstrumentScenario(sc, airway);
-  const fs::path dir = fs::temp_directory_path() / ("endoguide_bench_movie" + std::to_string(getpid()));
+  const InstrumentScenario instrument = readInstrumentScenario(sc, airway);
+  const fs::path dir =
+      fs::temp_directory_path() / ("endoguide_bench_movie" + std::to_string(getpid()));
   fs::create_directories(dir);
   for (auto _ : state) {
     const auto t0 = Clock::now();
-    const InsertionResult r = simulateInsertion(airway, is.spec, is.params, 140, 380, 1, is.start,
-                                                is.tube ? &*is.tube : nullptr);
+    const InsertionResult r =
+        simulateInsertion(airway, instrument.spec, instrument.params, 140, 380, 1, instrument.start,
+                          instrument.tube ? &*instrument.tube : nullptr);
     const double simMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     MovieOptions m;
     m.fovDeg = 120;

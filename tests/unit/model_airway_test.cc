@@ -5,14 +5,14 @@
 #include <Eigen/Geometry>
 #include <random>
 
-#include "model/airway.h"
-#include "model/atomic_file.h"
-#include "model/bounding_tube.h"
-#include "model/branch_table.h"
-#include "model/capsule_sdf.h"
-#include "model/error.h"
-#include "model/phantoms.h"
-#include "model/scenario.h"
+#include "model/anatomy/airway.h"
+#include "model/anatomy/branch_table.h"
+#include "model/anatomy/phantoms.h"
+#include "model/base/atomic_file.h"
+#include "model/base/error.h"
+#include "model/geometry/capsule_sdf.h"
+#include "model/instrument/bounding_tube.h"
+#include "model/scenario/scenario.h"
 #include "tests/unit/model_test_util.h"
 
 namespace endoguide {
@@ -90,7 +90,8 @@ TEST(RealTree, HasItsBranchesGenerationsAndCarinaAtNodeOne) {
 }
 
 TEST(RealTree, LandmarksTurnWithTheAnatomy) {
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Eigen::Vector3d(0.2, 1, 0.3).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.7, Eigen::Vector3d(0.2, 1, 0.3).normalized()).toRotationMatrix();
   const Eigen::Vector3d shift(10, -20, 5);
   CenterlineGraph g = readBranchTable(builtinTreePath());
   for (Branch& b : g.branches)
@@ -137,7 +138,8 @@ TEST(BoundingTube, ContainsItsRouteAndCutsOffSideBranches) {
   const Route route = routeToBranch(g, g.indexOfId(5));
   const BoundingTube tube(route, 2.0);
   for (std::size_t i = 0; i + 1 < route.points.size(); ++i)
-    for (double t = 0; t <= 1; t += 0.1) EXPECT_TRUE(tube.contains(route.points[i] + t * (route.points[i + 1] - route.points[i])));
+    for (double t = 0; t <= 1; t += 0.1)
+      EXPECT_TRUE(tube.contains(route.points[i] + t * (route.points[i + 1] - route.points[i])));
   for (const TubeRing& ring : tube.rings()) EXPECT_TRUE(tube.contains(ring.center));
   // The other main bronchus's far end is outside.
   EXPECT_FALSE(tube.contains(g.branches[g.indexOfId(1686)].points.back()));
@@ -178,21 +180,28 @@ void expectInputError(const std::string& path, const std::string& fragment) {
 TEST(BranchTable, RejectsBadRowsNamingFileAndLine) {
   TempDir dir;
   const std::string h = "id,parent,radius_mm,x1,y1,z1,x2,y2,z2\n";
-  expectInputError(dir.file("nan.csv", h + "0,-1,5,0,0,0,0,0,-10\n1,0,nan,0,0,-10,0,5,-20\n"), ":3: field 'radius_mm'");
+  expectInputError(dir.file("nan.csv", h + "0,-1,5,0,0,0,0,0,-10\n1,0,nan,0,0,-10,0,5,-20\n"),
+                   ":3: field 'radius_mm'");
   expectInputError(dir.file("neg.csv", h + "0,-1,-5,0,0,0,0,0,-10\n"), ":2: field 'radius_mm'");
-  expectInputError(dir.file("dangling.csv", h + "0,-1,5,0,0,0,0,0,-10\n1,7,3,0,0,-10,0,5,-20\n"), ":3: field 'parent'");
-  expectInputError(dir.file("cycle.csv", h + "0,-1,5,0,0,0,0,0,-10\n1,2,3,0,0,-10,0,5,-20\n2,1,3,0,0,-10,0,5,-20\n"), "cycle");
+  expectInputError(dir.file("dangling.csv", h + "0,-1,5,0,0,0,0,0,-10\n1,7,3,0,0,-10,0,5,-20\n"),
+                   ":3: field 'parent'");
+  expectInputError(
+      dir.file("cycle.csv",
+               h + "0,-1,5,0,0,0,0,0,-10\n1,2,3,0,0,-10,0,5,-20\n2,1,3,0,0,-10,0,5,-20\n"),
+      "cycle");
   expectInputError(dir.file("header.csv", h), "no branches");
   expectInputError(dir.file("short.csv", h + "0,-1,5,0,0,0\n"), ":2: expected 9 fields");
   expectInputError(dir.file("unknown.csv", "a,b,c\n1,2,3\n"), ":1: unknown branch table header");
-  expectInputError(dir.file("dup.csv", h + "0,-1,5,0,0,0,0,0,-10\n0,0,3,0,0,-10,0,5,-20\n"), "duplicate");
+  expectInputError(dir.file("dup.csv", h + "0,-1,5,0,0,0,0,0,-10\n0,0,3,0,0,-10,0,5,-20\n"),
+                   "duplicate");
   EXPECT_THROW(readBranchTable(dir.file("ok.csv", h + "0,-1,5,0,0,0,0,0,-10\n"), 0.0), InputError);
   EXPECT_THROW(readBranchTable((dir.path / "missing.csv").string()), InputError);
 }
 
 TEST(BranchTable, ReadsTheSimpleFormat) {
   TempDir dir;
-  const auto g = readBranchTable(dir.file("t.csv",
+  const auto g = readBranchTable(dir.file(
+      "t.csv",
       "id,parent,radius_mm,x1,y1,z1,x2,y2,z2\n10,-1,8,0,0,0,0,0,-100\n"
       "12,10,5,0,0,-100,30,0,-140\n11,10,5,0,0,-100,-30,0,-140\n13,12,3,30,0,-140,40,0,-170\n"));
   ASSERT_EQ(g.branches.size(), 4u);
@@ -217,11 +226,21 @@ TEST(Scenario, NamesTheFieldPathOfBadKeys) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(message(R"({"anatomy": {"phantom": "straight", "colour": 1}})").find("'anatomy.colour': unknown key"), std::string::npos);
-  EXPECT_NE(message(R"({"anatomy": {"phantom": "straight", "radius_mm": "big"}})").find("'anatomy.radius_mm': expected a number"), std::string::npos);
-  EXPECT_NE(message(R"({"anatomy": {"tree": "x.csv", "scale": -1}})").find("'anatomy.scale': must be > 0"), std::string::npos);
-  EXPECT_NE(message(R"({"anatomy": {"phantom": "straight"}, "extra": 2})").find("'extra': unknown key"), std::string::npos);
-  EXPECT_NE(message(R"({"anatomy": {"phantom": "straight", "entry_mm": [100, 0, 0]}})").find("no lumen at the entry"), std::string::npos);
+  EXPECT_NE(message(R"({"anatomy": {"phantom": "straight", "colour": 1}})")
+                .find("'anatomy.colour': unknown key"),
+            std::string::npos);
+  EXPECT_NE(message(R"({"anatomy": {"phantom": "straight", "radius_mm": "big"}})")
+                .find("'anatomy.radius_mm': expected a number"),
+            std::string::npos);
+  EXPECT_NE(message(R"({"anatomy": {"tree": "x.csv", "scale": -1}})")
+                .find("'anatomy.scale': must be > 0"),
+            std::string::npos);
+  EXPECT_NE(
+      message(R"({"anatomy": {"phantom": "straight"}, "extra": 2})").find("'extra': unknown key"),
+      std::string::npos);
+  EXPECT_NE(message(R"({"anatomy": {"phantom": "straight", "entry_mm": [100, 0, 0]}})")
+                .find("no lumen at the entry"),
+            std::string::npos);
   EXPECT_NE(message("{\"anatomy\": \n{\"phantom\": }").find(":2: invalid JSON"), std::string::npos);
   EXPECT_EQ(message(R"({"anatomy": {"phantom": "bent", "radius_mm": 8}})"), "no error");
 }
@@ -229,10 +248,11 @@ TEST(Scenario, NamesTheFieldPathOfBadKeys) {
 TEST(AtomicFile, AFailedWriteLeavesNoFile) {
   TempDir dir;
   const auto target = dir.path / "out.json";
-  EXPECT_THROW(writeAtomically(target, [](const std::filesystem::path& tmp) {
-                 std::ofstream(tmp) << "half";
-                 throw std::runtime_error("killed");
-               }),
+  EXPECT_THROW(writeAtomically(target,
+                               [](const std::filesystem::path& tmp) {
+                                 std::ofstream(tmp) << "half";
+                                 throw std::runtime_error("killed");
+                               }),
                std::runtime_error);
   EXPECT_TRUE(std::filesystem::is_empty(dir.path));
   writeTextAtomically(target, "{}");

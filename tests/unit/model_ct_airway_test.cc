@@ -5,9 +5,9 @@
 
 #include <cmath>
 
-#include "model/ct_airway.h"
-#include "model/ct_lesion.h"
-#include "model/error.h"
+#include "model/base/error.h"
+#include "model/ct/ct_airway.h"
+#include "model/ct/ct_lesion.h"
 #include "tests/unit/model_ct_util.h"
 
 namespace endoguide {
@@ -37,8 +37,9 @@ TEST(CtAirway, CarinaAndGenerationsRecovered) {
   const SyntheticCt& s = testing::syntheticCt08();
   const Airway& a = ctAirway().airway;
   const double carinaError = (a.landmarks.carina - s.tree.branches[0].points.back()).norm();
-  std::printf("carina error %.2f mm, %zu branches, %d generations, threshold %.0f HU\n", carinaError,
-              a.centerline.branches.size(), a.centerline.generations(), ctAirway().thresholdHu);
+  std::printf("carina error %.2f mm, %zu branches, %d generations, threshold %.0f HU\n",
+              carinaError, a.centerline.branches.size(), a.centerline.generations(),
+              ctAirway().thresholdHu);
   EXPECT_LT(carinaError, 2.0);
   EXPECT_GE(a.centerline.generations(), 5);
   EXPECT_TRUE(a.landmarks.hasCarina);
@@ -66,7 +67,8 @@ TEST(CtAirway, SurfaceWithinHalfAVoxelOfTheTrueLumen) {
   for (const Eigen::Vector3f& p : mesh.vertices)
     if (p.z() < volumeTop() - 3) sum += std::abs(trueLumen().value(p.cast<double>())), n += 1;
   const double mean = sum / n, voxel = testing::syntheticCt08().ct.spacing.x();
-  std::printf("mean surface distance %.3f mm = %.2f voxel over %zu triangles\n", mean, mean / voxel, mesh.triangles.size());
+  std::printf("mean surface distance %.3f mm = %.2f voxel over %zu triangles\n", mean, mean / voxel,
+              mesh.triangles.size());
   EXPECT_LE(mean, 0.5 * voxel);
 }
 
@@ -78,7 +80,7 @@ TEST(CtAirway, CenterlineRunsInsideTheTrueLumen) {
 
 TEST(CtAirway, LesionFromSeedAndWindow) {
   const SyntheticCt& s = testing::syntheticCt08();
-  const Lesion lesion = segmentLesion(s.ct, s.lesionCenter + Eigen::Vector3d(1, -1, 0.5));
+  const SegmentedLesion lesion = segmentLesion(s.ct, s.lesionCenter + Eigen::Vector3d(1, -1, 0.5));
   const double trueVolume = 4.0 / 3.0 * M_PI * std::pow(s.lesionRadius, 3);
   EXPECT_LT((lesion.center - s.lesionCenter).norm(), 0.3);
   EXPECT_NEAR(lesion.volumeMm3, trueVolume, 0.1 * trueVolume);
@@ -109,7 +111,8 @@ TEST(CtAirway, StorageOrderDoesNotMoveTheAnatomy) {
   for (int k = 0; k < ct.dims.z(); ++k)
     for (int j = 0; j < ct.dims.y(); ++j)
       for (int i = 0; i < ct.dims.x(); ++i)
-        flipped.hu[std::size_t(flipped.index(ct.dims.x() - 1 - i, j, ct.dims.z() - 1 - k))] = ct.hu[std::size_t(ct.index(i, j, k))];
+        flipped.hu[std::size_t(flipped.index(ct.dims.x() - 1 - i, j, ct.dims.z() - 1 - k))] =
+            ct.hu[std::size_t(ct.index(i, j, k))];
   CtAirwayOptions options;
   options.airway.buildSurface = false;
   const CtAirway a = airwayFromCt(ct, options), b = airwayFromCt(flipped, options);
@@ -135,7 +138,8 @@ TEST(CtAirway, ThickSlices) {
   const Branch& trachea = s.tree.branches[0];
   EXPECT_LT((a.landmarks.carina - trachea.points.back()).norm(), 2.0);
   // The root runs from the top of the volume to the carina.
-  EXPECT_NEAR(a.centerline.branches[0].length(), (a.landmarks.entry - trachea.points.back()).norm(), 10);
+  EXPECT_NEAR(a.centerline.branches[0].length(), (a.landmarks.entry - trachea.points.back()).norm(),
+              10);
   EXPECT_GE(a.centerline.generations(), 4);
 }
 

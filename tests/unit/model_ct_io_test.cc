@@ -8,10 +8,10 @@
 #include <filesystem>
 #include <fstream>
 
-#include "model/ct_dicom.h"
-#include "model/ct_io.h"
-#include "model/ct_segmentation.h"
-#include "model/error.h"
+#include "model/base/error.h"
+#include "model/ct/ct_dicom.h"
+#include "model/ct/ct_io.h"
+#include "model/ct/ct_segmentation.h"
 #include "tests/unit/model_ct_util.h"
 #include "tests/unit/model_test_util.h"
 
@@ -23,7 +23,8 @@ using testing::smallVolume;
 using testing::TempDir;
 
 Eigen::Matrix3d oblique() {
-  return (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()))
+  return (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()))
       .toRotationMatrix();
 }
 
@@ -32,7 +33,8 @@ void expectSameVolume(const CtVolume& a, const CtVolume& b) {
   EXPECT_TRUE(a.spacing.isApprox(b.spacing, 1e-5)) << b.spacing.transpose();
   // Same world position of every corner voxel (storage order may differ).
   for (int c = 0; c < 8; ++c) {
-    const Eigen::Vector3d ijk((c & 1) ? a.dims.x() - 1 : 0, (c & 2) ? a.dims.y() - 1 : 0, (c & 4) ? a.dims.z() - 1 : 0);
+    const Eigen::Vector3d ijk((c & 1) ? a.dims.x() - 1 : 0, (c & 2) ? a.dims.y() - 1 : 0,
+                              (c & 4) ? a.dims.z() - 1 : 0);
     EXPECT_LT((a.world(ijk) - b.world(ijk)).norm(), 1e-3) << c;
   }
   EXPECT_EQ(a.hu, b.hu);
@@ -52,14 +54,17 @@ TEST(CtIo, DicomRoundTripKeepsGeometry) {
   TempDir dir;
   const CtVolume ct = smallVolume({12, 10, 9}, oblique());
   writeDicomSeries(ct, (dir.path / "series").string());
-  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path / "series"), fs::directory_iterator()), 9);
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path / "series"), fs::directory_iterator()),
+            9);
   expectSameVolume(ct, readCtVolume((dir.path / "series").string()));
 }
 
 TEST(CtIo, MixedDicomSeriesAreRefusedWithTheirList) {
   TempDir dir;
-  writeDicomSeries(smallVolume({12, 10, 9}, Eigen::Matrix3d::Identity()), (dir.path / "a").string());
-  writeDicomSeries(smallVolume({12, 10, 8}, Eigen::Matrix3d::Identity()), (dir.path / "b").string());
+  writeDicomSeries(smallVolume({12, 10, 9}, Eigen::Matrix3d::Identity()),
+                   (dir.path / "a").string());
+  writeDicomSeries(smallVolume({12, 10, 8}, Eigen::Matrix3d::Identity()),
+                   (dir.path / "b").string());
   fs::create_directory(dir.path / "mixed");
   for (const char* s : {"a", "b"})
     for (const auto& f : fs::directory_iterator(dir.path / s))
@@ -107,7 +112,8 @@ TEST(CtIo, NiftiSformIsFlippedFromRasToLps) {
   TempDir dir;
   const CtVolume ct = readCtVolume(handNifti(dir, 14, 0.5f));
   // RAS of voxel (1,2,3) = (-0.5*1 + 10, -0.6*2 + 20, 0.7*3 + 30); LPS flips x and y.
-  EXPECT_LT((brightest(ct) - Eigen::Vector3d(-9.5, -18.8, 32.1)).norm(), 1e-4) << brightest(ct).transpose();
+  EXPECT_LT((brightest(ct) - Eigen::Vector3d(-9.5, -18.8, 32.1)).norm(), 1e-4)
+      << brightest(ct).transpose();
   EXPECT_NEAR(ct.spacing.x(), 0.5, 1e-6);
 }
 
@@ -117,16 +123,21 @@ TEST(CtIo, MetaImageAndNrrdHeadersByHand) {
   v[std::size_t(1 + 10 * (2 + 12 * 3))] = 500;
   const std::string raw(reinterpret_cast<const char*>(v.data()), 2 * v.size());
   // MetaImage (LPS): the i axis along +y, j along -x.
-  const std::string mha = dir.file("a.mha",
+  const std::string mha = dir.file(
+      "a.mha",
       "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
       "TransformMatrix = 0 1 0 -1 0 0 0 0 1\nOffset = 5 6 7\nElementSpacing = 0.5 0.6 0.7\n"
-      "DimSize = 10 12 14\nElementType = MET_SHORT\nElementDataFile = LOCAL\n" + raw);
-  EXPECT_LT((brightest(readCtVolume(mha)) - Eigen::Vector3d(5 - 1.2, 6 + 0.5, 7 + 2.1)).norm(), 1e-4);
+      "DimSize = 10 12 14\nElementType = MET_SHORT\nElementDataFile = LOCAL\n" +
+          raw);
+  EXPECT_LT((brightest(readCtVolume(mha)) - Eigen::Vector3d(5 - 1.2, 6 + 0.5, 7 + 2.1)).norm(),
+            1e-4);
   // NRRD in RAS: flipped to LPS.
-  const std::string nrrd = dir.file("a.nrrd",
+  const std::string nrrd = dir.file(
+      "a.nrrd",
       "NRRD0004\ntype: short\ndimension: 3\nspace: right-anterior-superior\nsizes: 10 12 14\n"
       "space directions: (0.5,0,0) (0,0.6,0) (0,0,0.7)\nendian: little\nencoding: raw\n"
-      "space origin: (5,6,7)\n\n" + raw);
+      "space origin: (5,6,7)\n\n" +
+          raw);
   EXPECT_LT((brightest(readCtVolume(nrrd)) - Eigen::Vector3d(-5.5, -7.2, 9.1)).norm(), 1e-4)
       << brightest(readCtVolume(nrrd)).transpose();
 }

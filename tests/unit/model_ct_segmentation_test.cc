@@ -6,22 +6,25 @@
 #include <algorithm>
 #include <cmath>
 
-#include "model/airway.h"
-#include "model/branch_table.h"
-#include "model/ct_distance.h"
-#include "model/ct_segmentation.h"
-#include "model/phantoms.h"
-#include "model/surface_from_sdf.h"
-#include "model/synthetic_ct.h"
+#include "model/anatomy/airway.h"
+#include "model/anatomy/branch_table.h"
+#include "model/anatomy/phantoms.h"
+#include "model/ct/ct_distance.h"
+#include "model/ct/ct_segmentation.h"
+#include "model/ct/synthetic_ct.h"
+#include "model/geometry/surface_from_sdf.h"
 #include "tests/unit/model_ct_util.h"
 
 namespace endoguide {
 namespace {
 
-const SyntheticCt& syntheticCt() { return testing::syntheticCt08(); }
+const SyntheticCt& syntheticCt() {
+  return testing::syntheticCt08();
+}
 
 const AirwaySegmentation& segmentation() {
-  static const AirwaySegmentation seg = segmentAirway(syntheticCt().ct, findTracheaSeed(syntheticCt().ct));
+  static const AirwaySegmentation seg =
+      segmentAirway(syntheticCt().ct, findTracheaSeed(syntheticCt().ct));
   return seg;
 }
 
@@ -63,15 +66,18 @@ TEST(CtSegmentation, RegionStopsBeforeTheLung) {
   const SdfGrid& truth = trueLumen();
   std::int64_t outside = 0;
   for (std::int64_t i = 0; i < s.ct.voxels(); ++i)
-    if (seg.mask[std::size_t(i)] && truth.value(s.ct.world(s.ct.ijk(i).cast<double>())) > 1.5 * s.ct.spacing.x()) ++outside;
+    if (seg.mask[std::size_t(i)] &&
+        truth.value(s.ct.world(s.ct.ijk(i).cast<double>())) > 1.5 * s.ct.spacing.x())
+      ++outside;
   RecordProperty("threshold_hu", std::to_string(seg.thresholdHu));
   RecordProperty("voxels", std::to_string(seg.voxels));
-  std::printf("threshold %.0f HU, %ld voxels, leak stopped %d, outside %ld\n", seg.thresholdHu, long(seg.voxels),
-              int(seg.leakStopped), long(outside));
+  std::printf("threshold %.0f HU, %ld voxels, leak stopped %d, outside %ld\n", seg.thresholdHu,
+              long(seg.voxels), int(seg.leakStopped), long(outside));
   EXPECT_LT(double(outside), 1e-3 * double(seg.voxels));
   EXPECT_LT(seg.thresholdHu, -300);
   // The volume grows monotonically with the threshold.
-  for (std::size_t i = 1; i < seg.curve.size(); ++i) EXPECT_GE(seg.curve[i].second, seg.curve[i - 1].second);
+  for (std::size_t i = 1; i < seg.curve.size(); ++i)
+    EXPECT_GE(seg.curve[i].second, seg.curve[i - 1].second);
 }
 
 TEST(CtSegmentation, SurfaceLiesOnTheTrueLumen) {
@@ -88,7 +94,8 @@ TEST(CtSegmentation, SurfaceLiesOnTheTrueLumen) {
     n += 1;
   }
   const double mean = sum / n;
-  std::printf("mean surface distance %.3f mm (%.2f voxel), %zu vertices\n", mean, mean / s.ct.spacing.x(), mesh.vertices.size());
+  std::printf("mean surface distance %.3f mm (%.2f voxel), %zu vertices\n", mean,
+              mean / s.ct.spacing.x(), mesh.vertices.size());
   EXPECT_LE(mean, 0.5 * s.ct.spacing.x());
 }
 
@@ -106,7 +113,9 @@ TEST(CtDistance, ExactTransformMatchesBruteForce) {
       for (int i = 0; i < dims.x(); ++i) {
         double best = 1e30;
         for (const auto& p : features)
-          best = std::min(best, (Eigen::Vector3d(i - p.x(), j - p.y(), k - p.z()).cwiseProduct(spacing)).squaredNorm());
+          best = std::min(best,
+                          (Eigen::Vector3d(i - p.x(), j - p.y(), k - p.z()).cwiseProduct(spacing))
+                              .squaredNorm());
         ASSERT_NEAR(f[at(i, j, k)], best, 1e-3 * (1 + best));
       }
 }

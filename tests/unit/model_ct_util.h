@@ -1,8 +1,8 @@
 #pragma once
 // Synthetic CTs shared by the CT tests (built once per test binary).
-#include "model/branch_table.h"
-#include "model/phantoms.h"
-#include "model/synthetic_ct.h"
+#include "model/anatomy/branch_table.h"
+#include "model/anatomy/phantoms.h"
+#include "model/ct/synthetic_ct.h"
 
 namespace endoguide::testing {
 

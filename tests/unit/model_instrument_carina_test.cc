@@ -2,9 +2,10 @@
 // the lung phantom, and the scenario reader's instrument keys.
 #include <gtest/gtest.h>
 
-#include "model/error.h"
-#include "model/instrument_model.h"
-#include "model/phantoms.h"
+#include "model/anatomy/phantoms.h"
+#include "model/base/error.h"
+#include "model/instrument/instrument_model.h"
+#include "model/scenario/instrument_scenario.h"
 #include "tests/unit/model_test_util.h"
 
 namespace endoguide {
@@ -21,7 +22,8 @@ const Airway& lung() {
 }
 
 EndoscopeSpec gif100() {
-  return readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/endoscopes/olympus-gif-100.json");
+  return readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) +
+                           "/assets/endoscopes/olympus-gif-100.json");
 }
 
 TEST(CarinaTouch, Gif100InLungPhantom) {
@@ -39,7 +41,8 @@ TEST(CarinaTouch, Gif100InLungPhantom) {
     return d.norm() <= 7.5 + 1e-9 || d.dot(a.landmarks.tracheaAxis) >= -7.5;
   };
   EXPECT_TRUE(touches(t.shape));
-  EXPECT_NEAR(t.tipToRidgeMm, (t.shape.worldFromTip().translation() - a.landmarks.carinaRidge).norm(), 1e-9);
+  EXPECT_NEAR(t.tipToRidgeMm,
+              (t.shape.worldFromTip().translation() - a.landmarks.carinaRidge).norm(), 1e-9);
   // One millimetre less does not touch.
   const SimulationResult before = simulate(a, gif100(), ModelParams{}, t.depthMm - 1, start);
   ASSERT_FALSE(before.stuck);
@@ -48,12 +51,15 @@ TEST(CarinaTouch, Gif100InLungPhantom) {
 
 TEST(InstrumentScenario, ReadsKeysAndNamesBadFields) {
   testing::TempDir dir;
-  const std::string spec = std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/endoscopes/olympus-gif-100.json";
+  const std::string spec =
+      std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/endoscopes/olympus-gif-100.json";
   auto scenario = [&](const std::string& extra) {
-    return readScenario(dir.file("s.json", R"({"anatomy": {"phantom": "lung"}, "endoscope": ")" + spec + "\"" + extra + "}"));
+    return readScenario(dir.file("s.json", R"({"anatomy": {"phantom": "lung"}, "endoscope": ")" +
+                                               spec + "\"" + extra + "}"));
   };
   const InstrumentScenario s = readInstrumentScenario(
-      scenario(R"(, "route": {"branch": 736, "margin_mm": 4}, "model": {"method": "exact", "p": 3, "v": 2},
+      scenario(
+          R"(, "route": {"branch": 736, "margin_mm": 4}, "model": {"method": "exact", "p": 3, "v": 2},
                  "insertion": {"depth_mm": 250})"),
       lung());
   EXPECT_EQ(s.params.method, ModelMethod::Exact);
@@ -75,8 +81,10 @@ TEST(InstrumentScenario, ReadsKeysAndNamesBadFields) {
   EXPECT_NE(errorOf(R"(, "model": {"k": 9})").find("model.k"), std::string::npos);
   EXPECT_NE(errorOf(R"(, "model": {"method": "fast"})").find("model.method"), std::string::npos);
   EXPECT_NE(errorOf(R"(, "route": 99999)").find("route"), std::string::npos);
-  EXPECT_NE(errorOf(R"(, "start": {"position_mm": [0, 0, 0]})").find("start.position_mm"), std::string::npos);
-  EXPECT_NE(errorOf(R"(, "insertion": {"depth_mm": 1500})").find("insertion.depth_mm"), std::string::npos);
+  EXPECT_NE(errorOf(R"(, "start": {"position_mm": [0, 0, 0]})").find("start.position_mm"),
+            std::string::npos);
+  EXPECT_NE(errorOf(R"(, "insertion": {"depth_mm": 1500})").find("insertion.depth_mm"),
+            std::string::npos);
 }
 
 }  // namespace

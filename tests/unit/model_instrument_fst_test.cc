@@ -8,13 +8,13 @@
 #include <functional>
 #include <random>
 
-#include "model/energy.h"
-#include "model/error.h"
-#include "model/filter_geometry.h"
-#include "model/instrument_model.h"
-#include "model/joint_table.h"
-#include "model/link_layout.h"
-#include "model/phantoms.h"
+#include "model/anatomy/phantoms.h"
+#include "model/base/error.h"
+#include "model/instrument/energy.h"
+#include "model/instrument/geometry_filter.h"
+#include "model/instrument/instrument_model.h"
+#include "model/instrument/joint_table.h"
+#include "model/instrument/link_layout.h"
 
 namespace endoguide {
 namespace {
@@ -40,8 +40,11 @@ const Airway& straight() {
 // A catheter-like instrument: links of `link` mm, no bending section.
 EndoscopeSpec tinySpec(double link, double diameter, double loop, int u, int v, double beta = 0.5) {
   nlohmann::json j = {{"name", "test catheter"},
-                      {"shaft", {{"length_mm", 1000}, {"diameter_mm", diameter}, {"link_length_mm", link},
-                                 {"min_loop_radius_mm", loop}}},
+                      {"shaft",
+                       {{"length_mm", 1000},
+                        {"diameter_mm", diameter},
+                        {"link_length_mm", link},
+                        {"min_loop_radius_mm", loop}}},
                       {"material", {{"alpha", 1.0}, {"beta", beta}}},
                       {"joint", {{"u", u}, {"v", v}}}};
   return endoscopeSpecFromJson(j, "test.json");
@@ -55,7 +58,9 @@ StartPose startAt(const Eigen::Vector3d& p, const Eigen::Vector3d& z, const Eige
   s.worldFromStart.translation() = p;
   return s;
 }
-StartPose tubeStart() { return startAt({0, 0, -1}, {0, 0, -1}, {1, 0, 0}); }
+StartPose tubeStart() {
+  return startAt({0, 0, -1}, {0, 0, -1}, {1, 0, 0});
+}
 
 std::vector<Eigen::Vector3d> directions(const InstrumentShape& s) {
   std::vector<Eigen::Vector3d> d;
@@ -100,9 +105,11 @@ TEST(Energy, OutOfPlaneBendCostsTorsion) {
   EXPECT_NEAR(e.torsion, 0.5 * std::pow(b0.dot(n1), 2), 1e-12);
   EXPECT_GT(e.torsion, 0.1);
   // Across a straight link the binormal carries over.
-  EXPECT_NEAR(shapeEnergy(z0, {z1, z1, Eigen::AngleAxisd(-10 * kDeg, Eigen::Vector3d::UnitX()) * z1}, 1, 0.5)
-                  .torsion,
-              e.torsion, 1e-12);
+  EXPECT_NEAR(
+      shapeEnergy(z0, {z1, z1, Eigen::AngleAxisd(-10 * kDeg, Eigen::Vector3d::UnitX()) * z1}, 1,
+                  0.5)
+          .torsion,
+      e.torsion, 1e-12);
 }
 
 TEST(GeometryFilter, SkippingEqualsAllSamples) {
@@ -125,7 +132,8 @@ TEST(GeometryFilter, SkippingEqualsAllSamples) {
 }
 
 TEST(LinkLayout, DepthToLinks) {
-  const EndoscopeSpec gif = readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/endoscopes/olympus-gif-100.json");
+  const EndoscopeSpec gif = readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) +
+                                              "/assets/endoscopes/olympus-gif-100.json");
   const LinkLayout a = layoutForDepth(gif, 380);
   EXPECT_EQ(a.links(), 14);  // Table 1.3: 10 shaft + 4 bending-section links
   double sum = 0;
@@ -153,7 +161,9 @@ std::vector<double> bruteForce(const Airway& a, const EndoscopeSpec& spec, int n
   std::function<void(int, const Eigen::Matrix3d&, const Eigen::Vector3d&)> rec =
       [&](int i, const Eigen::Matrix3d& R, const Eigen::Vector3d& base) {
         if (i == n) {
-          energies.push_back(shapeEnergy(start.worldFromStart.linear().col(2), dirs, spec.alpha, spec.beta).total());
+          energies.push_back(
+              shapeEnergy(start.worldFromStart.linear().col(2), dirs, spec.alpha, spec.beta)
+                  .total());
           return;
         }
         for (int c = 0; c < t.size(); ++c) {
@@ -218,8 +228,9 @@ void expectInside(const Airway& a, const SimulationResult& r, double spacing) {
   GeometryFilter g{&a.sdf, spacing};
   for (const InstrumentShape& s : r.shapes)
     for (int i = 0; i < s.links(); ++i)
-      EXPECT_TRUE(g.insideAllSamples(s.worldFromLink[i].translation(), s.worldFromLink[i].linear().col(2),
-                                     s.length[i], s.diameter[i] / 2))
+      EXPECT_TRUE(g.insideAllSamples(s.worldFromLink[i].translation(),
+                                     s.worldFromLink[i].linear().col(2), s.length[i],
+                                     s.diameter[i] / 2))
           << "link " << i;
 }
 
@@ -241,12 +252,18 @@ TEST(Fst, ShapesSortedDistinctInsideAndConnected) {
     EXPECT_NEAR(e.total(), s.energy, 1e-6);
     EXPECT_GE(s.minClearance, 0);
     for (int j = 0; j + 1 < s.links(); ++j)  // each link starts at its predecessor's top
-      EXPECT_NEAR((s.worldFromLink[j] * Eigen::Vector3d(0, 0, s.length[j]) - s.worldFromLink[j + 1].translation()).norm(), 0, 1e-9);
+      EXPECT_NEAR((s.worldFromLink[j] * Eigen::Vector3d(0, 0, s.length[j]) -
+                   s.worldFromLink[j + 1].translation())
+                      .norm(),
+                  0, 1e-9);
     for (std::size_t k = 0; k < i; ++k) {
       double d = 0;
       for (int j = 0; j < s.links(); ++j)
-        d = std::max(d, (s.worldFromLink[j].translation() - r.shapes[k].worldFromLink[j].translation()).norm());
-      d = std::max(d, (s.worldFromTip().translation() - r.shapes[k].worldFromTip().translation()).norm());
+        d = std::max(
+            d,
+            (s.worldFromLink[j].translation() - r.shapes[k].worldFromLink[j].translation()).norm());
+      d = std::max(
+          d, (s.worldFromTip().translation() - r.shapes[k].worldFromTip().translation()).norm());
       EXPECT_GT(d, 1e-6) << "shapes " << i << " and " << k << " coincide";
     }
   }
@@ -271,7 +288,8 @@ TEST(Fst, ThreadCountDoesNotChangeTheResult) {
     for (std::size_t i = 0; i < r.shapes.size(); ++i) {
       EXPECT_EQ(r.shapes[i].energy, ref.shapes[i].energy);
       for (int j = 0; j < r.shapes[i].links(); ++j)
-        EXPECT_TRUE(r.shapes[i].worldFromLink[j].matrix() == ref.shapes[i].worldFromLink[j].matrix());
+        EXPECT_TRUE(r.shapes[i].worldFromLink[j].matrix() ==
+                    ref.shapes[i].worldFromLink[j].matrix());
     }
   }
 }
@@ -299,7 +317,8 @@ TEST(Fst, BadInputIsInputError) {
   mp.p = 0;
   EXPECT_THROW(simulate(straight(), spec, mp, 100, tubeStart()), InputError);
   mp.p = 1;
-  EXPECT_THROW(simulate(straight(), spec, mp, 100, startAt({50, 0, -50}, {0, 0, -1}, {1, 0, 0})), InputError);
+  EXPECT_THROW(simulate(straight(), spec, mp, 100, startAt({50, 0, -50}, {0, 0, -1}, {1, 0, 0})),
+               InputError);
 }
 
 TEST(Fst, TooThickIsStuck) {

@@ -2,9 +2,9 @@
 // calibration path stays inside, gets there and stays planar (torsion term).
 #include <gtest/gtest.h>
 
-#include "model/filter_geometry.h"
-#include "model/instrument_model.h"
-#include "model/phantoms.h"
+#include "model/anatomy/phantoms.h"
+#include "model/instrument/geometry_filter.h"
+#include "model/instrument/instrument_model.h"
 
 namespace endoguide {
 namespace {
@@ -14,12 +14,15 @@ TEST(MPath, InsideNineHundredMillimetresAndPlanar) {
   o.sdfSpacing = 2.0;
   o.buildSurface = false;
   const Airway airway = mPath(o);
-  const EndoscopeSpec spec = endoscopeSpecFromJson(
-      {{"name", "GIF-100, 20.45 mm links"},
-       {"shaft", {{"length_mm", 1000}, {"diameter_mm", 9.5}, {"link_length_mm", 20.45}, {"min_loop_radius_mm", 50}}},
-       {"material", {{"alpha", 1.0}, {"beta", 0.5}}},
-       {"joint", {{"u", 8}, {"v", 3}}}},
-      "m-path");
+  const EndoscopeSpec spec = endoscopeSpecFromJson({{"name", "GIF-100, 20.45 mm links"},
+                                                    {"shaft",
+                                                     {{"length_mm", 1000},
+                                                      {"diameter_mm", 9.5},
+                                                      {"link_length_mm", 20.45},
+                                                      {"min_loop_radius_mm", 50}}},
+                                                    {"material", {{"alpha", 1.0}, {"beta", 0.5}}},
+                                                    {"joint", {{"u", 8}, {"v", 3}}}},
+                                                   "m-path");
   StartPose start;
   start.worldFromStart.linear() << 0, 1, 0,  // x = world z (bends in the plane), z = world y
       0, 0, 1,                               //
@@ -42,7 +45,8 @@ TEST(MPath, InsideNineHundredMillimetresAndPlanar) {
     for (int i = 0; i < s.links(); ++i) {
       const Eigen::Isometry3d& f = s.worldFromLink[i];
       length += s.length[i];
-      EXPECT_TRUE(g.insideAllSamples(f.translation(), f.linear().col(2), s.length[i], s.diameter[i] / 2));
+      EXPECT_TRUE(
+          g.insideAllSamples(f.translation(), f.linear().col(2), s.length[i], s.diameter[i] / 2));
       EXPECT_NEAR(f.translation().z(), 0, 1e-6);  // planar: no out-of-plane bend
       EXPECT_NEAR(f.linear().col(2).z(), 0, 1e-9);
     }

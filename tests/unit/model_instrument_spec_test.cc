@@ -4,9 +4,9 @@
 #include <cmath>
 #include <filesystem>
 
-#include "model/endoscope_spec.h"
-#include "model/error.h"
-#include "model/json_fields.h"
+#include "model/base/error.h"
+#include "model/base/json_fields.h"
+#include "model/instrument/endoscope_spec.h"
 
 namespace endoguide {
 namespace {
@@ -15,7 +15,9 @@ std::string asset(const std::string& name) {
   return (std::filesystem::path(ENDOGUIDE_SOURCE_DIR) / "assets/endoscopes" / name).string();
 }
 
-nlohmann::json gif100Json() { return readJsonFile(asset("olympus-gif-100.json")); }
+nlohmann::json gif100Json() {
+  return readJsonFile(asset("olympus-gif-100.json"));
+}
 
 std::string errorOf(const nlohmann::json& j) {
   try {

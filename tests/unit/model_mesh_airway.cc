@@ -6,11 +6,11 @@
 #include <filesystem>
 #include <fstream>
 
-#include "model/branch_table.h"
-#include "model/error.h"
-#include "model/mesh_airway.h"
-#include "model/mesh_sdf.h"
-#include "model/phantoms.h"
+#include "model/anatomy/branch_table.h"
+#include "model/anatomy/mesh_airway.h"
+#include "model/anatomy/phantoms.h"
+#include "model/base/error.h"
+#include "model/geometry/mesh_sdf.h"
 
 namespace endoguide {
 namespace {
@@ -68,7 +68,8 @@ Match compareTrees(const CenterlineGraph& known, const CenterlineGraph& found, d
       if (d < best) best = d, map[b] = int(e);
     }
     if (internal) m.worstBranchPoint = std::max(m.worstBranchPoint, best);
-    if (internal && best > 1.5) std::printf("branch point of %d (generation %d) %.2f mm off\n", k.id, k.generation, best);
+    if (internal && best > 1.5)
+      std::printf("branch point of %d (generation %d) %.2f mm off\n", k.id, k.generation, best);
     if (best > (internal ? tolerance : 2 * k.radii.back() + tolerance)) ++m.unmatched, map[b] = -1;
   }
   for (std::size_t b = 0; b < known.branches.size(); ++b) {
@@ -91,8 +92,9 @@ TEST(MeshAirway, TreeMeshGivesBackBranchPointsAndTopologyToGeneration4) {
   const Airway airway = airwayFromMesh(readSurfaceMesh(file.string()), file.string(), options);
   const CenterlineGraph& found = airway.centerline;
   const Match m = compareTrees(tree, found, 2.0);
-  std::printf("spacing %.3f mm: worst branch point %.2f mm, unmatched %d, wrong parent %d, found %zu\n", airway.sdf.spacing, m.worstBranchPoint,
-              m.unmatched, m.wrongParent, found.branches.size());
+  std::printf(
+      "spacing %.3f mm: worst branch point %.2f mm, unmatched %d, wrong parent %d, found %zu\n",
+      airway.sdf.spacing, m.worstBranchPoint, m.unmatched, m.wrongParent, found.branches.size());
   EXPECT_LE(m.worstBranchPoint, 2.0);
   EXPECT_EQ(m.unmatched, 0);
   EXPECT_EQ(m.wrongParent, 0);
@@ -106,7 +108,8 @@ TEST(MeshAirway, RealTreeToGeneration8) {
   const CenterlineGraph tree = realTree(8);
   const Airway airway = airwayFromMesh(meshOfTree(tree, 0.6), "tree8", {});
   std::printf("generation 8 tree: %zu of %zu branches, %d generations, carina off %.2f mm\n",
-              airway.centerline.branches.size(), tree.branches.size(), airway.centerline.generations(),
+              airway.centerline.branches.size(), tree.branches.size(),
+              airway.centerline.generations(),
               (airway.landmarks.carina - tree.branches[0].points.back()).norm());
   EXPECT_LT((airway.landmarks.carina - tree.branches[0].points.back()).norm(), 5.0);
   EXPECT_GE(airway.centerline.generations(), 6);
@@ -137,7 +140,7 @@ TEST(MeshAirway, OpenEndsAreClosedAndTheEntryIsTheCutTrachea) {
   const Eigen::Vector3d axis = trachea.direction();
   const Eigen::Vector3d toEntry = airway.landmarks.entry - trachea.points.front();
   EXPECT_LT((toEntry - axis * axis.dot(toEntry)).norm(), 1.0);  // on the trachea's axis
-  EXPECT_NEAR(airway.landmarks.entry.z(), cutZ, 2.5);            // just inside the cut
+  EXPECT_NEAR(airway.landmarks.entry.z(), cutZ, 2.5);           // just inside the cut
   EXPECT_LT((airway.landmarks.carina - trachea.points.back()).norm(), 3.0);
   EXPECT_EQ(airway.centerline.branches.size(), tree.branches.size());
   EXPECT_LT(airway.sdf.value(airway.landmarks.entry), 0.0f);
@@ -168,9 +171,11 @@ std::string base64(const std::string& bytes) {
   static const char* abc = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string out;
   for (std::size_t i = 0; i < bytes.size(); i += 3) {
-    const unsigned n = (unsigned char)bytes[i] << 16 | (i + 1 < bytes.size() ? (unsigned char)bytes[i + 1] << 8 : 0) |
+    const unsigned n = (unsigned char)bytes[i] << 16 |
+                       (i + 1 < bytes.size() ? (unsigned char)bytes[i + 1] << 8 : 0) |
                        (i + 2 < bytes.size() ? (unsigned char)bytes[i + 2] : 0);
-    for (int k = 0; k < 4; ++k) out += i + k * 3 / 4 < bytes.size() + (k == 0) ? abc[(n >> (18 - 6 * k)) & 63] : '=';
+    for (int k = 0; k < 4; ++k)
+      out += i + k * 3 / 4 < bytes.size() + (k == 0) ? abc[(n >> (18 - 6 * k)) & 63] : '=';
   }
   return out;
 }
@@ -192,20 +197,23 @@ void writeOffAndGltf(const TriangleMesh& m, const fs::path& off, const fs::path&
   const Eigen::AlignedBox3f box = m.bounds();
   char json[2048];
   std::snprintf(json, sizeof json,
-                "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],"
+                "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0]}],"
+                "\"nodes\":[{\"mesh\":0}],"
                 "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0},\"indices\":1}]}],"
                 "\"buffers\":[{\"byteLength\":%zu,\"uri\":\"data:application/octet-stream;base64,",
                 buffer.size());
   std::ofstream g(gltf);
   g << json << base64(buffer);
-  std::snprintf(json, sizeof json,
-                "\"}],\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":%zu},"
-                "{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu}],"
-                "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":%zu,\"type\":\"VEC3\","
-                "\"min\":[%.9g,%.9g,%.9g],\"max\":[%.9g,%.9g,%.9g]},"
-                "{\"bufferView\":1,\"componentType\":5125,\"count\":%zu,\"type\":\"SCALAR\"}]}\n",
-                indexOffset, indexOffset, buffer.size() - indexOffset, m.vertices.size(), box.min().x(), box.min().y(),
-                box.min().z(), box.max().x(), box.max().y(), box.max().z(), 3 * m.triangles.size());
+  std::snprintf(
+      json, sizeof json,
+      "\"}],\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":%zu},"
+      "{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu}],"
+      "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":%zu,\"type\":\"VEC3\","
+      "\"min\":[%.9g,%.9g,%.9g],\"max\":[%.9g,%.9g,%.9g]},"
+      "{\"bufferView\":1,\"componentType\":5125,\"count\":%zu,\"type\":\"SCALAR\"}]}\n",
+      indexOffset, indexOffset, buffer.size() - indexOffset, m.vertices.size(), box.min().x(),
+      box.min().y(), box.min().z(), box.max().x(), box.max().y(), box.max().z(),
+      3 * m.triangles.size());
   g << json;
 }
 
@@ -242,23 +250,35 @@ void expectInputError(const fs::path& file, const std::string& fragment) {
 TEST(MeshAirway, BadFilesAreInputErrors) {
   expectInputError(tempDir() / "missing.stl", "not found");
   expectInputError(writeFile("empty.stl", ""), "empty");
-  expectInputError(writeFile("noend.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n"), "truncated");
+  expectInputError(
+      writeFile("noend.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n"),
+      "truncated");
   {
     const fs::path file = tempDir() / "truncated.stl";
     writeSurfaceMesh(meshOfTree(realTree(0), 1.0), file.string());
     fs::resize_file(file, fs::file_size(file) - 30);
     expectInputError(file, "truncated");
   }
-  expectInputError(writeFile("zero.stl", std::string(80, ' ') + std::string(4, '\0')), "no triangles");
-  expectInputError(writeFile("badindex.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n"), ":4: face: vertex index 9");
+  expectInputError(writeFile("zero.stl", std::string(80, ' ') + std::string(4, '\0')),
+                   "no triangles");
+  expectInputError(writeFile("badindex.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n"),
+                   ":4: face: vertex index 9");
   expectInputError(writeFile("zeroindex.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n"), ":4:");
   expectInputError(writeFile("nofaces.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"), "");
-  expectInputError(writeFile("nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n"), "");
-  expectInputError(writeFile("garbage.vtp", "<VTKFile type=\"PolyData\"><PolyData><Piece NumberOfPoints=\"3\""), "");
+  expectInputError(
+      writeFile("nan.obj",
+                "v 0 0 0\nv nan 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n"),
+      "");
+  expectInputError(
+      writeFile("garbage.vtp", "<VTKFile type=\"PolyData\"><PolyData><Piece NumberOfPoints=\"3\""),
+      "");
   expectInputError(writeFile("garbage.ply", "ply\nformat ascii 1.0\nelement vertex 3\n"), "PLY");
-  expectInputError(writeFile("short.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                                          "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
-                                          "end_header\n0 0 0\n1 0 0\n"), "truncated");
+  expectInputError(
+      writeFile("short.ply",
+                "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                "end_header\n0 0 0\n1 0 0\n"),
+      "truncated");
   expectInputError(writeFile("short.off", "OFF\n4 2 0\n0 0 0\n1 0 0\n0 1 0\n"), "truncated");
   expectInputError(tempDir(), "");
 }

@@ -7,7 +7,7 @@
 #include <map>
 #include <random>
 
-#include "model/mesh_sdf.h"
+#include "model/geometry/mesh_sdf.h"
 
 namespace endoguide {
 namespace {
@@ -16,12 +16,23 @@ namespace {
 TriangleMesh sphereMesh(double r, int levels) {
   const double g = (1 + std::sqrt(5.0)) / 2;
   TriangleMesh m;
-  for (auto v : {Eigen::Vector3f(-1, g, 0), {1, g, 0}, {-1, -g, 0}, {1, -g, 0}, {0, -1, g}, {0, 1, g},
-                 {0, -1, -g}, {0, 1, -g}, {g, 0, -1}, {g, 0, 1}, {-g, 0, -1}, {-g, 0, 1}})
+  for (auto v : {Eigen::Vector3f(-1, g, 0),
+                 {1, g, 0},
+                 {-1, -g, 0},
+                 {1, -g, 0},
+                 {0, -1, g},
+                 {0, 1, g},
+                 {0, -1, -g},
+                 {0, 1, -g},
+                 {g, 0, -1},
+                 {g, 0, 1},
+                 {-g, 0, -1},
+                 {-g, 0, 1}})
     m.vertices.push_back(v.normalized() * float(r));
-  m.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-                 {3, 8, 9},  {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+  m.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                 {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                 {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                 {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
   for (int l = 0; l < levels; ++l) {
     std::vector<Eigen::Vector3i> next;
     std::map<std::pair<int, int>, int> mid;
@@ -47,7 +58,8 @@ TriangleMesh tubeMesh(double r, double length, int sides, int rings) {
   for (int k = 0; k <= rings; ++k)
     for (int s = 0; s < sides; ++s) {
       const double a = 2 * M_PI * s / sides;
-      m.vertices.emplace_back(float(r * std::cos(a)), float(r * std::sin(a)), float(length * k / rings));
+      m.vertices.emplace_back(float(r * std::cos(a)), float(r * std::sin(a)),
+                              float(length * k / rings));
     }
   for (int k = 0; k < rings; ++k)
     for (int s = 0; s < sides; ++s) {
@@ -146,16 +158,18 @@ TEST(MeshSdf, OpenTubeIsCappedAtBothEnds) {
     EXPECT_NEAR(loop.meanRadius, r, 1e-4);
     EXPECT_NEAR(loop.area, 48 / 2.0 * r * r * std::sin(2 * M_PI / 48), 1e-3);
     // The cap normal points out of the lumen: away from the tube's middle.
-    EXPECT_GT(loop.normal.dot(loop.centroid - Eigen::Vector3d(0, 0, length / 2)), 0.99 * length / 2);
+    EXPECT_GT(loop.normal.dot(loop.centroid - Eigen::Vector3d(0, 0, length / 2)),
+              0.99 * length / 2);
   }
-  EXPECT_NEAR(closed.volume, 48 / 2.0 * r * r * std::sin(2 * M_PI / 48) * length, 1e-2 * closed.volume);
+  EXPECT_NEAR(closed.volume, 48 / 2.0 * r * r * std::sin(2 * M_PI / 48) * length,
+              1e-2 * closed.volume);
   const SdfGrid sdf = sdfOf(closed.mesh, 0.5, 4.0f);
   for (double z : {0.5, 5.0, 20.0, 39.5}) EXPECT_LT(sdf.value({0, 0, z}), 0) << z;
   for (double z : {-0.5, -3.0, 40.5, 43.0}) EXPECT_GT(sdf.value({0, 0, z}), 0) << z;
-  EXPECT_NEAR(sdf.value({0, 0, 20}), -4.0, 1e-6);     // beyond the band: clamped
-  EXPECT_NEAR(sdf.value({3, 0, 20}), -1.97, 0.1);     // r cos(pi/48) - 3 to the facet
+  EXPECT_NEAR(sdf.value({0, 0, 20}), -4.0, 1e-6);  // beyond the band: clamped
+  EXPECT_NEAR(sdf.value({3, 0, 20}), -1.97, 0.1);  // r cos(pi/48) - 3 to the facet
   EXPECT_NEAR(sdf.value({7, 0, 20}), 2.0, 0.1);
-  EXPECT_NEAR(sdf.value({0, 0, 38}), -2.0, 0.1);      // 2 mm below the cap
+  EXPECT_NEAR(sdf.value({0, 0, 38}), -2.0, 0.1);  // 2 mm below the cap
 }
 
 }  // namespace

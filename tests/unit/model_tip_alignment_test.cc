@@ -5,9 +5,9 @@
 #include <cmath>
 #include <random>
 
-#include "model/endoscope_spec.h"
-#include "model/phantoms.h"
-#include "model/tip_alignment.h"
+#include "model/anatomy/phantoms.h"
+#include "model/instrument/endoscope_spec.h"
+#include "model/instrument/tip_alignment.h"
 
 namespace endoguide {
 namespace {
@@ -15,7 +15,8 @@ namespace {
 constexpr double kDeg = M_PI / 180;
 
 EndoscopeSpec gif100() {
-  return readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/endoscopes/olympus-gif-100.json");
+  return readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) +
+                           "/assets/endoscopes/olympus-gif-100.json");
 }
 
 double uniform(std::mt19937_64& rng, double lo, double hi) {
@@ -23,10 +24,12 @@ double uniform(std::mt19937_64& rng, double lo, double hi) {
 }
 
 Eigen::Isometry3d randomFrame(std::mt19937_64& rng) {
-  Eigen::Quaterniond q(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1));
+  Eigen::Quaterniond q(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1),
+                       uniform(rng, -1, 1));
   Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
   f.linear() = q.normalized().toRotationMatrix();
-  f.translation() = Eigen::Vector3d(uniform(rng, -300, 300), uniform(rng, -300, 300), uniform(rng, -300, 300));
+  f.translation() =
+      Eigen::Vector3d(uniform(rng, -300, 300), uniform(rng, -300, 300), uniform(rng, -300, 300));
   return f;
 }
 
@@ -38,9 +41,13 @@ TEST(ModelTipAlignment, GeometryOfTheGif100) {
   // Straight tip: f-bar(F, (0, 0, 0)) is the outlet, the bent sleeve 2 is the straight one.
   const Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
   EXPECT_LT((needleTip(g, f, {}) - Eigen::Vector3d(0, -3, 95)).norm(), 1e-12);
-  EXPECT_LT((worldFromBentSleeve2(g, f, 0, 0).translation() - Eigen::Vector3d(0, 0, 60)).norm(), 1e-12);
+  EXPECT_LT((worldFromBentSleeve2(g, f, 0, 0).translation() - Eigen::Vector3d(0, 0, 60)).norm(),
+            1e-12);
   // Bending by +90 deg swings the tip toward +x, around C.
-  EXPECT_LT((worldFromBentSleeve2(g, f, 0, 90) * Eigen::Vector3d(0, 0, 35) - Eigen::Vector3d(49, 0, 46)).norm(), 1e-12);
+  EXPECT_LT(
+      (worldFromBentSleeve2(g, f, 0, 90) * Eigen::Vector3d(0, 0, 35) - Eigen::Vector3d(49, 0, 46))
+          .norm(),
+      1e-12);
 }
 
 TEST(ModelTipAlignment, DualInvertsAlignmentOverRandomFramesAndTargets) {
@@ -54,8 +61,11 @@ TEST(ModelTipAlignment, DualInvertsAlignmentOverRandomFramesAndTargets) {
     for (int i = 0; i < 20000; ++i) {
       const Eigen::Isometry3d f = randomFrame(rng);
       // Targets around the tip, 40..90 mm from C, in every direction.
-      const Eigen::Vector3d dir = Eigen::Vector3d(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1)).normalized();
-      const Eigen::Vector3d t = f * (Eigen::Vector3d(0, 0, g->centerFromSleeve1) + uniform(rng, 40, 90) * dir);
+      const Eigen::Vector3d dir =
+          Eigen::Vector3d(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1))
+              .normalized();
+      const Eigen::Vector3d t =
+          f * (Eigen::Vector3d(0, 0, g->centerFromSleeve1) + uniform(rng, 40, 90) * dir);
       const auto n = tipAlignment(*g, f, t);
       if (!n) continue;
       ++solved;
@@ -88,18 +98,20 @@ TEST(ModelTipAlignment, AxialOutletIsEquations124To126) {
   g.outlet = Eigen::Vector3d(0, 0, 49);  // r = 49 mm, the needle along the radius
   for (int i = 0; i < 5000; ++i) {
     const Eigen::Isometry3d f = randomFrame(rng);
-    const Eigen::Vector3d t = f * Eigen::Vector3d(uniform(rng, -60, 60), uniform(rng, -60, 60), uniform(rng, 0, 150));
+    const Eigen::Vector3d t =
+        f * Eigen::Vector3d(uniform(rng, -60, 60), uniform(rng, -60, 60), uniform(rng, 0, 150));
     // F = F T(z l); t' = F^-1 t; t'' = t' projected into z = 0.
     const Eigen::Vector3d tp = (f * Eigen::Translation3d(0, 0, g.centerFromSleeve1)).inverse() * t;
     const Eigen::Vector3d tpp(tp.x(), tp.y(), 0);
     if (tp.norm() < 49) continue;
-    const double alpha = std::acos(tpp.dot(Eigen::Vector3d::UnitX()) / tpp.norm()) / kDeg;  // (1.24)
-    const double beta = std::acos(tp.dot(Eigen::Vector3d::UnitZ()) / tp.norm()) / kDeg;    // (1.25)
-    const double d = tp.norm() - 49;                                                        // (1.26)
+    const double alpha =
+        std::acos(tpp.dot(Eigen::Vector3d::UnitX()) / tpp.norm()) / kDeg;                // (1.24)
+    const double beta = std::acos(tp.dot(Eigen::Vector3d::UnitZ()) / tp.norm()) / kDeg;  // (1.25)
+    const double d = tp.norm() - 49;                                                     // (1.26)
     const auto n = tipAlignment(g, f, t);
     ASSERT_TRUE(n);
     EXPECT_NEAR(std::abs(n->alphaDeg), alpha, 1e-7);  // Eq. 1.24 is unsigned ...
-    EXPECT_EQ(n->alphaDeg >= 0, tp.y() >= 0);          // ... atan2 adds the sign
+    EXPECT_EQ(n->alphaDeg >= 0, tp.y() >= 0);         // ... atan2 adds the sign
     EXPECT_NEAR(n->betaDeg, beta, 1e-7);
     EXPECT_NEAR(n->dMm, d, 1e-9);
   }
@@ -182,7 +194,8 @@ TEST(ModelTipAlignment, CollisionSwingStartsAtThePassiveTip) {
   TubeParameters tube;
   tube.radius = 10;
   const Airway airway = straightTube(tube, options);
-  const TipGeometry g = tipGeometry(readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/endoscopes/olympus-gif-100.json"));
+  const TipGeometry g = tipGeometry(readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) +
+                                                      "/assets/endoscopes/olympus-gif-100.json"));
   Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
   f.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
   f.translation() = Eigen::Vector3d(0, 0, -100);
@@ -190,12 +203,13 @@ TEST(ModelTipAlignment, CollisionSwingStartsAtThePassiveTip) {
   const Eigen::Vector3d bent(std::sin(8 * kDeg), 0, std::cos(8 * kDeg));
   CollisionTip tip(g, airway.sdf, f, 0, bent);
   auto dir = [&](double a, double b) {
-    return Eigen::Vector3d(std::sin(b * kDeg) * std::cos(a * kDeg), std::sin(b * kDeg) * std::sin(a * kDeg), std::cos(b * kDeg));
+    return Eigen::Vector3d(std::sin(b * kDeg) * std::cos(a * kDeg),
+                           std::sin(b * kDeg) * std::sin(a * kDeg), std::cos(b * kDeg));
   };
-  EXPECT_TRUE(tip.swingFree(dir(0, 8)));     // no swing at all
-  EXPECT_TRUE(tip.swingFree(dir(180, 6)));   // across the straight tip to the other side
-  EXPECT_TRUE(tip.swingFree(dir(90, 9)));    // sideways
-  EXPECT_FALSE(tip.swingFree(dir(0, 14)));   // 49 sin(14) > 10: through the wall
+  EXPECT_TRUE(tip.swingFree(dir(0, 8)));    // no swing at all
+  EXPECT_TRUE(tip.swingFree(dir(180, 6)));  // across the straight tip to the other side
+  EXPECT_TRUE(tip.swingFree(dir(90, 9)));   // sideways
+  EXPECT_FALSE(tip.swingFree(dir(0, 14)));  // 49 sin(14) > 10: through the wall
   EXPECT_FALSE(tip.swingFree(dir(180, 14)));
   // The same targets through align(): f_coll accepts them iff the swing is free.
   EXPECT_TRUE(tip.align(needleTip(g, f, {0, 8, 10})));

@@ -23,7 +23,8 @@ Scans randomScans(int viewpoints, int pointsPerView, std::uint64_t seed, double 
     const double a0 = spread * (unitFromBits(rng()) - 0.5), b0 = 20 + spread * unitFromBits(rng()),
                  d0 = 10 + 0.5 * spread * unitFromBits(rng());
     for (int i = 0; i < pointsPerView; ++i)
-      s.add(a0 + 6 * unitFromBits(rng()), b0 + 6 * unitFromBits(rng()), d0 + 2 * unitFromBits(rng()), p);
+      s.add(a0 + 6 * unitFromBits(rng()), b0 + 6 * unitFromBits(rng()),
+            d0 + 2 * unitFromBits(rng()), p);
   }
   return s;
 }
@@ -144,7 +145,7 @@ TEST(PlanningKCoverage, RejectsNonPositiveK) {
 }  // namespace
 }  // namespace endoguide
 
-#include "model/endoscope_spec.h"
+#include "model/instrument/endoscope_spec.h"
 #include "planning/needle_scans.h"
 
 namespace endoguide {
@@ -154,13 +155,16 @@ namespace {
 // needle tip (f-bar) is its target point, so each viewpoint's best cell
 // brings the needle within half a cell of the target.
 TEST(PlanningScans, ThreadCountDoesNotChangeTheScans) {
-  const TipGeometry tip = tipGeometry(readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/endoscopes/olympus-gif-100.json"));
+  const TipGeometry tip = tipGeometry(readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) +
+                                                        "/assets/endoscopes/olympus-gif-100.json"));
   std::mt19937_64 rng(4);
   std::vector<Eigen::Isometry3d> frames;
   for (int p = 0; p < 37; ++p) {
     Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
-    f.linear() = Eigen::AngleAxisd(0.3 * (unitFromBits(rng()) - 0.5), Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    f.translation() = Eigen::Vector3d(4 * unitFromBits(rng()), 4 * unitFromBits(rng()), 4 * unitFromBits(rng()));
+    f.linear() = Eigen::AngleAxisd(0.3 * (unitFromBits(rng()) - 0.5), Eigen::Vector3d::UnitZ())
+                     .toRotationMatrix();
+    f.translation() =
+        Eigen::Vector3d(4 * unitFromBits(rng()), 4 * unitFromBits(rng()), 4 * unitFromBits(rng()));
     frames.push_back(f);
   }
   TargetEllipsoid e;
@@ -180,7 +184,8 @@ TEST(PlanningScans, ThreadCountDoesNotChangeTheScans) {
   EXPECT_EQ(one.dMm, five.dMm);
   ASSERT_GT(one.rows(), 0u);
   for (std::size_t r = 0; r < one.rows(); r += 13) {
-    const Eigen::Vector3d t = needleTip(tip, frames[one.viewpoint[r]], {one.alphaDeg[r], one.betaDeg[r], one.dMm[r]});
+    const Eigen::Vector3d t =
+        needleTip(tip, frames[one.viewpoint[r]], {one.alphaDeg[r], one.betaDeg[r], one.dMm[r]});
     double best = 1e9;
     for (const auto& q : targets) best = std::min(best, (q - t).norm());
     EXPECT_LT(best, 1e-4);  // quantized to 1e-6 deg / mm

@@ -4,9 +4,9 @@
 #include <filesystem>
 #include <random>
 
+#include "model/geometry/triangle_mesh.h"
 #include "planning/needle_grid.h"
 #include "planning/target.h"
-#include "model/triangle_mesh.h"
 
 namespace endoguide {
 namespace {
@@ -120,8 +120,10 @@ namespace {
 
 TEST(PlanningTarget, MeshSamplesLieInsideAClosedMesh) {
   TriangleMesh cube;  // [0, 4] x [0, 2] x [0, 1], outward winding
-  for (int i = 0; i < 8; ++i) cube.vertices.emplace_back(4.f * (i & 1), 2.f * ((i >> 1) & 1), 1.f * ((i >> 2) & 1));
-  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (int i = 0; i < 8; ++i)
+    cube.vertices.emplace_back(4.f * (i & 1), 2.f * ((i >> 1) & 1), 1.f * ((i >> 2) & 1));
+  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                           {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
   for (const auto& f : faces) {
     cube.triangles.emplace_back(f[0], f[1], f[2]);
     cube.triangles.emplace_back(f[0], f[2], f[3]);

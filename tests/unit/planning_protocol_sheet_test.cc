@@ -22,7 +22,8 @@ std::string slurp(const std::filesystem::path& p) {
 ProtocolSheet exampleSheet(int needles) {
   ProtocolSheet s;
   s.subtitle = "unit test & <sheet>";
-  for (int i = 0; i < 10; ++i) s.instructions.push_back("Instruction " + std::to_string(i + 1) + " with a value of 12 mm.");
+  for (int i = 0; i < 10; ++i)
+    s.instructions.push_back("Instruction " + std::to_string(i + 1) + " with a value of 12 mm.");
   s.conventions = "alpha: clockwise as seen by the operator.";
   cv::Mat view(128, 128, CV_8UC3, cv::Scalar(40, 60, 200));
   cv::circle(view, {64, 64}, 30, cv::Scalar(10, 10, 10), -1);
@@ -33,7 +34,8 @@ ProtocolSheet exampleSheet(int needles) {
     const double p = 0.4 / (i + 1);
     cumulative += p;
     s.needles.push_back({i + 1, -30.0 + 10 * i, 20.0 + i, 21.0 + i, 8.0 + i, p, cumulative});
-    s.tipViews.push_back({view, "needle " + std::to_string(i + 1), Eigen::Vector2d(64 + 5 * i, 40), false});
+    s.tipViews.push_back(
+        {view, "needle " + std::to_string(i + 1), Eigen::Vector2d(64 + 5 * i, 40), false});
   }
   s.inputs = {{"scenario", "test.json"}, {"endoscope", "GIF-100"}};
   s.version = "0.0-test";

@@ -25,7 +25,7 @@ bool has(const std::vector<std::string>& lines, int line, const std::string& tex
 }
 
 TEST(PlanningProtocolText, DistalSiteMovesTheStopperLPlus30) {
-  const Protocol p = depths(250, 290);  // l = 40 mm beyond the carina
+  const Protocol p = depths(250, 290);    // l = 40 mm beyond the carina
   ASSERT_EQ(p.instructions.size(), 12u);  // lines 1-10 and one per needle
   EXPECT_TRUE(has(p.instructions, 1, "250 mm"));
   EXPECT_TRUE(has(p.instructions, 3, "30 mm"));
@@ -41,7 +41,8 @@ TEST(PlanningProtocolText, DistalSiteMovesTheStopperLPlus30) {
 }
 
 TEST(PlanningProtocolText, ProximalSiteWithdrawsLMinus30) {
-  const Protocol p = depths(250, 180);  // 70 mm proximal of the carina, 40 mm proximal of the rotation site
+  const Protocol p =
+      depths(250, 180);  // 70 mm proximal of the carina, 40 mm proximal of the rotation site
   EXPECT_FALSE(p.distal);
   EXPECT_TRUE(has(p.instructions, 6, "Withdraw the bronchoscope 40 mm"));
   EXPECT_TRUE(has(p.instructions, 6, "l = 70 mm"));
@@ -49,7 +50,8 @@ TEST(PlanningProtocolText, ProximalSiteWithdrawsLMinus30) {
 }
 
 TEST(PlanningProtocolText, SiteBetweenRotationSiteAndCarina) {
-  const Protocol p = depths(250, 240);  // 10 mm before the carina: still distal of the rotation site
+  const Protocol p =
+      depths(250, 240);  // 10 mm before the carina: still distal of the rotation site
   EXPECT_TRUE(p.distal);
   EXPECT_TRUE(has(p.instructions, 6, "Move the stopper 20 mm away"));
   EXPECT_TRUE(has(p.instructions, 6, "30 mm - l"));

@@ -3,7 +3,7 @@
 // (the issue's), 2 deg between the geometric and the image roll.
 #include <gtest/gtest.h>
 
-#include "model/phantoms.h"
+#include "model/anatomy/phantoms.h"
 #include "render/carina_view.h"
 #include "render/renderer.h"
 #include "tests/unit/render_fixtures.h"
@@ -22,7 +22,7 @@ Rolls measure(const Airway& a, const Eigen::Vector3d& up, double back = 30) {
   Scene s;
   s.airway = &ra;
   const Camera cam = tracheaCamera(a.landmarks, back, up);
-  const Frame f = r.render(s, cam, tipViewStyle(), true);
+  const RenderedImage f = r.render(s, cam, tipViewStyle(), true);
   const auto geo = geometricCarinaRoll(a, cam, n, n);
   const auto img = imageCarinaRoll(f.depth);
   EXPECT_TRUE(geo && img) << a.source;
@@ -35,7 +35,8 @@ TEST(RenderCarina, WrapRollIsModulo180) {
   EXPECT_DOUBLE_EQ(wrapRoll(100), -80);
   EXPECT_DOUBLE_EQ(wrapRoll(-350), 10);
   EXPECT_NEAR(rollToHorizontal({0, 0}, {10, 0}), 0, 1e-12);
-  EXPECT_NEAR(rollToHorizontal({0, 0}, {10, -10}), -45, 1e-12);  // rising to the right: turn the picture clockwise
+  EXPECT_NEAR(rollToHorizontal({0, 0}, {10, -10}), -45,
+              1e-12);  // rising to the right: turn the picture clockwise
 }
 
 TEST(RenderCarina, TurningTheAnatomyTurnsRotationZeroByTheSameAngle) {
@@ -62,7 +63,8 @@ TEST(RenderCarina, GeometricAndImageRollsAgreeOnTheBuiltInAnatomies) {
       const Eigen::Vector3d axis = a->landmarks.tracheaAxis;
       const Eigen::Vector3d up = Eigen::AngleAxisd(upTurn * M_PI / 180, axis) * defaultUp(axis);
       const Rolls r = measure(*a, up);
-      EXPECT_LT(std::abs(wrapRoll(r.geometric - r.image)), 2.0) << a->source << " up turned " << upTurn;
+      EXPECT_LT(std::abs(wrapRoll(r.geometric - r.image)), 2.0)
+          << a->source << " up turned " << upTurn;
     }
 }
 

@@ -3,9 +3,9 @@
 // SDF (1 mm; fast to build, the same branches), built once per test binary.
 #include <Eigen/Geometry>
 
-#include "model/airway.h"
-#include "model/branch_table.h"
-#include "model/phantoms.h"
+#include "model/anatomy/airway.h"
+#include "model/anatomy/branch_table.h"
+#include "model/anatomy/phantoms.h"
 
 namespace endoguide::test {
 

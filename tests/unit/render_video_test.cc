@@ -1,17 +1,15 @@
 // Movies and image sequences: frame count, size and codec, checked with
 // ffprobe (installed by scripts/setup); nothing half-written on failure.
 #include <gtest/gtest.h>
-
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string>
-
-#include <unistd.h>
 
 #include "render/video.h"
 
@@ -29,7 +27,8 @@ std::string run(const std::string& cmd) {
 }
 
 fs::path scratch(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("endoguide_render_video_" + name + std::to_string(getpid()));
+  const fs::path d =
+      fs::temp_directory_path() / ("endoguide_render_video_" + name + std::to_string(getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
@@ -49,11 +48,13 @@ TEST(RenderVideo, MovieHasTheFramesSizeAndCodec) {
     w.finish();
     EXPECT_TRUE(w.fourcc() == "avc1" || w.fourcc() == "H264");
   }
-  const std::string probe = run("ffprobe -v error -select_streams v:0 -count_frames -show_entries "
-                                "stream=codec_name,width,height,pix_fmt,nb_read_frames -of csv=p=0 " +
-                                (d / "m.mp4").string());
+  const std::string probe =
+      run("ffprobe -v error -select_streams v:0 -count_frames -show_entries "
+          "stream=codec_name,width,height,pix_fmt,nb_read_frames -of csv=p=0 " +
+          (d / "m.mp4").string());
   EXPECT_EQ(probe, "h264,320,240,yuv420p,17\n");
-  EXPECT_EQ(std::distance(fs::directory_iterator(d), fs::directory_iterator()), 1) << "no temporary left";
+  EXPECT_EQ(std::distance(fs::directory_iterator(d), fs::directory_iterator()), 1)
+      << "no temporary left";
   fs::remove_all(d);
 }
 
@@ -62,7 +63,8 @@ TEST(RenderVideo, OddSizesArePaddedToEven) {
   MovieWriter w(d / "m.mp4", {161, 99}, 10);
   for (int i = 0; i < 3; ++i) w.write(frameNo(i, {161, 99}));
   w.finish();
-  EXPECT_EQ(run("ffprobe -v error -show_entries stream=width,height -of csv=p=0 " + (d / "m.mp4").string()),
+  EXPECT_EQ(run("ffprobe -v error -show_entries stream=width,height -of csv=p=0 " +
+                (d / "m.mp4").string()),
             "162,100\n");
   fs::remove_all(d);
 }

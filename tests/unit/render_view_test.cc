@@ -4,7 +4,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "model/error.h"
+#include "model/base/error.h"
 #include "render/carina_view.h"
 #include "render/distortion.h"
 #include "render/renderer.h"
@@ -38,7 +38,7 @@ TEST(RenderView, TracheaViewIsNotBlankAndTheLumenIsDarkInTheMiddle) {
   Scene s;
   s.airway = &ra;
   const Camera cam = tracheaCamera(a.landmarks, 60, defaultUp(a.landmarks.tracheaAxis));
-  const Frame f = r.render(s, cam, tipViewStyle());
+  const RenderedImage f = r.render(s, cam, tipViewStyle());
   const cv::Mat g = gray(f.color);
   cv::Scalar mean, sd;
   cv::meanStdDev(g, mean, sd);
@@ -68,7 +68,7 @@ TEST(RenderView, TipViewOfAStraightTubeLooksDownALitTube) {
   shape.length = {20};
   shape.diameter = {5};
   shape.part = {LinkPart::Sleeve2};
-  const Frame frame = r.render(s, tipCamera(shape), tipViewStyle());
+  const RenderedImage frame = r.render(s, tipCamera(shape), tipViewStyle());
   double center, rim;
   centerAndRim(gray(frame.color), 0.05, &center, &rim);
   EXPECT_LT(center, 0.3 * rim);
@@ -83,12 +83,13 @@ TEST(RenderView, PortalCullingDrawsWhatTheWholeMeshDraws) {
   s.airway = &ra;
   const int target = a.centerline.indexOfId(1715);
   ASSERT_GE(target, 0);
-  const auto cams = routeCameras(routeToBranch(a.centerline, target), 10, defaultUp(a.landmarks.tracheaAxis));
+  const auto cams =
+      routeCameras(routeToBranch(a.centerline, target), 10, defaultUp(a.landmarks.tracheaAxis));
   for (std::size_t k = 0; k < cams.size(); ++k) {
     r.culling = true;
-    const Frame culled = r.render(s, cams[k], tipViewStyle());
+    const RenderedImage culled = r.render(s, cams[k], tipViewStyle());
     r.culling = false;
-    const Frame full = r.render(s, cams[k], tipViewStyle());
+    const RenderedImage full = r.render(s, cams[k], tipViewStyle());
     cv::Mat diff;
     cv::absdiff(gray(culled.color), gray(full.color), diff);
     const double differing = cv::countNonZero(diff > 12) / double(diff.total());
@@ -105,15 +106,18 @@ TEST(RenderView, DepthMatchesARayMarchedThroughTheSdf) {
   Scene s;
   s.airway = &ra;
   const Camera cam = tracheaCamera(a.landmarks, 40, defaultUp(a.landmarks.tracheaAxis)).rolled(20);
-  const Frame f = r.render(s, cam, tipViewStyle(), true);
-  for (const Eigen::Vector2d& ndc : {Eigen::Vector2d(0, 0), Eigen::Vector2d(0.6, 0.1), Eigen::Vector2d(-0.3, -0.7)}) {
+  const RenderedImage f = r.render(s, cam, tipViewStyle(), true);
+  for (const Eigen::Vector2d& ndc :
+       {Eigen::Vector2d(0, 0), Eigen::Vector2d(0.6, 0.1), Eigen::Vector2d(-0.3, -0.7)}) {
     // Ray through the pixel centre at this position, marched until the SDF turns positive.
     const int col = int((ndc.x() + 1) / 2 * n), row = int((1 - ndc.y()) / 2 * n);
     const Eigen::Vector2d t = tanHalfExtents(cam, n, n);
-    const double right = (2.0 * (col + 0.5) / n - 1) * t.x(), up = (1 - 2.0 * (row + 0.5) / n) * t.y();
+    const double right = (2.0 * (col + 0.5) / n - 1) * t.x(),
+                 up = (1 - 2.0 * (row + 0.5) / n) * t.y();
     const Eigen::Vector3d dir = cam.worldFromCamera.linear() * Eigen::Vector3d(up, right, 1);
     double z = 0;
-    for (; z < 300 && a.sdf.value(cam.position() + z * dir) < 0; z += 0.05) {}
+    for (; z < 300 && a.sdf.value(cam.position() + z * dir) < 0; z += 0.05) {
+    }
     const float rendered = f.depth.at<float>(row, col);
     ASSERT_TRUE(std::isfinite(rendered));
     EXPECT_NEAR(rendered, z, 1.0) << "pixel " << col << "," << row;  // 1 mm: the 1 mm SDF's mesh
@@ -129,7 +133,7 @@ TEST(RenderView, ProjectionAgreesWithTheRasterizer) {
   s.lesion = Lesion{p, 1.5};
   ViewStyle style = tipViewStyle();
   style.headlight = false;  // no falloff: the sphere is 100 mm away
-  const Frame f = r.render(s, cam, style);
+  const RenderedImage f = r.render(s, cam, style);
   const cv::Moments m = cv::moments(gray(f.color) > 10, true);
   ASSERT_GT(m.m00, 0);
   const auto px = projectToPixel(cam, 160, 120, p);
@@ -148,7 +152,8 @@ TEST(RenderView, CachedAirwayFramesEqualFullFrames) {
   s.airway = &ra;
   InstrumentShape shape;
   Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
-  f.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), a.landmarks.tracheaAxis).matrix();
+  f.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), a.landmarks.tracheaAxis)
+                   .matrix();
   f.translation() = a.landmarks.entry;
   shape.worldFromLink = {f};
   shape.length = {80};

@@ -1,0 +1,60 @@
+#include "model/anatomy/airway.h"
+
+#include <Eigen/Geometry>
+#include <chrono>
+
+#include "model/geometry/capsule_sdf.h"
+#include "model/geometry/surface_from_sdf.h"
+
+namespace endoguide {
+
+double chooseSpacing(const Eigen::Vector3d& extent, double requested, double preferred,
+                     long maxVoxels) {
+  if (requested > 0) return requested;
+  double h = preferred;
+  while (((extent / h).array() + 1).prod() > double(maxVoxels)) h *= 1.25;
+  return h;
+}
+
+Airway finishAirway(SdfGrid sdf, CenterlineGraph graph, TriangleMesh surface,
+                    const std::string& source, const AirwayOptions& options) {
+  Airway airway;
+  airway.source = source;
+  airway.landmarks = computeLandmarks(graph, sdf, options.entry, source);
+  if (surface.empty() && options.buildSurface) surface = surfaceFromSdf(sdf);
+  airway.sdf = std::move(sdf);
+  airway.centerline = std::move(graph);
+  airway.surface = std::move(surface);
+  return airway;
+}
+
+Airway airwayFromCenterline(CenterlineGraph graph, const std::string& source,
+                            const AirwayOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<Capsule> capsules;
+  Eigen::AlignedBox3d box;
+  double rootRadius = 0;
+  for (const Branch& b : graph.branches) {
+    for (std::size_t i = 0; i + 1 < b.points.size(); ++i) {
+      const double r = std::max(b.radii[i], b.radii[i + 1]);
+      capsules.push_back({b.points[i], b.points[i + 1], r});
+      box.extend(b.points[i] - Eigen::Vector3d::Constant(r))
+          .extend(b.points[i] + Eigen::Vector3d::Constant(r));
+      box.extend(b.points[i + 1] - Eigen::Vector3d::Constant(r))
+          .extend(b.points[i + 1] + Eigen::Vector3d::Constant(r));
+    }
+    if (b.parent < 0) rootRadius = b.radii.front();
+  }
+  // About 16 voxels across the trachea's radius: 0.5 mm for the real tree.
+  const double preferred = std::clamp(rootRadius / 15.5, 0.1, 2.0);
+  const double spacing =
+      chooseSpacing(box.sizes(), options.sdfSpacing, preferred, options.maxVoxels);
+  SdfGrid sdf = makeGrid(box.min(), box.max(), spacing, options.band);
+  rasterizeCapsules(capsules, sdf);
+  Airway airway = finishAirway(std::move(sdf), std::move(graph), {}, source, options);
+  airway.buildMs =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return airway;
+}
+
+}  // namespace endoguide

@@ -1,0 +1,45 @@
+#pragma once
+// The Airway: everything the instrument model and the renderer need to know
+// of the patient. Built once, then constant (`const Airway&` everywhere).
+#include <optional>
+#include <string>
+
+#include "model/anatomy/centerline.h"
+#include "model/anatomy/landmarks.h"
+#include "model/geometry/sdf_grid.h"
+#include "model/geometry/triangle_mesh.h"
+
+namespace endoguide {
+
+struct Airway {
+  std::string source;          // where it came from (file or phantom name)
+  SdfGrid sdf;                 // lumen SDF, mm, negative inside
+  CenterlineGraph centerline;  // branches, root = trachea
+  Landmarks landmarks;         // entry r, trachea axis, carina, ridge, main bronchi
+  TriangleMesh surface;        // lumen wall for rendering, mm
+  double buildMs = 0;          // wall time to build, ms
+};
+
+struct AirwayOptions {
+  double sdfSpacing = 0;                 // mm; 0 picks it from the anatomy's size
+  float band = 8.0f;                     // mm; |sdf| exact up to this (> the widest scope's radius)
+  std::optional<Eigen::Vector3d> entry;  // overrides the entry point r, mm
+  bool buildSurface = true;              // false skips the mesh (simulation only)
+  long maxVoxels = 400'000'000;          // coarsens the spacing beyond this
+};
+
+// Lumen = union of capsules around every centerline segment (rounded joints).
+Airway airwayFromCenterline(CenterlineGraph graph, const std::string& source,
+                            const AirwayOptions& options);
+
+// Finishes an Airway whose SDF (and, if not empty, surface) is known: the
+// landmarks, and the surface from the SDF if none is given.
+Airway finishAirway(SdfGrid sdf, CenterlineGraph graph, TriangleMesh surface,
+                    const std::string& source, const AirwayOptions& options);
+
+// The spacing an SDF over `extent` mm gets: `requested` if > 0, else
+// `preferred`, coarsened until the grid has at most `maxVoxels` voxels.
+double chooseSpacing(const Eigen::Vector3d& extent, double requested, double preferred,
+                     long maxVoxels);
+
+}  // namespace endoguide

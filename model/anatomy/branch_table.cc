@@ -1,0 +1,198 @@
+#include "model/anatomy/branch_table.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "model/base/error.h"
+
+namespace endoguide {
+
+namespace {
+
+const std::string kSchmidtHeader =
+    "id,predID,succID,generation,length,volume,lobe,segment,x1,y1,z1,x2,y2,z2";
+const std::string kSimpleHeader = "id,parent,radius_mm,x1,y1,z1,x2,y2,z2";
+
+struct Row {
+  int line;
+  int id, parentId;  // parentId: simple format; resolved for Schmidt
+  int predId = 0, succId = 0, generation = -1, lobe = -1, segment = -1;
+  double radius;
+  Eigen::Vector3d a, b;
+};
+
+std::string trim(std::string s) {
+  while (!s.empty() && (s.back() == '\r' || s.back() == ' ' || s.back() == '\t')) s.pop_back();
+  std::size_t i = 0;
+  while (i < s.size() && (s[i] == ' ' || s[i] == '\t')) ++i;
+  return s.substr(i);
+}
+
+std::vector<std::string> splitCsv(const std::string& line) {
+  std::vector<std::string> fields;
+  std::stringstream ss(line);
+  std::string f;
+  while (std::getline(ss, f, ',')) fields.push_back(trim(f));
+  if (!line.empty() && line.back() == ',') fields.emplace_back();
+  return fields;
+}
+
+struct FieldReader {
+  const std::string& file;
+  int line;
+  const std::vector<std::string>& fields;
+  const std::vector<std::string>& names;
+
+  double number(std::size_t i) const {
+    const char* s = fields[i].c_str();
+    char* end = nullptr;
+    const double v = std::strtod(s, &end);
+    if (fields[i].empty() || *end != '\0' || !std::isfinite(v))
+      throw inputError(file, line,
+                       "field '" + names[i] + "': not a finite number: '" + fields[i] + "'");
+    return v;
+  }
+  int integer(std::size_t i) const {
+    const double v = number(i);
+    if (v != std::floor(v) || std::abs(v) > 1e9)
+      throw inputError(file, line, "field '" + names[i] + "': not an integer: '" + fields[i] + "'");
+    return int(v);
+  }
+};
+
+Row parseRow(const FieldReader& r, bool schmidt) {
+  Row row{};
+  row.line = r.line;
+  row.id = r.integer(0);
+  const std::size_t p = schmidt ? 8 : 3;
+  row.a = {r.number(p), r.number(p + 1), r.number(p + 2)};
+  row.b = {r.number(p + 3), r.number(p + 4), r.number(p + 5)};
+  if (schmidt) {
+    row.predId = r.integer(1), row.succId = r.integer(2), row.generation = r.integer(3);
+    const double length = r.number(4), volume = r.number(5);
+    row.lobe = r.integer(6), row.segment = r.integer(7);
+    if (length <= 0) throw inputError(r.file, r.line, "field 'length': must be > 0");
+    if (volume <= 0) throw inputError(r.file, r.line, "field 'volume': must be > 0");
+    row.radius = std::sqrt(volume / (M_PI * length));
+  } else {
+    row.parentId = r.integer(1);
+    row.radius = r.number(2);
+    if (row.radius <= 0) throw inputError(r.file, r.line, "field 'radius_mm': must be > 0");
+  }
+  if ((row.b - row.a).norm() <= 0)
+    throw inputError(r.file, r.line, "branch " + std::to_string(row.id) + " has zero length");
+  return row;
+}
+
+// Resolves Schmidt predID/succID into parent ids; -1 for the root.
+void resolveSchmidtParents(const std::string& file, std::vector<Row>& rows) {
+  std::map<int, int> branchEndingAt;  // succID -> branch id
+  for (const Row& r : rows)
+    if (!branchEndingAt.emplace(r.succId, r.id).second)
+      throw inputError(file, r.line,
+                       "field 'succID': node " + std::to_string(r.succId) + " ends two branches");
+  for (Row& r : rows) {
+    auto it = branchEndingAt.find(r.predId);
+    r.parentId = it == branchEndingAt.end() ? -1 : it->second;
+  }
+}
+
+CenterlineGraph buildGraph(const std::string& file, const std::vector<Row>& rows, double scale) {
+  std::map<int, std::size_t> rowOfId;
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    if (!rowOfId.emplace(rows[i].id, i).second)
+      throw inputError(file, rows[i].line,
+                       "field 'id': duplicate branch id " + std::to_string(rows[i].id));
+  std::vector<std::vector<std::size_t>> children(rows.size());
+  std::vector<std::size_t> roots;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    if (rows[i].parentId < 0) {
+      roots.push_back(i);
+      continue;
+    }
+    auto it = rowOfId.find(rows[i].parentId);
+    if (it == rowOfId.end())
+      throw inputError(
+          file, rows[i].line,
+          "field 'parent': branch " + std::to_string(rows[i].parentId) + " does not exist");
+    children[it->second].push_back(i);
+  }
+  if (roots.size() != 1)
+    throw inputError(file, roots.size() > 1 ? rows[roots[1]].line : rows[0].line,
+                     roots.empty() ? "no root branch (parent cycle)" : "more than one root branch");
+  // Breadth-first from the root: parents before children, cycles unreachable.
+  CenterlineGraph graph;
+  std::vector<int> indexOfRow(rows.size(), -1);
+  std::vector<std::size_t> queue{roots[0]};
+  for (std::size_t q = 0; q < queue.size(); ++q) {
+    const Row& r = rows[queue[q]];
+    Branch b;
+    b.id = r.id;
+    b.parent = r.parentId < 0 ? -1 : indexOfRow[rowOfId[r.parentId]];
+    b.generation = b.parent < 0 ? 0 : graph.branches[b.parent].generation + 1;
+    if (r.generation >= 0) b.generation = r.generation;
+    b.lobe = r.lobe, b.segment = r.segment;
+    b.points = {scale * r.a, scale * r.b};
+    b.radii = {scale * r.radius, scale * r.radius};
+    indexOfRow[queue[q]] = int(graph.branches.size());
+    graph.branches.push_back(std::move(b));
+    for (std::size_t c : children[queue[q]]) queue.push_back(c);
+  }
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    if (indexOfRow[i] < 0)
+      throw inputError(
+          file, rows[i].line,
+          "field 'parent': branch " + std::to_string(rows[i].id) + " is on a parent cycle");
+  graph.linkChildren();
+  return graph;
+}
+
+std::string readHeader(std::ifstream& in) {
+  std::string header;
+  std::getline(in, header);
+  if (header.size() >= 3 && header.compare(0, 3, "\xEF\xBB\xBF") == 0) header.erase(0, 3);
+  return trim(header);
+}
+
+}  // namespace
+
+bool isBranchTable(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return false;
+  const std::string h = readHeader(in);
+  return h == kSchmidtHeader || h == kSimpleHeader;
+}
+
+CenterlineGraph readBranchTable(const std::string& path, double scale) {
+  if (!(scale > 0) || !std::isfinite(scale))
+    throw inputError(path, 0, "field 'scale': must be > 0");
+  std::ifstream in(path);
+  if (!in) throw inputError(path, 0, "cannot open file");
+  const std::string header = readHeader(in);
+  const bool schmidt = header == kSchmidtHeader;
+  if (!schmidt && header != kSimpleHeader)
+    throw inputError(path, 1,
+                     "unknown branch table header (expected '" + kSimpleHeader + "' or '" +
+                         kSchmidtHeader + "')");
+  const std::vector<std::string> names = splitCsv(header);
+  std::vector<Row> rows;
+  std::string line;
+  for (int lineNo = 2; std::getline(in, line); ++lineNo) {
+    line = trim(line);
+    if (line.empty() || line[0] == '#') continue;
+    const std::vector<std::string> fields = splitCsv(line);
+    if (fields.size() != names.size())
+      throw inputError(path, lineNo,
+                       "expected " + std::to_string(names.size()) + " fields, found " +
+                           std::to_string(fields.size()));
+    rows.push_back(parseRow(FieldReader{path, lineNo, fields, names}, schmidt));
+  }
+  if (rows.empty()) throw inputError(path, 1, "branch table has a header but no branches");
+  if (schmidt) resolveSchmidtParents(path, rows);
+  return buildGraph(path, rows, scale);
+}
+
+}  // namespace endoguide

@@ -1,0 +1,341 @@
+#include "model/ct/ct_segmentation.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+
+#include "model/base/error.h"
+
+namespace endoguide {
+
+namespace {
+
+std::string mm(const Eigen::Vector3d& p) {
+  char s[96];
+  std::snprintf(s, sizeof s, "(%.1f, %.1f, %.1f) mm", p.x(), p.y(), p.z());
+  return s;
+}
+
+// A dark round region of one axial slice.
+struct Disc {
+  Eigen::Vector2d center;  // slice voxel coordinates (u, v)
+  double radius = 0;       // mm, of the disc of equal area
+  int slice = 0;
+};
+
+// Dark (< -900 HU after a 3x3 mean), round, trachea-sized regions of slice s
+// along `axis`, not touching the slice's border.
+std::vector<Disc> darkDiscs(const CtVolume& ct, int axis, int s) {
+  const int ua = axis == 0 ? 1 : 0, va = axis == 2 ? 1 : 2;
+  const int nu = ct.dims[ua], nv = ct.dims[va];
+  const double du = ct.spacing[ua], dv = ct.spacing[va];
+  auto at = [&](int u, int v) {
+    Eigen::Vector3i p;
+    p[axis] = s, p[ua] = std::clamp(u, 0, nu - 1), p[va] = std::clamp(v, 0, nv - 1);
+    return ct.hu[std::size_t(ct.index(p.x(), p.y(), p.z()))];
+  };
+  std::vector<std::uint8_t> dark(std::size_t(nu) * nv);
+  for (int v = 0; v < nv; ++v)
+    for (int u = 0; u < nu; ++u) {
+      int sum = 0;
+      for (int b = -1; b <= 1; ++b)
+        for (int a = -1; a <= 1; ++a) sum += at(u + a, v + b);
+      dark[std::size_t(v) * nu + u] = sum < -900 * 9;
+    }
+  std::vector<Disc> out;
+  std::vector<int> stack;
+  for (int start = 0; start < nu * nv; ++start) {
+    if (dark[std::size_t(start)] != 1) continue;
+    dark[std::size_t(start)] = 2;
+    stack.assign(1, start);
+    double n = 0, su = 0, sv = 0, suu = 0, svv = 0, suv = 0;
+    bool border = false;
+    while (!stack.empty()) {
+      const int p = stack.back();
+      stack.pop_back();
+      const int u = p % nu, v = p / nu;
+      const double x = u * du, y = v * dv;
+      n += 1, su += x, sv += y, suu += x * x, svv += y * y, suv += x * y;
+      border |= u == 0 || v == 0 || u == nu - 1 || v == nv - 1;
+      const int nb[4][2] = {{u - 1, v}, {u + 1, v}, {u, v - 1}, {u, v + 1}};
+      for (const auto& q : nb)
+        if (q[0] >= 0 && q[1] >= 0 && q[0] < nu && q[1] < nv &&
+            dark[std::size_t(q[1]) * nu + q[0]] == 1) {
+          dark[std::size_t(q[1]) * nu + q[0]] = 2;
+          stack.push_back(q[1] * nu + q[0]);
+        }
+    }
+    const double area = n * du * dv;
+    const double radius = std::sqrt(area / M_PI);
+    if (border || radius < 4 || radius > 18) continue;
+    Eigen::Matrix2d cov;
+    const double mu = su / n, mv = sv / n;
+    cov << suu / n - mu * mu, suv / n - mu * mv, suv / n - mu * mv, svv / n - mv * mv;
+    const Eigen::Vector2d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cov).eigenvalues();
+    if (!(ev[0] > 0)) continue;
+    const double fill = area / (4 * M_PI * std::sqrt(ev[0] * ev[1]));  // 1 for an ellipse
+    if (std::sqrt(ev[0] / ev[1]) < 0.5 || fill < 0.8 || fill > 1.2) continue;
+    out.push_back({Eigen::Vector2d(mu / du, mv / dv), radius, s});
+  }
+  return out;
+}
+
+}  // namespace
+
+Eigen::Vector3d findTracheaSeed(const CtVolume& ct) {
+  int sign = 1;
+  const int axis = ct.superiorAxis(&sign);
+  const int ua = axis == 0 ? 1 : 0, va = axis == 2 ? 1 : 2;
+  const int n = ct.dims[axis];
+  const int depth =
+      std::min(n, int(std::ceil(std::min(150.0, 0.5 * n * ct.spacing[axis]) / ct.spacing[axis])));
+  // Chains of discs in consecutive slices from the top: the trachea is the
+  // longest one (up to 40 mm), then the widest (not the esophagus), then the
+  // nearest to the image's centre.
+  struct Chain {
+    Disc first, last;
+    int length = 0;
+    bool open = true;
+  };
+  std::vector<Chain> chains;
+  const int step = std::max(1, int(std::round(1.0 / ct.spacing[axis])));  // about 1 mm
+  for (int t = 0; t < depth; t += step) {
+    const int s = sign > 0 ? n - 1 - t : t;
+    std::vector<Disc> discs = darkDiscs(ct, axis, s);
+    std::vector<bool> used(discs.size(), false);
+    for (Chain& c : chains) {
+      if (!c.open) continue;
+      c.open = false;
+      for (std::size_t d = 0; d < discs.size(); ++d)
+        if (!used[d] &&
+            (discs[d].center - c.last.center).norm() * ct.spacing[ua] < 0.5 * c.last.radius + 2) {
+          c.last = discs[d], c.length += 1, c.open = true, used[d] = true;
+          break;
+        }
+    }
+    for (std::size_t d = 0; d < discs.size(); ++d)
+      if (!used[d]) chains.push_back({discs[d], discs[d], 1, true});
+  }
+  const Chain* best = nullptr;
+  const Eigen::Vector2d mid(0.5 * (ct.dims[ua] - 1), 0.5 * (ct.dims[va] - 1));
+  auto score = [&](const Chain& c) {
+    const double lengthMm = std::min(40.0, c.length * step * ct.spacing[axis]);
+    return lengthMm + 0.5 * c.first.radius -
+           0.05 * (c.first.center - mid)
+                      .cwiseProduct(Eigen::Vector2d(ct.spacing[ua], ct.spacing[va]))
+                      .norm();
+  };
+  for (const Chain& c : chains)
+    if (c.length * step * ct.spacing[axis] >= 10 && (!best || score(c) > score(*best))) best = &c;
+  if (!best)
+    throw inputError(
+        ct.source, 0,
+        "no trachea found (no dark round tube in the top slices); give the seed (--seed X,Y,Z)");
+  // The seed: the chain's disc a few mm below its top, on its axis.
+  Eigen::Vector3d ijk;
+  ijk[axis] = best->first.slice - sign * std::min(best->length - 1, 5) * step;
+  ijk[ua] = best->first.center.x(), ijk[va] = best->first.center.y();
+  return ct.world(ijk);
+}
+
+std::int64_t fillCavities(std::vector<std::uint8_t>& mask, const Eigen::Vector3i& dims,
+                          const Eigen::Vector3i& lo0, const Eigen::Vector3i& hi0) {
+  const Eigen::Vector3i lo = (lo0.array() - 1).max(0), hi = (hi0.array() + 1).min(dims.array() - 1);
+  const Eigen::Vector3i n = hi - lo + Eigen::Vector3i::Ones();
+  auto local = [&](int i, int j, int k) {
+    return (i - lo.x()) + std::int64_t(n.x()) * ((j - lo.y()) + std::int64_t(n.y()) * (k - lo.z()));
+  };
+  auto global = [&](int i, int j, int k) {
+    return i + std::int64_t(dims.x()) * (j + std::int64_t(dims.y()) * k);
+  };
+  std::vector<std::uint8_t> reached(std::size_t(n.cast<std::int64_t>().prod()), 0);
+  std::vector<Eigen::Vector3i> stack;
+  auto visit = [&](int i, int j, int k) {
+    if (i < lo.x() || j < lo.y() || k < lo.z() || i > hi.x() || j > hi.y() || k > hi.z()) return;
+    std::uint8_t& r = reached[std::size_t(local(i, j, k))];
+    if (r || mask[std::size_t(global(i, j, k))]) return;
+    r = 1;
+    stack.emplace_back(i, j, k);
+  };
+  for (int k = lo.z(); k <= hi.z(); ++k)
+    for (int j = lo.y(); j <= hi.y(); ++j)
+      for (int i = lo.x(); i <= hi.x(); ++i)
+        if (i == lo.x() || j == lo.y() || k == lo.z() || i == hi.x() || j == hi.y() || k == hi.z())
+          visit(i, j, k);
+  while (!stack.empty()) {
+    const Eigen::Vector3i p = stack.back();
+    stack.pop_back();
+    visit(p.x() - 1, p.y(), p.z()), visit(p.x() + 1, p.y(), p.z());
+    visit(p.x(), p.y() - 1, p.z()), visit(p.x(), p.y() + 1, p.z());
+    visit(p.x(), p.y(), p.z() - 1), visit(p.x(), p.y(), p.z() + 1);
+  }
+  std::int64_t filled = 0;
+  for (int k = lo.z(); k <= hi.z(); ++k)
+    for (int j = lo.y(); j <= hi.y(); ++j)
+      for (int i = lo.x(); i <= hi.x(); ++i) {
+        std::uint8_t& m = mask[std::size_t(global(i, j, k))];
+        if (!m && !reached[std::size_t(local(i, j, k))]) m = 1, ++filled;
+      }
+  return filled;
+}
+
+namespace {
+
+// The seed voxel: the darkest within one voxel of the given point.
+Eigen::Vector3i seedVoxel(const CtVolume& ct, const Eigen::Vector3d& seedMm) {
+  Eigen::Vector3i v;
+  if (!ct.nearestVoxel(seedMm, &v))
+    throw inputError(ct.source, 0, "seed " + mm(seedMm) + " is outside the volume");
+  Eigen::Vector3i best = v;
+  for (int c = -1; c <= 1; ++c)
+    for (int b = -1; b <= 1; ++b)
+      for (int a = -1; a <= 1; ++a) {
+        const Eigen::Vector3i q = v + Eigen::Vector3i(a, b, c);
+        if ((q.array() < 0).any() || (q.array() >= ct.dims.array()).any()) continue;
+        if (ct.hu[std::size_t(ct.index(q.x(), q.y(), q.z()))] <
+            ct.hu[std::size_t(ct.index(best.x(), best.y(), best.z()))])
+          best = q;
+      }
+  const int hu = ct.hu[std::size_t(ct.index(best.x(), best.y(), best.z()))];
+  if (hu > -800)
+    throw inputError(ct.source, 0,
+                     "seed " + mm(seedMm) + " is not in air (" + std::to_string(hu) + " HU)");
+  return best;
+}
+
+// Moves the mask's boundary to the surface level by one voxel layer: joins
+// background voxels <= surfaceHu next to the mask when the kept threshold is
+// below it, drops boundary voxels > surfaceHu when it is above.
+std::int64_t settleBoundary(std::vector<std::uint8_t>& mask, const CtVolume& ct,
+                            const Eigen::Vector3i& lo, const Eigen::Vector3i& hi,
+                            double thresholdHu, double surfaceHu) {
+  std::vector<std::int64_t> flip;
+  const bool grow = thresholdHu < surfaceHu;
+  const std::int64_t sx = 1, sy = ct.dims.x(), sz = std::int64_t(ct.dims.x()) * ct.dims.y();
+  for (int k = std::max(1, lo.z() - 1); k <= std::min(ct.dims.z() - 2, hi.z() + 1); ++k)
+    for (int j = std::max(1, lo.y() - 1); j <= std::min(ct.dims.y() - 2, hi.y() + 1); ++j)
+      for (int i = std::max(1, lo.x() - 1); i <= std::min(ct.dims.x() - 2, hi.x() + 1); ++i) {
+        const std::int64_t p = ct.index(i, j, k);
+        if (bool(mask[std::size_t(p)]) == grow) continue;
+        const int hu = ct.hu[std::size_t(p)];
+        if (grow ? hu > surfaceHu : hu <= surfaceHu) continue;
+        const int n = mask[std::size_t(p - sx)] + mask[std::size_t(p + sx)] +
+                      mask[std::size_t(p - sy)] + mask[std::size_t(p + sy)] +
+                      mask[std::size_t(p - sz)] + mask[std::size_t(p + sz)];
+        if (grow ? n > 0 : n < 6) flip.push_back(p);
+      }
+  for (std::int64_t p : flip) mask[std::size_t(p)] = grow;
+  return std::int64_t(flip.size());
+}
+
+// Joins background voxels with >= 4 of 6 face neighbours in the mask.
+std::int64_t smoothMask(std::vector<std::uint8_t>& mask, const CtVolume& ct,
+                        const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
+  std::vector<std::int64_t> add;
+  const std::int64_t sx = 1, sy = ct.dims.x(), sz = std::int64_t(ct.dims.x()) * ct.dims.y();
+  for (int k = std::max(1, lo.z()); k <= std::min(ct.dims.z() - 2, hi.z()); ++k)
+    for (int j = std::max(1, lo.y()); j <= std::min(ct.dims.y() - 2, hi.y()); ++j)
+      for (int i = std::max(1, lo.x()); i <= std::min(ct.dims.x() - 2, hi.x()); ++i) {
+        const std::int64_t p = ct.index(i, j, k);
+        if (mask[std::size_t(p)]) continue;
+        const int n = mask[std::size_t(p - sx)] + mask[std::size_t(p + sx)] +
+                      mask[std::size_t(p - sy)] + mask[std::size_t(p + sy)] +
+                      mask[std::size_t(p - sz)] + mask[std::size_t(p + sz)];
+        if (n >= 4) add.push_back(p);
+      }
+  for (std::int64_t p : add) mask[std::size_t(p)] = 1;
+  return std::int64_t(add.size());
+}
+
+}  // namespace
+
+AirwaySegmentation segmentAirway(const CtVolume& ct, const Eigen::Vector3d& seedMm,
+                                 const SegmentationOptions& o) {
+  AirwaySegmentation seg;
+  seg.seed = seedVoxel(ct, seedMm);
+  const double voxelMm3 = ct.spacing.prod();
+  const int minHu = -1024, top = int(std::floor(o.maxHu));
+  auto bucketOf = [&](int hu) { return std::max(hu, minHu) - minHu; };
+  std::vector<std::vector<std::uint32_t>> buckets(std::size_t(top - minHu + 1));
+  std::vector<std::uint8_t> state(std::size_t(ct.voxels()), 0);  // 1 = queued
+  std::vector<std::uint32_t> order;                              // voxels in the order they joined
+  const std::int64_t s0 = ct.index(seg.seed.x(), seg.seed.y(), seg.seed.z());
+  state[std::size_t(s0)] = 1;
+  buckets[std::size_t(bucketOf(ct.hu[std::size_t(s0)]))].push_back(std::uint32_t(s0));
+
+  // Steps: thresholds startHu, startHu + step, ...; the region at each is the
+  // prefix of `order` joined at a level <= it.
+  double nextThreshold = o.startHu;
+  std::int64_t keptVoxels = 0;  // region at the last accepted threshold
+  seg.thresholdHu = o.startHu;
+  bool exploded = false;
+  const std::int64_t minVoxels = std::int64_t(o.minVolumeMm3 / voxelMm3);
+  auto closeStep = [&](int level) {  // all levels <= `level` are done
+    while (nextThreshold <= o.maxHu + 1e-9 && nextThreshold < level) {
+      const std::int64_t v = std::int64_t(order.size());
+      if (nextThreshold <= o.startHu + 1e-9 && double(v) * voxelMm3 > o.maxStartVolumeMm3)
+        throw inputError(ct.source, 0,
+                         "seed " + mm(ct.world(seg.seed.cast<double>())) +
+                             " is not in an airway (its air region is larger than " +
+                             std::to_string(int(o.maxStartVolumeMm3 / 1000)) + " mL)");
+      seg.curve.emplace_back(nextThreshold, v);
+      keptVoxels = v;
+      seg.thresholdHu = nextThreshold;
+      nextThreshold += o.stepHu;
+    }
+  };
+  const int nx = ct.dims.x(), ny = ct.dims.y(), nz = ct.dims.z();
+  const std::int64_t sy = nx, sz = std::int64_t(nx) * ny;
+  for (int level = 0; level < int(buckets.size()) && !exploded; ++level) {
+    closeStep(level + minHu);
+    std::vector<std::uint32_t>& bucket = buckets[std::size_t(level)];
+    while (!bucket.empty()) {
+      const std::int64_t p = bucket.back();
+      bucket.pop_back();
+      order.push_back(std::uint32_t(p));
+      if (keptVoxels >= minVoxels && double(order.size()) > o.explosionRatio * double(keptVoxels) &&
+          level + minHu > o.startHu) {
+        exploded = true;
+        break;
+      }
+      const int i = int(p % nx), j = int((p / nx) % ny), k = int(p / sz);
+      const std::int64_t nb[6] = {i > 0 ? p - 1 : -1,  i + 1 < nx ? p + 1 : -1,
+                                  j > 0 ? p - sy : -1, j + 1 < ny ? p + sy : -1,
+                                  k > 0 ? p - sz : -1, k + 1 < nz ? p + sz : -1};
+      for (std::int64_t q : nb) {
+        if (q < 0 || state[std::size_t(q)]) continue;
+        const int hu = ct.hu[std::size_t(q)];
+        if (hu > top) continue;
+        state[std::size_t(q)] = 1;
+        buckets[std::size_t(std::max(level, bucketOf(hu)))].push_back(std::uint32_t(q));
+      }
+    }
+    if (exploded) break;
+  }
+  if (!exploded) closeStep(top + 1 + int(o.stepHu));
+  seg.leakStopped = exploded;
+  buckets = {};
+  state = {};
+  // The region at the kept threshold.
+  seg.mask.assign(std::size_t(ct.voxels()), 0);
+  seg.lo = ct.dims, seg.hi = Eigen::Vector3i::Constant(-1);
+  for (std::int64_t n = 0; n < keptVoxels; ++n) {
+    seg.mask[order[std::size_t(n)]] = 1;
+    const Eigen::Vector3i v = ct.ijk(order[std::size_t(n)]);
+    seg.lo = seg.lo.cwiseMin(v), seg.hi = seg.hi.cwiseMax(v);
+  }
+  if (keptVoxels == 0) throw inputError(ct.source, 0, "no airway region grows from the seed");
+  if (std::isfinite(o.surfaceHu)) {
+    settleBoundary(seg.mask, ct, seg.lo, seg.hi, seg.thresholdHu, o.surfaceHu);
+    seg.lo = (seg.lo.array() - 1).max(0), seg.hi = (seg.hi.array() + 1).min(ct.dims.array() - 1);
+  }
+  fillCavities(seg.mask, ct.dims, seg.lo, seg.hi);
+  smoothMask(seg.mask, ct, seg.lo, seg.hi);
+  seg.lo = (seg.lo.array() - 1).max(0), seg.hi = (seg.hi.array() + 1).min(ct.dims.array() - 1);
+  seg.voxels = std::count(seg.mask.begin(), seg.mask.end(), 1);
+  return seg;
+}
+
+}  // namespace endoguide

@@ -1,0 +1,62 @@
+#pragma once
+// The lumen as a signed distance field on a dense regular grid: mm, negative
+// inside the lumen. Values beyond the narrow band around the wall are clamped
+// to +-band; queries outside the grid return +band (outside the lumen).
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+namespace endoguide {
+
+struct SdfGrid {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // world position of voxel (0,0,0), mm
+  double spacing = 1.0;                              // voxel edge, mm
+  Eigen::Vector3i dims = Eigen::Vector3i::Zero();    // voxels per axis
+  float band = 0.0f;                                 // |values| <= band, mm
+  std::vector<float> values;                         // (dims.prod()) x fastest, then y, z; mm
+
+  std::int64_t index(int i, int j, int k) const {
+    return i + std::int64_t(dims.x()) * (j + std::int64_t(dims.y()) * k);
+  }
+  Eigen::Vector3d voxelCenter(int i, int j, int k) const {
+    return origin + spacing * Eigen::Vector3d(i, j, k);
+  }
+  float at(int i, int j, int k) const { return values[index(i, j, k)]; }
+
+  // Trilinear value at a world point, mm.
+  float value(const Eigen::Vector3d& p) const {
+    const double inv = 1.0 / spacing;
+    const double gx = (p.x() - origin.x()) * inv, gy = (p.y() - origin.y()) * inv,
+                 gz = (p.z() - origin.z()) * inv;
+    const int i = int(std::floor(gx)), j = int(std::floor(gy)), k = int(std::floor(gz));
+    if (i < 0 || j < 0 || k < 0 || i + 1 >= dims.x() || j + 1 >= dims.y() || k + 1 >= dims.z())
+      return band;
+    const float fx = float(gx - i), fy = float(gy - j), fz = float(gz - k);
+    const std::int64_t sx = 1, sy = dims.x(), sz = std::int64_t(dims.x()) * dims.y();
+    const float* c = values.data() + index(i, j, k);
+    const float c00 = c[0] + fx * (c[sx] - c[0]);
+    const float c10 = c[sy] + fx * (c[sy + sx] - c[sy]);
+    const float c01 = c[sz] + fx * (c[sz + sx] - c[sz]);
+    const float c11 = c[sz + sy] + fx * (c[sz + sy + sx] - c[sz + sy]);
+    const float c0 = c00 + fy * (c10 - c00), c1 = c01 + fy * (c11 - c01);
+    return c0 + fz * (c1 - c0);
+  }
+
+  // Gradient of the trilinear interpolant at a world point (1/1: mm per mm).
+  Eigen::Vector3d gradient(const Eigen::Vector3d& p) const;
+
+  bool contains(const Eigen::Vector3d& p) const {
+    const Eigen::Vector3d g = (p - origin) / spacing;
+    return g.minCoeff() >= 0 && g.x() < dims.x() - 1 && g.y() < dims.y() - 1 &&
+           g.z() < dims.z() - 1;
+  }
+  Eigen::Vector3d maxCorner() const {
+    return origin + spacing * (dims.cast<double>().array() - 1).matrix();
+  }
+};
+
+// An empty grid covering [lo, hi] (mm) plus a margin, every value = band.
+SdfGrid makeGrid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double spacing, float band);
+
+}  // namespace endoguide

@@ -1,0 +1,102 @@
+#include "model/instrument/fst.h"
+
+#include <algorithm>
+#include <cstring>
+
+namespace endoguide {
+
+ChainFrame attachLink(const ChainFrame& from, const FstProblem& pr, int link, JointChoice c) {
+  const JointTable& t = *pr.joints->table[pr.layout->table[link]];
+  ChainFrame f;
+  f.rotation = from.rotation * t.rotation[c];
+  const Eigen::Vector3d z = f.rotation.col(2);
+  f.top = from.top + pr.layout->length[link] * z;
+  f.torsion = from.torsion;
+  f.energy = from.energy + pr.alpha * t.kappa2[c] +
+             pr.beta * torsionSquared(from.rotation.col(2), z, c != 0, f.torsion);
+  return f;
+}
+
+void FstSearch::run(const FstProblem& problem, const ChainFrame& start) {
+  problem_ = &problem;
+  count_ = problem.count;
+  selectivity_ = std::max(1, problem.selectivity);
+  found_ = 0;
+  calls_ = 0;
+  exceeded_ = false;
+  // Grows only; the recursion below never allocates.
+  if (int(frames_.size()) < count_ + 1) frames_.resize(count_ + 1);
+  if (int(path_.size()) < count_) path_.resize(count_);
+  bestEnergy_.resize(selectivity_);
+  order_.resize(selectivity_);
+  bestPath_.resize(std::size_t(selectivity_) * count_);
+  if (count_ <= 0) return;
+  frames_[0] = start;
+  limit_ = INFINITY;
+  cap_ = problem.budget;
+  recurse(0);
+}
+
+void FstSearch::offer(double energy) {
+  int slot;
+  if (found_ < selectivity_) {
+    slot = found_++;
+  } else {
+    if (!(energy < bestEnergy_[order_[found_ - 1]])) return;  // first found wins ties
+    slot = order_[found_ - 1];
+  }
+  bestEnergy_[slot] = energy;
+  std::memcpy(bestPath_.data() + std::size_t(slot) * count_, path_.data(),
+              sizeof(JointChoice) * count_);
+  // Insertion into the sorted order (stable: equal energies keep discovery order).
+  int i = found_ - 1;
+  while (i > 0 && bestEnergy_[order_[i - 1]] > energy) {
+    order_[i] = order_[i - 1];
+    --i;
+  }
+  order_[i] = slot;
+}
+
+bool FstSearch::recurse(int r) {
+  if (++calls_ > cap_) {
+    exceeded_ = true;
+    return false;
+  }
+  const FstProblem& pr = *problem_;
+  const int link = pr.first + r;
+  const ChainFrame& f = frames_[r];
+  // Bounding tube filter on the link's origin (Alg. 1.7): the same for all sons.
+  if (pr.tube && !pr.tube->contains(f.top)) return false;
+  const LinkLayout& L = *pr.layout;
+  const int tableIndex = L.table[link];
+  const JointTable& t = *pr.joints->table[tableIndex];
+  const std::vector<JointChoice>& choices = pr.joints->choices[tableIndex];
+  const double length = L.length[link], radius = L.radius[link];
+  const Eigen::Vector3d z0 = f.rotation.col(2);
+  const bool last = r + 1 == count_;
+  bool attached = false;
+  for (const JointChoice c : choices) {
+    const double bent = f.energy + pr.alpha * t.kappa2[c];
+    if (closed(bent)) break;  // choices come by increasing kappa^2: the rest are worse
+    ChainFrame& g = frames_[r + 1];
+    g.rotation.noalias() = f.rotation * t.rotation[c];
+    const Eigen::Vector3d z = g.rotation.col(2);
+    g.torsion = f.torsion;
+    g.energy = bent + pr.beta * torsionSquared(z0, z, c != 0, g.torsion);
+    if (closed(g.energy)) continue;                               // energy filter (Alg. 1.6)
+    if (!pr.geometry.inside(f.top, z, length, radius)) continue;  // geometry filter (Alg. 1.8)
+    g.top = f.top + length * z;
+    path_[r] = c;
+    if (last) {
+      if (pr.tubeAtLastTop && pr.tube && !pr.tube->contains(g.top)) continue;
+      offer(g.energy);
+      attached = true;
+    } else if (recurse(r + 1)) {
+      attached = true;
+    }
+    if (exceeded_) return false;
+  }
+  return attached;
+}
+
+}  // namespace endoguide

@@ -1,0 +1,91 @@
+#pragma once
+// createFST (Alg. 1.3): depth-first enumeration of the filtered spatial tree
+// over a window of links, with the filters inside the recursion and
+// branch-and-bound on energy: a branch whose energy exceeds the p-th best
+// complete shape so far is closed (the energy filter, Alg. 1.6, Eq. 1.4).
+// The tree itself is not stored: the result is the p lowest-energy paths
+// (the workspace), kept as joint choices. Frames live in arrays indexed by
+// depth, so the recursion allocates nothing.
+#include <Eigen/Core>
+#include <vector>
+
+#include "model/instrument/bounding_tube.h"
+#include "model/instrument/energy.h"
+#include "model/instrument/geometry_filter.h"
+#include "model/instrument/joint_table.h"
+#include "model/instrument/link_layout.h"
+
+namespace endoguide {
+
+// The chain so far: the last link's orientation and top, energy, torsion.
+struct ChainFrame {
+  Eigen::Matrix3d rotation =
+      Eigen::Matrix3d::Identity();                // worldFromLink rotation of the last link
+  Eigen::Vector3d top = Eigen::Vector3d::Zero();  // top of the last link (next link's base), mm
+  TorsionState torsion;                           // for the next joint's tau
+  double energy = 0;                              // accumulated deformation energy
+};
+
+// The joint positions offered per joint table (the joint filter, Alg. 1.5):
+// table 0 for shaft joints, 1 for the bending section's in active bending.
+struct FstJoints {
+  const JointTable* table[2] = {nullptr, nullptr};
+  std::vector<JointChoice> choices[2];  // ordered by increasing kappa^2
+};
+
+struct FstProblem {
+  const LinkLayout* layout = nullptr;
+  int first = 0, count = 0;  // links [first, first + count) of the layout
+  const FstJoints* joints = nullptr;
+  GeometryFilter geometry;
+  const BoundingTube* tube = nullptr;  // optional region of interest
+  bool tubeAtLastTop = false;          // also test the last link's top against the tube
+  double alpha = 1, beta = 1;          // material constants
+  int selectivity = 1;                 // p
+  long budget = 0;                     // max recursive calls of this run
+};
+
+// Attaches link `link` of the layout to `from` through joint choice c, with
+// no filter (replaying a path).
+ChainFrame attachLink(const ChainFrame& from, const FstProblem& problem, int link, JointChoice c);
+
+// One reusable search (one per thread): run() enumerates, then the results
+// are read back, lowest energy first. (Iterative deepening on an energy
+// limit was tried and measured 1.5-4x more recursive calls than this plain
+// depth-first branch-and-bound with tie pruning; limit_ stays infinite.)
+class FstSearch {
+ public:
+  void run(const FstProblem& problem, const ChainFrame& start);
+
+  int found() const { return found_; }
+  double energy(int i) const { return bestEnergy_[order_[i]]; }
+  const JointChoice* path(int i) const {
+    return bestPath_.data() + std::size_t(order_[i]) * count_;
+  }
+  long calls() const { return calls_; }
+  bool exceeded() const { return exceeded_; }
+
+ private:
+  bool recurse(int r);
+  void offer(double energy);
+  // A branch whose energy reaches the p-th best leaf's cannot produce a
+  // better leaf (energies only grow): closed. Until p leaves are known the
+  // iteration's limit applies.
+  bool closed(double e) const {
+    return found_ < selectivity_ ? e > limit_ : e >= bestEnergy_[order_[found_ - 1]];
+  }
+
+  const FstProblem* problem_ = nullptr;
+  int count_ = 0, selectivity_ = 1, found_ = 0;
+  long calls_ = 0;
+  bool exceeded_ = false;
+  double limit_ = INFINITY;            // energy limit of the current iteration
+  long cap_ = 0;                       // calls allowed (the budget, or the first pass's)
+  std::vector<ChainFrame> frames_;     // (count + 1) frames_[r]: chain after r links
+  std::vector<JointChoice> path_;      // (count) choices of the current path
+  std::vector<double> bestEnergy_;     // (p)
+  std::vector<JointChoice> bestPath_;  // (p count)
+  std::vector<int> order_;             // (p) slots sorted by energy
+};
+
+}  // namespace endoguide

@@ -1,0 +1,179 @@
+#include "model/instrument/fst_approx.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+
+#include "model/base/error.h"
+#include "model/base/parallel_tasks.h"
+
+namespace endoguide {
+
+namespace {
+
+struct Tentacle {
+  double energy;                  // total, including the state's prefix
+  std::vector<JointChoice> path;  // (count)
+};
+
+[[noreturn]] void budgetExceeded(long budget) {
+  throw InfeasibleError("model.max_recursive_calls: the enumeration passed the budget of " +
+                        std::to_string(budget) + " recursive calls");
+}
+
+std::vector<Tentacle> collect(const FstSearch& s, int count) {
+  std::vector<Tentacle> out(s.found());
+  for (int i = 0; i < s.found(); ++i) out[i] = {s.energy(i), {s.path(i), s.path(i) + count}};
+  return out;
+}
+
+FstProblem problemFor(const FstSetup& setup, const FstJoints& joints, int first, int count,
+                      int selectivity, long budget) {
+  FstProblem pr;
+  pr.layout = setup.layout;
+  pr.first = first;
+  pr.count = count;
+  pr.joints = &joints;
+  pr.geometry = setup.geometry;
+  pr.tube = setup.tube;
+  pr.tubeAtLastTop = first + count == setup.layout->links();
+  pr.alpha = setup.alpha;
+  pr.beta = setup.beta;
+  pr.selectivity = selectivity;
+  pr.budget = budget;
+  return pr;
+}
+
+BeamState extend(const FstSetup& setup, const BeamState& s, const std::vector<JointChoice>& path,
+                 int take) {
+  BeamState out;
+  out.path = s.path;
+  out.frame = s.frame;
+  const FstProblem pr = problemFor(setup, setup.full, 0, 0, 1, 0);
+  for (int i = 0; i < take; ++i) {
+    const int link = int(out.path.size());
+    out.frame = attachLink(out.frame, pr, link, path[i]);
+    out.path.push_back(path[i]);
+  }
+  return out;
+}
+
+// One segment step: tentacles of `count` links from every beam state, the
+// best `selectivity` extensions by `take` links.
+std::vector<BeamState> segmentStep(const FstSetup& setup, const std::vector<BeamState>& beam,
+                                   int count, int take, int selectivity, long budget, long& calls) {
+  const int trees = int(setup.trees.size()), tasks = int(beam.size()) * trees;
+  std::vector<std::vector<Tentacle>> found(tasks);
+  std::vector<long> taskCalls(tasks, 0);
+  std::vector<char> taskExceeded(tasks, 0);
+  const int first = int(beam.front().path.size());
+  parallelTasks(tasks, setup.threads, [&](int task, int) {
+    thread_local FstSearch search;
+    const int b = task / trees, t = task % trees;
+    const FstProblem pr = problemFor(setup, setup.trees[t], first, count, selectivity, budget);
+    search.run(pr, beam[b].frame);
+    taskCalls[task] = search.calls();
+    taskExceeded[task] = search.exceeded();
+    found[task] = collect(search, count);
+  });
+  const long stepCalls = std::accumulate(taskCalls.begin(), taskCalls.end(), 0L);
+  calls += stepCalls;
+  if (std::any_of(taskExceeded.begin(), taskExceeded.end(), [](char c) { return c; }) ||
+      stepCalls > budget)
+    throw InfeasibleError("");
+  // Candidates: (rank energy, state, order), deduplicated per state by the
+  // links they keep; deterministic order by index on ties.
+  struct Candidate {
+    double energy;
+    int state, order;
+    const std::vector<JointChoice>* path;
+  };
+  std::vector<Candidate> candidates;
+  for (int b = 0; b < int(beam.size()); ++b) {
+    std::vector<Candidate> mine;
+    for (int t = 0; t < trees; ++t)
+      for (const Tentacle& e : found[b * trees + t])
+        mine.push_back({e.energy, b, int(mine.size()), &e.path});
+    std::stable_sort(mine.begin(), mine.end(),
+                     [](const Candidate& x, const Candidate& y) { return x.energy < y.energy; });
+    std::vector<const Candidate*> kept;
+    for (const Candidate& c : mine) {
+      bool duplicate = false;
+      for (const Candidate* k : kept)
+        duplicate =
+            duplicate || std::equal(c.path->begin(), c.path->begin() + take, k->path->begin());
+      if (!duplicate) kept.push_back(&c);
+      if (int(kept.size()) == selectivity) break;
+    }
+    for (const Candidate* k : kept) candidates.push_back(*k);
+  }
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const Candidate& x, const Candidate& y) { return x.energy < y.energy; });
+  if (int(candidates.size()) > selectivity) candidates.resize(selectivity);
+  std::vector<BeamState> next;
+  for (const Candidate& c : candidates) next.push_back(extend(setup, beam[c.state], *c.path, take));
+  return next;
+}
+
+}  // namespace
+
+int subInstrumentCount(int n, int nPrime, int k) {
+  if (n <= nPrime) return 1;
+  return (n - nPrime + k - 1) / k + 1;
+}
+
+FstOutcome runExactFst(const FstSetup& setup, const ChainFrame& start, int selectivity,
+                       long budget) {
+  FstOutcome out;
+  out.segments = 1;
+  const int n = setup.layout->links();
+  FstSearch search;
+  const FstProblem pr = problemFor(setup, setup.full, 0, n, selectivity, budget);
+  search.run(pr, start);
+  out.calls = search.calls();
+  if (search.exceeded()) budgetExceeded(budget);
+  for (int i = 0; i < search.found(); ++i)
+    out.shapes.push_back(
+        extend(setup, BeamState{{}, start}, {search.path(i), search.path(i) + n}, n));
+  return out;
+}
+
+FstOutcome runApproxFst(const FstSetup& setup, const ChainFrame& start, int nPrime, int k, int p,
+                        int pLast, long budget, ApproxCache* cache) {
+  FstOutcome out;
+  const LinkLayout& L = *setup.layout;
+  const int n = L.links(), m = subInstrumentCount(n, nPrime, k);
+  out.segments = m;
+  std::vector<BeamState> beam{BeamState{{}, start}};
+  // Reuse the cached segments whose tentacles lie in the fixed shaft prefix.
+  auto cacheable = [&](int h) { return h < m - 1 && h * k + nPrime <= L.fixedLinks; };
+  int h = 0;
+  if (cache) {
+    while (h < int(cache->beams.size()) && cacheable(h)) ++h;
+    if (h > 0) beam = cache->beams[h - 1];
+    cache->beams.resize(h);
+    cache->calls.resize(h);
+    out.reusedSegments = h;
+  }
+  for (; h < m; ++h) {
+    const bool closure = h == m - 1;
+    const int count = closure ? n - k * (m - 1) : nPrime;
+    const long before = out.calls;
+    try {
+      beam = segmentStep(setup, beam, count, closure ? count : k, closure ? pLast : p,
+                         budget - out.calls, out.calls);
+    } catch (const InfeasibleError&) {
+      budgetExceeded(budget);
+    }
+    if (beam.empty()) return out;  // stuck
+    if (cache && cacheable(h) && int(cache->beams.size()) == h) {
+      cache->beams.push_back(beam);
+      cache->calls.push_back(out.calls - before);
+    }
+  }
+  out.shapes = std::move(beam);
+  return out;
+}
+
+}  // namespace endoguide

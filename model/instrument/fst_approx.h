@@ -1,0 +1,60 @@
+#pragma once
+// The two drivers over createFST (model/instrument/fst.h): the exact FST over the whole
+// instrument, and create~FST (Alg. 1.2 / 1.9): the instrument pieced together
+// from m = ceil((n - n') / k) + 1 sub-instruments ("tentacles") of n' links,
+// keeping the first k links of each (Eq. 1.9-1.12), the last one the
+// closure sub-instrument of n - k (m - 1) links; inside each, the (u, v)-
+// approximation (Alg. 1.1) runs v trees whose joints bend by 0 or j theta
+// only, spread over threads and reduced in tree order.
+//
+// Selectivity p generalizes the chain to a beam: each segment keeps the p
+// best partial instruments (ranked by their best tentacle's total energy),
+// the closure keeps pLast; p = 1 is Alg. 1.2 exactly, p = 1 with pLast = 7
+// the "p for the last segment only" of Section 1.5.2.
+#include <vector>
+
+#include "model/instrument/fst.h"
+
+namespace endoguide {
+
+// A (partial) instrument: its joint choices and the chain after them.
+struct BeamState {
+  std::vector<JointChoice> path;  // (links so far)
+  ChainFrame frame;
+};
+
+// Everything constant during one simulation.
+struct FstSetup {
+  const LinkLayout* layout = nullptr;
+  FstJoints full;                // every joint position
+  std::vector<FstJoints> trees;  // the (u, v)-approximation's trees (one = full if off)
+  GeometryFilter geometry;
+  const BoundingTube* tube = nullptr;
+  double alpha = 1, beta = 1;
+  int threads = 0;
+};
+
+// Segments of a previous, shorter insertion that lie in the fixed shaft
+// prefix, reusable by a deeper one (Section 1.6).
+struct ApproxCache {
+  std::vector<std::vector<BeamState>> beams;  // beams[h]: the beam after segment h
+  std::vector<long> calls;                    // recursive calls segment h took
+};
+
+struct FstOutcome {
+  std::vector<BeamState> shapes;  // complete instruments, lowest energy first (empty: stuck)
+  long calls = 0;                 // recursive calls made (reused segments cost none)
+  int segments = 0;               // m
+  int reusedSegments = 0;         // taken from the cache
+};
+
+// Throws InfeasibleError naming "max_recursive_calls" when `budget` is passed.
+FstOutcome runExactFst(const FstSetup& setup, const ChainFrame& start, int selectivity,
+                       long budget);
+FstOutcome runApproxFst(const FstSetup& setup, const ChainFrame& start, int nPrime, int k, int p,
+                        int pLast, long budget, ApproxCache* cache = nullptr);
+
+// Sub-instrument count m (Eq. 1.9), at least 1.
+int subInstrumentCount(int n, int nPrime, int k);
+
+}  // namespace endoguide

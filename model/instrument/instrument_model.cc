@@ -1,0 +1,331 @@
+#include "model/instrument/instrument_model.h"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "model/base/error.h"
+#include "model/instrument/fst_approx.h"
+
+namespace endoguide {
+
+namespace {
+
+constexpr double kDeg = M_PI / 180;
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// Everything one simulation needs, built once per depth (tables per run).
+struct Prepared {
+  LinkLayout layout;
+  JointTable shaft, bending;
+  FstSetup setup;
+  ChainFrame start;
+};
+
+void checkParams(const ModelParams& p) {
+  auto bad = [](const std::string& field, const std::string& message) {
+    throw InputError("field 'model." + field + "': " + message);
+  };
+  if (p.p < 1) bad("p", "must be >= 1");
+  if (p.pLastSegment < 0) bad("p_last_segment", "must be >= 0");
+  if (p.nPrime < 1) bad("n_prime", "must be >= 1");
+  if (p.k < 1 || p.k > p.nPrime) bad("k", "must be in [1, n_prime]");
+  if (p.maxRecursiveCalls < 1) bad("max_recursive_calls", "must be >= 1");
+  if (p.u < 0 || p.u > 64) bad("u", "must be in [1, 64]");
+  if (p.v < 0 || p.v > 64) bad("v", "must be in [1, 64]");
+  if (p.thetaDeg < 0 || p.thetaDeg >= 90) bad("theta_deg", "must be in (0, 90)");
+}
+
+// Joint tables (Def. 1.4.4-1.4.6): shaft joints v increments of theta with
+// v theta = f~(l, r) unless given; bending-section joints the same theta,
+// as many increments as f~(l_b, r) (passive) or activeJointRangeDeg allow.
+void makeTables(const EndoscopeSpec& spec, const ModelParams& p, Prepared& out) {
+  const int u = p.u > 0 ? p.u : spec.jointU, v = p.v > 0 ? p.v : spec.jointV;
+  double thetaDeg = p.thetaDeg;
+  if (!(thetaDeg > 0))
+    thetaDeg = (spec.thetaDeg > 0 && p.v == 0)
+                   ? spec.thetaDeg
+                   : 2 * std::asin(spec.shaftLinkLength / (2 * spec.minLoopRadius)) / kDeg / v;
+  if (v * thetaDeg >= 180) throw InputError("field 'model.theta_deg': v * theta_deg must be < 180");
+  out.shaft = makeJointTable(u, v, thetaDeg * kDeg);
+  int vb = v;
+  if (spec.hasBendingSection) {
+    const double rangeDeg =
+        p.activeBending ? spec.activeJointRangeDeg
+                        : 2 * std::asin(spec.bendingLinkLength() / (2 * spec.minLoopRadius)) / kDeg;
+    vb = std::clamp(int(std::lround(rangeDeg / thetaDeg)), 1, 64);
+    if (p.activeBending) vb = std::max(vb, v);
+  }
+  out.bending = makeJointTable(u, vb, thetaDeg * kDeg);
+}
+
+void makeJoints(const Prepared& in, const ModelParams& p, FstSetup& s) {
+  s.full.table[0] = &in.shaft;
+  s.full.table[1] = &in.bending;
+  s.full.choices[0] = in.shaft.allChoices();
+  s.full.choices[1] = in.bending.allChoices();
+  s.trees.clear();
+  if (p.method == ModelMethod::Exact || !p.uvApprox) {
+    s.trees.push_back(s.full);
+    return;
+  }
+  // Alg. 1.1: tree j bends shaft joints by 0 or j theta; bending-section
+  // joints by 0 or min(j, v_b) theta passively, by any of theirs when active.
+  for (int j = 1; j <= in.shaft.v; ++j) {
+    FstJoints t;
+    t.table[0] = &in.shaft;
+    t.table[1] = &in.bending;
+    t.choices[0] = in.shaft.ringChoices(j);
+    t.choices[1] = p.activeBending ? in.bending.allChoices()
+                                   : in.bending.ringChoices(std::min(j, in.bending.v));
+    s.trees.push_back(std::move(t));
+  }
+}
+
+void checkStart(const Airway& airway, const StartPose& start) {
+  const Eigen::Matrix3d R = start.worldFromStart.linear();
+  if (!((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() < 1e-6 && R.determinant() > 0))
+    throw InputError("field 'start': the start frame is not a rotation");
+  if (!(airway.sdf.value(start.worldFromStart.translation()) < 0))
+    throw InputError("field 'start.position_mm': the start lies outside the lumen");
+}
+
+void prepare(const Airway& airway, const EndoscopeSpec& spec, const ModelParams& p, double depth,
+             const StartPose& start, const BoundingTube* tube, Prepared& out, bool tablesReady) {
+  checkParams(p);
+  checkStart(airway, start);
+  out.layout = layoutForDepth(spec, depth, "depth_mm");
+  if (!tablesReady) {
+    makeTables(spec, p, out);
+    makeJoints(out, p, out.setup);
+  }
+  double minRadius = INFINITY;
+  for (double r : out.layout.radius) minRadius = std::min(minRadius, r);
+  out.setup.layout = &out.layout;
+  out.setup.geometry.sdf = &airway.sdf;
+  out.setup.geometry.spacing = p.sampleSpacingMm > 0
+                                   ? p.sampleSpacingMm
+                                   : defaultSampleSpacing(minRadius, airway.sdf.spacing);
+  out.setup.tube = tube;
+  out.setup.alpha = spec.alpha;
+  out.setup.beta = spec.beta;
+  out.setup.threads = p.threads;
+  out.start.rotation = start.worldFromStart.linear();
+  out.start.top = start.worldFromStart.translation();
+}
+
+InstrumentShape shapeOf(const Prepared& pr, const BeamState& s) {
+  InstrumentShape shape;
+  const LinkLayout& L = pr.layout;
+  ChainFrame f = pr.start;
+  TorsionState torsion;
+  FstProblem replay;
+  replay.layout = &L;
+  replay.joints = &pr.setup.full;
+  replay.alpha = pr.setup.alpha;
+  replay.beta = pr.setup.beta;
+  shape.minClearance = INFINITY;
+  for (int i = 0; i < L.links(); ++i) {
+    const JointChoice c = s.path[i];
+    const JointTable& t = *pr.setup.full.table[L.table[i]];
+    const Eigen::Vector3d z0 = f.rotation.col(2);
+    const ChainFrame g = attachLink(f, replay, i, c);
+    Eigen::Isometry3d worldFromLink = Eigen::Isometry3d::Identity();
+    worldFromLink.linear() = g.rotation;
+    worldFromLink.translation() = f.top;
+    shape.worldFromLink.push_back(worldFromLink);
+    shape.length.push_back(L.length[i]);
+    shape.diameter.push_back(2 * L.radius[i]);
+    shape.part.push_back(L.part[i]);
+    shape.bendingEnergy += pr.setup.alpha * t.kappa2[c];
+    shape.torsionEnergy += pr.setup.beta * torsionSquared(z0, g.rotation.col(2), c != 0, torsion);
+    shape.minClearance =
+        std::min(shape.minClearance,
+                 pr.setup.geometry.clearance(f.top, g.rotation.col(2), L.length[i], L.radius[i]));
+    f = g;
+  }
+  shape.energy = shape.bendingEnergy + shape.torsionEnergy;
+  return shape;
+}
+
+SimulationResult simulatePrepared(const Prepared& pr, const ModelParams& p, ApproxCache* cache) {
+  const auto t0 = Clock::now();
+  SimulationResult r;
+  r.depthMm = pr.layout.depth;
+  r.links = pr.layout.links();
+  const int pLast = p.pLastSegment > 0 ? p.pLastSegment : p.p;
+  const FstOutcome o =
+      p.method == ModelMethod::Exact
+          ? runExactFst(pr.setup, pr.start, pLast, p.maxRecursiveCalls)
+          : runApproxFst(pr.setup, pr.start, p.nPrime, p.k, p.p, pLast, p.maxRecursiveCalls, cache);
+  r.recursiveCalls = o.calls;
+  r.segments = o.segments;
+  for (const BeamState& s : o.shapes) r.shapes.push_back(shapeOf(pr, s));
+  r.stuck = r.shapes.empty();
+  r.elapsedMs = msSince(t0);
+  return r;
+}
+
+}  // namespace
+
+StartPose defaultStartPose(const Airway& airway) {
+  const Landmarks& lm = airway.landmarks;
+  const Eigen::Vector3d z = lm.tracheaAxis.normalized();
+  Eigen::Vector3d x;
+  if (lm.hasCarina && lm.mainBronchusDirection[0].cross(z).norm() > 1e-3) {
+    // x normal to the bifurcation plane: rotations about x bend toward the bronchi.
+    x = z.cross(lm.mainBronchusDirection[0]).normalized();
+  } else {
+    Eigen::Index axis;
+    z.cwiseAbs().minCoeff(&axis);
+    x = (Eigen::Vector3d::Unit(axis) - z * z[axis]).normalized();
+  }
+  StartPose s;
+  s.worldFromStart.linear().col(0) = x;
+  s.worldFromStart.linear().col(1) = z.cross(x);
+  s.worldFromStart.linear().col(2) = z;
+  s.worldFromStart.translation() = lm.entry;
+  return s;
+}
+
+SimulationResult simulate(const Airway& airway, const EndoscopeSpec& spec,
+                          const ModelParams& params, double depthMm, const StartPose& start,
+                          const BoundingTube* tube) {
+  const auto t0 = Clock::now();
+  Prepared pr;
+  prepare(airway, spec, params, depthMm, start, tube, pr, false);
+  SimulationResult r = simulatePrepared(pr, params, nullptr);
+  r.elapsedMs = msSince(t0);
+  return r;
+}
+
+InsertionResult simulateInsertion(const Airway& airway, const EndoscopeSpec& spec,
+                                  const ModelParams& params, double fromMm, double toMm,
+                                  double stepMm, const StartPose& start, const BoundingTube* tube,
+                                  const InsertionProgress& progress) {
+  const auto t0 = Clock::now();
+  if (!(stepMm > 0 && std::isfinite(stepMm))) throw InputError("field 'step_mm': must be > 0");
+  if (!(toMm >= fromMm)) throw InputError("field 'to_mm': must be >= from_mm");
+  const int steps = int(std::floor((toMm - fromMm) / stepMm + 1e-9)) + 1;
+  // Check both ends before any work.
+  layoutForDepth(spec, fromMm, "from_mm");
+  layoutForDepth(spec, fromMm + (steps - 1) * stepMm, "to_mm");
+  InsertionResult out;
+  Prepared pr;
+  ApproxCache cache;
+  for (int i = 0; i < steps; ++i) {
+    const double depth = fromMm + i * stepMm;
+    const auto s0 = Clock::now();
+    prepare(airway, spec, params, depth, start, tube, pr, i > 0);
+    InsertionStep step;
+    step.depthMm = depth;
+    step.result = simulatePrepared(pr, params, &cache);
+    step.result.elapsedMs = msSince(s0);
+    out.recursiveCalls += step.result.recursiveCalls;
+    const bool stuck = step.result.stuck;
+    out.steps.push_back(std::move(step));
+    if (progress) progress(i, steps);
+    if (stuck) {
+      out.stuck = true;
+      out.stuckAtMm = depth;
+      break;
+    }
+    out.lastReachableMm = depth;
+  }
+  out.totalMs = msSince(t0);
+  return out;
+}
+
+CarinaTouch carinaTouchDepth(const Airway& airway, const EndoscopeSpec& spec,
+                             const ModelParams& params, const StartPose& start, double toleranceMm,
+                             double stepMm) {
+  const Landmarks& lm = airway.landmarks;
+  const Eigen::Vector3d ridge = lm.carinaRidge, axis = lm.tracheaAxis.normalized();
+  const double from = std::ceil(spec.minimumDepth() / stepMm) * stepMm;
+  const double reach = (ridge - start.worldFromStart.translation()).norm();
+  const double to = std::min(spec.shaftLength, std::max(from, 1.5 * reach + 50));
+  Prepared pr;
+  ApproxCache cache;
+  CarinaTouch last;
+  bool any = false;
+  for (int i = 0;; ++i) {
+    const double depth = from + i * stepMm;
+    if (depth > to + 1e-9) break;
+    prepare(airway, spec, params, depth, start, nullptr, pr, i > 0);
+    SimulationResult r = simulatePrepared(pr, params, &cache);
+    if (r.stuck) {
+      const double r0 = last.shape.diameter.empty() ? 0 : last.shape.diameter.back() / 2;
+      if (any && last.tipToRidgeMm <= r0 + 2 * toleranceMm) {
+        last.stuck = true;
+        return last;
+      }
+      break;
+    }
+    const InstrumentShape& best = r.shapes.front();
+    const Eigen::Vector3d tip = best.worldFromTip().translation();
+    const double radius = best.diameter.back() / 2;
+    last = {depth, false, (tip - ridge).norm(), best};
+    any = true;
+    if (last.tipToRidgeMm <= radius + toleranceMm ||
+        (tip - ridge).dot(axis) >= -(radius + toleranceMm))
+      return last;
+  }
+  std::ostringstream s;
+  s << "the tip never reaches the main carina (ridge at " << ridge.transpose() << " mm)";
+  if (any)
+    s << "; deepest shape at " << last.depthMm << " mm ends " << last.tipToRidgeMm << " mm from it";
+  throw InfeasibleError(s.str());
+}
+
+SimulationResult shapesAtDepth(const Airway& airway, const InstrumentScenario& instrument,
+                               double depthMm) {
+  const BoundingTube* tube = instrument.tube ? &*instrument.tube : nullptr;
+  SimulationResult r =
+      simulate(airway, instrument.spec, instrument.params, depthMm, instrument.start, tube);
+  if (!r.shapes.empty()) return r;
+  // Where did it get stuck? Insert up to the depth in 1 mm steps.
+  const double from = std::min(depthMm, std::ceil(instrument.spec.minimumDepth()));
+  const InsertionResult ins = simulateInsertion(airway, instrument.spec, instrument.params, from,
+                                                depthMm, 1.0, instrument.start, tube);
+  std::ostringstream why;
+  why << "the " << instrument.spec.name << " cannot reach " << depthMm << " mm: ";
+  const InstrumentShape* last = nullptr;
+  for (const InsertionStep& s : ins.steps)
+    if (!s.result.shapes.empty()) last = &s.result.shapes.front();
+  if (last) {
+    const Eigen::Vector3d tip = last->worldFromTip().translation();
+    why << "stuck at " << ins.stuckAtMm << " mm; last reachable depth " << ins.lastReachableMm
+        << " mm with the tip at (" << tip.x() << ", " << tip.y() << ", " << tip.z() << ") mm";
+  } else {
+    why << "no shape fits at any depth from " << from << " mm";
+  }
+  throw InfeasibleError(why.str());
+}
+
+nlohmann::json modelParamsToJson(const ModelParams& p, const EndoscopeSpec& spec) {
+  const int v = p.v > 0 ? p.v : spec.jointV;
+  double theta = p.thetaDeg;
+  if (!(theta > 0))
+    theta = (spec.thetaDeg > 0 && p.v == 0)
+                ? spec.thetaDeg
+                : 2 * std::asin(spec.shaftLinkLength / (2 * spec.minLoopRadius)) * 180 / M_PI / v;
+  return {{"method", p.method == ModelMethod::Exact ? "exact" : "approx"},
+          {"u", p.u > 0 ? p.u : spec.jointU},
+          {"v", v},
+          {"theta_deg", theta},
+          {"n_prime", p.nPrime},
+          {"k", p.k},
+          {"p", p.p},
+          {"p_last_segment", p.pLastSegment > 0 ? p.pLastSegment : p.p},
+          {"uv_approx", p.uvApprox},
+          {"active_bending", p.activeBending},
+          {"max_recursive_calls", p.maxRecursiveCalls},
+          {"alpha", spec.alpha},
+          {"beta", spec.beta}};
+}
+
+}  // namespace endoguide

@@ -1,0 +1,140 @@
+#pragma once
+// The flexible instrument model of dissertation Chapter 1, public API: the
+// shapes an endoscope (or catheter) takes at an insertion depth, with the
+// exact FST (Alg. 1.3) or the approximated ~FST (Alg. 1.2 / 1.9).
+//
+// Conventions. The start pose is the frame of a virtual start link whose
+// top is the entry point: z along the insertion direction. The instrument's
+// first link is attached to it through a joint like every other link, so
+// the joint at the entry counts in the energy. Insertion depth = the sum of
+// the instrument's link lengths (mm from the entry to the tip). Links
+// proximal to distal: shaft, sleeve 1, bending links, sleeve 2; every shaft
+// link has the spec's link length except the most distal one, which takes
+// the remainder (so a deeper insertion keeps every proximal link and the
+// trees of successive depths share their prefix, Section 1.6).
+#include <Eigen/Geometry>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "model/anatomy/airway.h"
+#include "model/base/json_fields.h"
+#include "model/instrument/bounding_tube.h"
+#include "model/instrument/endoscope_spec.h"
+#include "model/instrument/instrument_shape.h"
+
+namespace endoguide {
+
+enum class ModelMethod { Approx, Exact };  // ~FST (Alg. 1.9) or createFST (Alg. 1.3)
+
+struct ModelParams {
+  ModelMethod method = ModelMethod::Approx;
+  int u = 0;             // rotation axes per joint; 0 = the spec's
+  int v = 0;             // rotation increments per axis; 0 = the spec's
+  double thetaDeg = 0;   // increment, deg; 0 = the spec's (or f~(l, r) / v)
+  int nPrime = 6;        // ~FST: sub-instrument ("tentacle") length n', links
+  int k = 2;             // ~FST: segment length k < n', links
+  int p = 1;             // selectivity: shapes kept per segment (the workspace size)
+  int pLastSegment = 0;  // selectivity of the last (closure) segment; 0 = p. Shapes returned.
+  bool uvApprox = true;  // ~FST: the (u, v)-approximation (Alg. 1.1): v trees of u + 1 sons
+  bool activeBending =
+      false;  // bending-section joints get the spec's activeJointRangeDeg (Fig. 1.32)
+  long maxRecursiveCalls = 200'000'000;  // budget; exceeded -> InfeasibleError
+  double sampleSpacingMm = 0;            // geometry filter: axis samples every this, mm; 0 = auto
+  int threads = 0;  // worker threads for the v trees; 0 = hardware; results do not depend on it
+};
+
+// Frame of the virtual start link's top (Alg. 1.3 input L): origin at the
+// entry, z along the insertion direction, x the first rotation axis.
+struct StartPose {
+  Eigen::Isometry3d worldFromStart = Eigen::Isometry3d::Identity();
+};
+
+// At the Airway's entry point along the trachea axis; x chosen
+// perpendicular to it (the first main bronchus direction if known, else
+// any): the default of the scenario's "start" key.
+StartPose defaultStartPose(const Airway& airway);
+
+struct SimulationResult {
+  std::vector<InstrumentShape> shapes;  // lowest energy first, distinct; empty if stuck
+  long recursiveCalls = 0;              // createFST calls (the basic operation, Exp. 1.1-1.2)
+  bool stuck = false;                   // no shape of this length fits
+  double elapsedMs = 0;                 // wall time, ms
+  double depthMm = 0;                   // the insertion depth simulated, mm
+  int links = 0;                        // links of each shape
+  int segments = 0;                     // ~FST sub-instruments m (Eq. 1.9); 1 for exact
+};
+
+// The shapes at `depthMm`. Throws InputError for a depth beyond the
+// instrument (or shorter than its bending section) or a start outside the
+// lumen, InfeasibleError when the enumeration passes maxRecursiveCalls.
+SimulationResult simulate(const Airway& airway, const EndoscopeSpec& spec,
+                          const ModelParams& params, double depthMm, const StartPose& start,
+                          const BoundingTube* tube = nullptr);
+
+struct InsertionStep {
+  double depthMm = 0;       // mm
+  SimulationResult result;  // shapes at this depth (lowest energy first)
+};
+
+struct InsertionResult {
+  std::vector<InsertionStep> steps;  // one per depth step, up to and including the first stuck one
+  double lastReachableMm = -1;       // deepest depth with a shape, mm; -1 if none
+  bool stuck = false;                // the insertion stopped before `to`
+  double stuckAtMm = -1;             // first depth without a shape, mm; -1 if never stuck
+  long recursiveCalls = 0;           // over all steps
+  double totalMs = 0;                // wall time, ms
+};
+
+// Progress callback: (step index, step count).
+using InsertionProgress = std::function<void(int, int)>;
+
+// Insertion from `fromMm` to `toMm` in `stepMm` steps (Table 1.3). A
+// continuous insertion: the ~FST segments whose tentacles lie in the
+// proximal, fixed part of the shaft are reused from the previous depth
+// (Section 1.6), so a step costs about one closure. Stops at the first
+// depth where the scope is stuck.
+InsertionResult simulateInsertion(const Airway& airway, const EndoscopeSpec& spec,
+                                  const ModelParams& params, double fromMm, double toMm,
+                                  double stepMm, const StartPose& start,
+                                  const BoundingTube* tube = nullptr,
+                                  const InsertionProgress& progress = {});
+
+// The insertion depth at which the tip touches the main carina (DESIGN.md,
+// Equation 3.1): the smallest depth on a `stepMm` grid (from the shortest
+// instrument on) whose best shape's tip centre lies within
+// (tip diameter / 2 + toleranceMm) of the carina ridge, or - if the scope
+// gets stuck first with its tip within 2 * toleranceMm of that distance - the
+// last reachable depth. No bounding tube. InfeasibleError if the tip never
+// comes near the carina before the trachea is passed.
+struct CarinaTouch {
+  double depthMm = 0;       // mm
+  bool stuck = false;       // found as the stuck depth rather than by distance
+  double tipToRidgeMm = 0;  // distance tip centre -> carina ridge, mm
+  InstrumentShape shape;    // the best shape at that depth
+};
+CarinaTouch carinaTouchDepth(const Airway& airway, const EndoscopeSpec& spec,
+                             const ModelParams& params, const StartPose& start,
+                             double toleranceMm = 2.0, double stepMm = 1.0);
+
+// One instrument run as a scenario describes it (read by
+// model/scenario/instrument_scenario.h): the scope, its parameters, its
+// start, the optional route tube and the insertion depths.
+struct InstrumentScenario {
+  EndoscopeSpec spec;
+  ModelParams params;
+  StartPose start;
+  std::optional<BoundingTube> tube;            // from "route"
+  std::optional<double> depthMm;               // insertion.depth_mm
+  std::optional<double> fromMm, toMm, stepMm;  // insertion.from_mm / to_mm / step_mm
+};
+
+// The shapes at `depthMm` of `instrument`; InfeasibleError saying where the
+// scope got stuck (the last reachable depth and its tip) if no shape fits.
+SimulationResult shapesAtDepth(const Airway& airway, const InstrumentScenario& instrument,
+                               double depthMm);
+
+nlohmann::json modelParamsToJson(const ModelParams& params, const EndoscopeSpec& spec);
+
+}  // namespace endoguide

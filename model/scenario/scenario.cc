@@ -1,0 +1,92 @@
+#include "model/scenario/scenario.h"
+
+#include <algorithm>
+
+#include "model/anatomy/branch_table.h"
+#include "model/anatomy/mesh_airway.h"
+#include "model/anatomy/phantoms.h"
+#include "model/base/error.h"
+#include "model/base/text_format.h"
+#include "model/ct/ct_airway.h"
+#include "model/ct/ct_io.h"
+
+namespace endoguide {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+Airway loadTree(const std::string& path, double scale, const AirwayOptions& options) {
+  if (!fs::exists(path)) throw inputError(path, 0, "file not found");
+  return airwayFromCenterline(readBranchTable(path, scale), path, options);
+}
+
+Airway loadMesh(const std::string& path, double scale, const AirwayOptions& options) {
+  if (!fs::exists(path)) throw inputError(path, 0, "file not found");
+  return airwayFromMesh(readSurfaceMesh(path, scale), path, options);
+}
+
+Airway loadPhantom(const JsonFields& a, const AirwayOptions& options) {
+  const std::string name = a.string("phantom");
+  a.allowOnly({"phantom", "length_mm", "radius_mm", "bend_radius_mm", "angle_deg", "entry_mm",
+               "sdf_spacing_mm"});
+  TubeParameters p;
+  p.length = a.positive("length_mm", name == "bent" ? 100 : p.length);
+  p.radius = a.positive("radius_mm", p.radius);
+  p.bendRadius = a.positive("bend_radius_mm", p.bendRadius);
+  p.angleDeg = a.positive("angle_deg", p.angleDeg);
+  if (name == "straight") return straightTube(p, options);
+  if (name == "bent") return bentTube(p, options);
+  if (name == "m-path") return mPath(options);
+  if (name == "lung") return lungPhantom(options);
+  a.fail("phantom", "unknown phantom '" + name + "' (m-path, straight, bent, lung)");
+}
+
+}  // namespace
+
+std::string Scenario::resolve(const std::string& relative) const {
+  const fs::path p(relative);
+  return p.is_absolute() ? relative : (baseDir / p).lexically_normal().string();
+}
+
+Scenario readScenario(const std::string& path) {
+  Scenario s;
+  s.path = path;
+  s.baseDir = fs::absolute(path).parent_path();
+  s.json = readJsonFile(path);
+  s.fields().allowOnly({"name", "description", "anatomy", "endoscope", "start", "route", "model",
+                        "insertion", "target", "biopsy_site", "needles", "planning", "render"});
+  if (!s.json.contains("anatomy")) s.fields().fail("anatomy", "missing");
+  return s;
+}
+
+Airway loadScenarioAnatomy(const Scenario& scenario, AirwayOptions options, double scale) {
+  const JsonFields a = scenario.fields().object("anatomy");
+  if (a.has("entry_mm")) options.entry = a.vector3("entry_mm");
+  if (a.has("sdf_spacing_mm")) options.sdfSpacing = a.positive("sdf_spacing_mm", 0.5);
+  const int sources =
+      int(a.has("tree")) + int(a.has("mesh")) + int(a.has("phantom")) + int(a.has("ct"));
+  if (sources != 1) a.fail("tree", "exactly one of 'tree', 'mesh', 'phantom', 'ct' is needed");
+  if (a.has("phantom")) return loadPhantom(a, options);
+  if (a.has("ct")) {
+    a.allowOnly({"ct", "seed_mm", "entry_mm", "sdf_spacing_mm"});
+    const auto seed = a.has("seed_mm") ? std::optional(a.vector3("seed_mm")) : std::nullopt;
+    return loadCtAnatomy(scenario.resolve(a.string("ct")), seed, options);
+  }
+  a.allowOnly({"tree", "mesh", "scale", "entry_mm", "sdf_spacing_mm"});
+  const double s = scale > 0 ? scale : a.positive("scale", 1.0);
+  if (a.has("tree")) return loadTree(scenario.resolve(a.string("tree")), s, options);
+  return loadMesh(scenario.resolve(a.string("mesh")), s, options);
+}
+
+Airway loadAnatomyFile(const std::string& path, AirwayOptions options, double scale) {
+  if (!fs::exists(path)) throw inputError(path, 0, "file not found");
+  if (!(scale >= 0)) throw inputError(path, 0, "field 'scale': must be > 0");
+  const std::string ext = lowerExtension(path);
+  if (ext == ".json") return loadScenarioAnatomy(readScenario(path), options, scale);
+  if (isCtPath(path)) return loadCtAnatomy(path, std::nullopt, options);
+  if (ext == ".csv") return loadTree(path, scale > 0 ? scale : 1.0, options);
+  return loadMesh(path, scale > 0 ? scale : 1.0, options);
+}
+
+}  // namespace endoguide
