@@ -41,12 +41,6 @@ std::string mm(double v) {
   return s.str();
 }
 
-int partIndex(const InstrumentShape& s, LinkPart part) {
-  for (int i = 0; i < s.links(); ++i)
-    if (s.part[i] == part) return i;
-  throw std::logic_error("shape without a first or second sleeve");
-}
-
 // rb (Eq. 3.1): the depth at which the tip comes nearest to b, inserting
 // along the route in 1 mm steps. InfeasibleError if the scope gets stuck
 // first or never comes within reach of b.
@@ -137,6 +131,80 @@ void chooseNeedles(const CoverageProblem& pr, Protocol& p, Stopwatch& watch) {
   watch.lap("set_cover");
 }
 
+// What the stages share: the scenario and what it names.
+struct Inputs {
+  Scenario scenario;
+  RenderSettings render;
+  Airway airway;
+  InstrumentScenario instrument;
+};
+
+// Stage 0: the scenario, the anatomy, the scope, the target and the site.
+Inputs readInputs(const std::string& path, const PlanOptions& options, Protocol& p) {
+  Inputs in{readScenario(path), {}, {}, {}};
+  p.scenarioPath = path;
+  p.name = in.scenario.fields().string("name", std::filesystem::path(path).stem().string());
+  p.target = readTargetInput(in.scenario);
+  p.settings = readNeedleSettings(in.scenario);
+  overrideNeedles(p.settings, options.k, options.coverage);
+  in.render = readRenderSettings(in.scenario);
+  in.airway = loadScenarioAnatomy(in.scenario);
+  p.anatomySource = in.airway.source;
+  in.instrument = readInstrumentScenario(in.scenario, in.airway);
+  p.spec = in.instrument.spec;
+  tipGeometry(in.instrument.spec);  // InputError now for a scope without a bendable tip
+  p.targetPoints = targetPoints(p.target, in.scenario, in.airway);
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  for (const auto& t : p.targetPoints) center += t / double(p.targetPoints.size());
+  p.site = readBiopsySite(in.scenario, in.airway, center);
+  const nlohmann::json& j = in.scenario.json;
+  if (!(j.contains("model") && j["model"].contains("p")))
+    in.instrument.params.p = options.defaultWorkspace;
+  return in;
+}
+
+void takeRegistration(const CarinaRegistration& reg, Protocol& p) {
+  p.carinaTouchDepthMm = reg.touch.depthMm;
+  p.rotationSiteDepthMm = reg.rotationSiteDepthMm;
+  p.rollZeroDeg = reg.rollZeroDeg;
+  if (reg.geometric) p.rollGeometricDeg = reg.geometric->rollDeg;
+  if (reg.image) p.rollImageDeg = reg.image->rollDeg;
+}
+
+// Stage 2: rb and l = |rb - rl| (Eq. 3.1) along the route to the site.
+BoundingTube insertToSite(const Inputs& in, Protocol& p) {
+  const BoundingTube tube =
+      in.instrument.tube ? *in.instrument.tube
+                         : BoundingTube(routeToPoint(in.airway.centerline, p.site.point), 3.0);
+  findBiopsyDepth(in.airway, in.instrument, tube, p);
+  p.insertionDepthMm = std::abs(p.biopsyDepthMm - p.carinaTouchDepthMm);
+  p.distal = p.biopsyDepthMm >= p.rotationSiteDepthMm;
+  return tube;
+}
+
+// Stage 4: the scans S^T(p) from every candidate's first sleeve (Eq. 2.12).
+void scanWorkspace(const Inputs& in, const TipGeometry& tip, Protocol& p) {
+  std::vector<Eigen::Isometry3d> frames;
+  std::vector<Eigen::Vector3d>
+      passive;  // sleeve 2's axis in sleeve 1's frame: f_coll's swing start
+  for (const InstrumentShape& s : p.workspace) {
+    frames.push_back(s.worldFromLink[s.firstLink(LinkPart::Sleeve1)]);
+    passive.push_back(frames.back().linear().transpose() *
+                      s.worldFromLink[s.firstLink(LinkPart::Sleeve2)].linear().col(2));
+  }
+  ScanOptions so;
+  so.model = p.settings.tipModel;
+  so.wallMarginMm = p.settings.wallMarginMm;
+  so.alphaZeroDeg = p.rollZeroDeg;
+  p.scans = scanTargets(tip, frames, p.targetPoints, &in.airway.sdf, so, passive);
+  if (p.scans.rows() == 0)
+    throw InfeasibleError("no needle reaches the target from any of the " +
+                          std::to_string(frames.size()) + " candidate positions at " +
+                          mm(p.biopsyDepthMm) + " (tip model " +
+                          (so.model == TipModel::Free ? "free" : "collision") +
+                          "): the target is out of the needle's reach from this biopsy site");
+}
+
 }  // namespace
 
 Protocol planProtocol(const std::string& path, const PlanOptions& options,
@@ -149,78 +217,29 @@ Protocol planProtocol(const std::string& path, const PlanOptions& options,
   Stopwatch watch(p);
   const auto start = Clock::now();
   stage(0, "anatomy");
-  const Scenario scenario = readScenario(path);
-  p.scenarioPath = path;
-  p.name = scenario.fields().string("name", std::filesystem::path(path).stem().string());
-  p.target = readTargetInput(scenario);
-  p.settings = readNeedleSettings(scenario);
-  overrideNeedles(p.settings, options.k, options.coverage);
-  const RenderSettings render = readRenderSettings(scenario);
-  const Airway airway = loadScenarioAnatomy(scenario);
-  p.anatomySource = airway.source;
-  if (!airway.landmarks.hasCarina)
-    throw inputError(
-        path, 0,
-        "field 'anatomy': has no main carina to register the bronchoscope to (Section 3.2.3)");
-  InstrumentScenario instrument = readInstrumentScenario(scenario, airway);
-  p.spec = instrument.spec;
-  const TipGeometry tip = tipGeometry(instrument.spec);
-  p.targetPoints = targetPoints(p.target, scenario, airway);
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();
-  for (const auto& t : p.targetPoints) center += t / double(p.targetPoints.size());
-  p.site = readBiopsySite(scenario, airway, center);
-  const bool hasP = scenario.json.contains("model") && scenario.json["model"].contains("p");
-  if (!hasP) instrument.params.p = options.defaultWorkspace;
+  const Inputs in = readInputs(path, options, p);
+  const TipGeometry tip = tipGeometry(in.instrument.spec);
   watch.lap("anatomy");
 
   stage(1, "carina registration");
-  std::optional<Renderer> renderer;
-  renderer.emplace(render.width, render.height);
-  const RenderAirway renderAirway(airway);
+  Renderer renderer(in.render.width, in.render.height);
+  const RenderAirway renderAirway(in.airway);
   const CarinaRegistration reg =
-      registerCarina(airway, renderAirway, instrument, render, *renderer);
-  p.carinaTouchDepthMm = reg.touch.depthMm;
-  p.rotationSiteDepthMm = reg.rotationSiteDepthMm;
-  p.rollZeroDeg = reg.rollZeroDeg;
-  p.rollGeometricDeg = reg.rollGeometricDeg;
-  p.rollImageDeg = reg.rollImageDeg;
+      registerCarina(in.airway, renderAirway, in.instrument, in.render, renderer, path);
+  takeRegistration(reg, p);
   watch.lap("registration");
 
   stage(2, "insertion to the biopsy site");
-  const BoundingTube tube = instrument.tube
-                                ? *instrument.tube
-                                : BoundingTube(routeToPoint(airway.centerline, p.site.point), 3.0);
-  findBiopsyDepth(airway, instrument, tube, p);
-  p.insertionDepthMm = std::abs(p.biopsyDepthMm - p.carinaTouchDepthMm);
-  p.distal = p.biopsyDepthMm >= p.rotationSiteDepthMm;
+  InstrumentScenario along = in.instrument;
+  along.tube = insertToSite(in, p);
   watch.lap("biopsy_depth");
 
   stage(3, "workspace");
-  InstrumentScenario along = instrument;
-  along.tube = tube;
-  p.workspace = shapesAtDepth(airway, along, p.biopsyDepthMm).shapes;
+  p.workspace = shapesAtDepth(in.airway, along, p.biopsyDepthMm).shapes;
   watch.lap("workspace");
 
   stage(4, "scans");
-  std::vector<Eigen::Isometry3d> frames;
-  std::vector<Eigen::Vector3d>
-      passive;  // sleeve 2's axis in sleeve 1's frame: where f_coll's swing starts
-  for (const InstrumentShape& s : p.workspace) {
-    frames.push_back(s.worldFromLink[partIndex(s, LinkPart::Sleeve1)]);
-    passive.push_back(frames.back().linear().transpose() *
-                      s.worldFromLink[partIndex(s, LinkPart::Sleeve2)].linear().col(2));
-  }
-  ScanOptions so;
-  so.model = p.settings.tipModel;
-  so.wallMarginMm = p.settings.wallMarginMm;
-  so.alphaZeroDeg = p.rollZeroDeg;
-  p.scans = scanTargets(tip, frames, p.targetPoints, &airway.sdf, so, passive);
-  if (p.scans.rows() == 0)
-    throw InfeasibleError("no needle reaches the target from any of the " +
-                          std::to_string(frames.size()) + " candidate positions at " +
-                          mm(p.biopsyDepthMm) + " (tip model " +
-                          (so.model == TipModel::Free ? "free" : "collision") +
-                          "): the target is out of the needle's reach from this biopsy site");
+  scanWorkspace(in, tip, p);
   watch.lap("scans");
 
   stage(5, "needles");
@@ -231,7 +250,8 @@ Protocol planProtocol(const std::string& path, const PlanOptions& options,
   writeInstructions(p);
 
   stage(6, "views");
-  if (options.render) renderProtocolViews(airway, renderAirway, tip, render, *renderer, reg, p);
+  if (options.render)
+    renderProtocolViews(in.airway, renderAirway, tip, in.render, renderer, reg, p);
   watch.lap("render");
   p.timingsMs.emplace_back("total",
                            std::chrono::duration<double, std::milli>(Clock::now() - start).count());

@@ -5,6 +5,7 @@
 
 #include "planning/protocol.h"
 #include "planning/protocol_sheet.h"
+#include "planning/registration.h"
 
 namespace endoguide {
 
@@ -18,6 +19,12 @@ std::string printf1(const char* f, double a) {
 std::string printf2(const char* f, double a, double c) {
   char b[256];
   std::snprintf(b, sizeof b, f, a, c);
+  return b;
+}
+
+std::string printf3(const char* f, double a, double c, double d) {
+  char b[256];
+  std::snprintf(b, sizeof b, f, a, c, d);
   return b;
 }
 
@@ -52,8 +59,8 @@ void writeInstructions(Protocol& p) {
               p.carinaTouchDepthMm));
   m.push_back("Move the stopper to the mouthpiece (zero of the insertion depth).");
   m.push_back(
-      printf1("Withdraw the bronchoscope <b>30 mm</b> to the rotation site (model: %.0f mm).",
-              p.rotationSiteDepthMm));
+      printf2("Withdraw the bronchoscope <b>%.0f mm</b> to the rotation site (model: %.0f mm).",
+              kRotationSiteBackMm, p.rotationSiteDepthMm));
   m.push_back(
       "Rotate the shaft until the carina appears vertical in the bronchoscope's view: the two "
       "main-bronchus openings side by side, as in the registration view.");
@@ -62,19 +69,19 @@ void writeInstructions(Protocol& p) {
       "shaft rotation).");
   const double move = p.biopsyDepthMm - p.rotationSiteDepthMm;
   if (p.distal) {  // Figure 3.7, left column: the site lies distal of the rotation site
-    const std::string how =
-        p.biopsyDepthMm >= p.carinaTouchDepthMm
-            ? printf1("l + 30 mm, l = %.0f mm", l)
-            : printf1(
-                  "30 mm - l, l = %.0f mm: the site lies between the rotation site and the carina",
-                  l);
+    const std::string how = p.biopsyDepthMm >= p.carinaTouchDepthMm
+                                ? printf2("l + %.0f mm, l = %.0f mm", kRotationSiteBackMm, l)
+                                : printf2(
+                                      "%.0f mm - l, l = %.0f mm: the site lies between the "
+                                      "rotation site and the carina",
+                                      kRotationSiteBackMm, l);
     m.push_back(printf1("Move the stopper <b>%.0f mm</b> away from the mouthpiece (", move) + how +
                 ") and lock the stopper.");
     m.push_back("Insert the bronchoscope into the branch of the biopsy site (" +
                 escapeMarkup(p.site.description) + ") until the stopper hits the mouthpiece.");
   } else {  // right column: proximal of the rotation site
-    m.push_back(
-        printf2("Withdraw the bronchoscope <b>%.0f mm</b> (l - 30 mm, l = %.0f mm).", -move, l));
+    m.push_back(printf3("Withdraw the bronchoscope <b>%.0f mm</b> (l - %.0f mm, l = %.0f mm).",
+                        -move, kRotationSiteBackMm, l));
     m.push_back("Move the stopper back to the mouthpiece and lock the stopper.");
   }
   m.push_back(

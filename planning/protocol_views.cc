@@ -10,12 +10,6 @@ namespace endoguide {
 
 namespace {
 
-int sleeve1Of(const InstrumentShape& s) {
-  for (int i = 0; i < s.links(); ++i)
-    if (s.part[i] == LinkPart::Sleeve1) return i;
-  return 0;
-}
-
 std::optional<Lesion> lesionOf(const Protocol& p) {
   if (p.targetPoints.empty()) return std::nullopt;
   Lesion l;
@@ -33,8 +27,8 @@ void renderProtocolViews(const Airway& airway, const RenderAirway& renderAirway,
                          const CarinaRegistration& reg, Protocol& p) {
   char text[160];
   std::snprintf(text, sizeof text,
-                "rotation site %.0f mm (carina touch %.0f mm - 30), rotation zero %+.1f°",
-                p.rotationSiteDepthMm, p.carinaTouchDepthMm, p.rollZeroDeg);
+                "rotation site %.0f mm (carina touch %.0f mm - %.0f), rotation zero %+.1f°",
+                p.rotationSiteDepthMm, p.carinaTouchDepthMm, kRotationSiteBackMm, p.rollZeroDeg);
   p.views.push_back({"carina.png", reg.view, text, std::nullopt});
 
   Scene outside;
@@ -45,7 +39,7 @@ void renderProtocolViews(const Airway& airway, const RenderAirway& renderAirway,
   // Frame the region of interest: the bending sections, the last shaft links and the target.
   Eigen::AlignedBox3d box;
   for (const InstrumentShape& s : p.workspace) {
-    for (int i = std::max(0, sleeve1Of(s) - 2); i < s.links(); ++i)
+    for (int i = std::max(0, s.firstLink(LinkPart::Sleeve1) - 2); i < s.links(); ++i)
       box.extend(s.worldFromLink[i].translation());
     box.extend(s.worldFromTip().translation());
   }
@@ -70,7 +64,7 @@ void renderProtocolViews(const Airway& airway, const RenderAirway& renderAirway,
   const double fov = tipFovDeg(settings, p.spec);
   for (const ProtocolNeedle& n : p.needles) {
     const InstrumentShape& shape = p.workspace[n.representative];
-    const Eigen::Isometry3d f = shape.worldFromLink[sleeve1Of(shape)];
+    const Eigen::Isometry3d f = shape.worldFromLink[shape.firstLink(LinkPart::Sleeve1)];
     const double alphaModel = n.alphaDeg + p.rollZeroDeg;  // scans hold alpha - rotation zero
     Camera cam;
     cam.worldFromCamera = worldFromBentSleeve2(tip, f, alphaModel, n.betaDeg) *

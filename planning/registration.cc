@@ -1,57 +1,123 @@
 #include "planning/registration.h"
 
 #include <cmath>
-#include <cstdio>
+#include <iomanip>
+#include <sstream>
 
 #include "model/base/error.h"
-#include "render/carina_view.h"
 #include "render/instrument_view.h"
 
 namespace endoguide {
 
+const char* const kRotationZeroConvention =
+    "roll_zero_deg is the shaft rotation, from the simulated instrument's orientation at the "
+    "rotation site, that shows the main carina vertical (the two main-bronchus openings side by "
+    "side). Positive = turning the shaft clockwise as seen by the operator looking down the scope "
+    "toward the carina (right-handed about the viewing direction); the picture then turns "
+    "counter-clockwise. Values in (-90, 90]: the smaller turn.";
+
+namespace {
+
+void checkCarina(const Airway& airway, const std::string& scenarioPath) {
+  if (!airway.landmarks.hasCarina)
+    throw inputError(scenarioPath, 0,
+                     "field 'anatomy': has no main carina to register the bronchoscope to "
+                     "(fewer than two branches leave the trachea, Section 3.2.3)");
+}
+
+// The best shape at the rotation site.
+InstrumentShape rotationSiteShape(const Airway& airway, const InstrumentScenario& instrument,
+                                  const ModelParams& best, double depthMm) {
+  if (depthMm < instrument.spec.minimumDepth())
+    throw InfeasibleError("the rotation site (" + std::to_string(depthMm) +
+                          " mm) is shorter than the " + instrument.spec.name +
+                          "'s bending section");
+  const SimulationResult site =
+      simulate(airway, instrument.spec, best, depthMm, instrument.start, nullptr);
+  if (site.shapes.empty())
+    throw InfeasibleError("no shape of the " + instrument.spec.name +
+                          " fits at the rotation site, " + std::to_string(depthMm) + " mm");
+  return site.shapes.front();
+}
+
+// The view turned to rotation zero with the reference line through the
+// ridge (undistorted views only) and the openings the picture shows.
+void drawTurnedView(const Airway& airway, const Scene& scene, const Camera& cam,
+                    const RenderSettings& settings, Renderer& renderer, CarinaRegistration& r) {
+  Camera rolled = cam.rolled(r.rollZeroDeg);
+  rolled.distortion = settings.distortion;
+  const RenderedImage frame = renderer.render(scene, rolled, tipStyle(settings), true);
+  r.view = frame.color;
+  r.shown = imageCarinaRoll(frame.depth);
+  const auto ridge = projectToPixel(rolled.rolled(0), renderer.width(), renderer.height(),
+                                    airway.landmarks.carinaRidge);
+  std::ostringstream caption;
+  caption << std::fixed << std::setprecision(1) << "rotation zero " << r.rollZeroDeg << " deg";
+  if (r.geometric && r.image) caption << " (image " << r.image->rollDeg << ")";
+  const double column = ridge && settings.distortion == 0 ? ridge->x() : -1;
+  drawCarinaOverlay(r.view, r.shown, caption.str(), column);
+}
+
+nlohmann::json openingsJson(const std::optional<CarinaOpenings>& o) {
+  if (!o) return nullptr;
+  return {{"roll_deg", o->rollDeg},
+          {"openings_px",
+           {{o->centers[0].x(), o->centers[0].y()}, {o->centers[1].x(), o->centers[1].y()}}}};
+}
+
+}  // namespace
+
 CarinaRegistration registerCarina(const Airway& airway, const RenderAirway& renderAirway,
                                   const InstrumentScenario& instrument,
-                                  const RenderSettings& settings, Renderer& renderer) {
-  if (!airway.landmarks.hasCarina)
-    throw InfeasibleError("the anatomy has no main carina to register the bronchoscope to");
+                                  const RenderSettings& settings, Renderer& renderer,
+                                  const std::string& scenarioPath) {
+  checkCarina(airway, scenarioPath);
   ModelParams best = instrument.params;  // the registration needs the best shape only
   best.p = 1;
   best.pLastSegment = 0;
   CarinaRegistration r;
   r.touch = carinaTouchDepth(airway, instrument.spec, best, instrument.start);
   r.rotationSiteDepthMm = r.touch.depthMm - kRotationSiteBackMm;
-  if (r.rotationSiteDepthMm < instrument.spec.minimumDepth())
-    throw InfeasibleError("the rotation site (" + std::to_string(r.rotationSiteDepthMm) +
-                          " mm) is shorter than the " + instrument.spec.name +
-                          "'s bending section");
-  const SimulationResult site =
-      simulate(airway, instrument.spec, best, r.rotationSiteDepthMm, instrument.start, nullptr);
-  if (site.shapes.empty())
-    throw InfeasibleError("no shape of the " + instrument.spec.name +
-                          " fits at the rotation site, " + std::to_string(r.rotationSiteDepthMm) +
-                          " mm");
-  r.rotationSiteShape = site.shapes.front();
+  r.rotationSiteShape = rotationSiteShape(airway, instrument, best, r.rotationSiteDepthMm);
   Scene scene;
   scene.airway = &renderAirway;
   const Camera cam = tipCamera(r.rotationSiteShape, tipFovDeg(settings, instrument.spec), 0);
+  r.fovDeg = cam.fovDeg;
   const RenderedImage frame = renderer.render(scene, cam, tipStyle(settings), true);
-  const auto geo = geometricCarinaRoll(airway, cam, renderer.width(), renderer.height());
-  const auto img = imageCarinaRoll(frame.depth);
-  if (!geo && !img) throw InfeasibleError("the main carina is not in view from the rotation site");
-  if (geo) r.rollGeometricDeg = geo->rollDeg;
-  if (img) r.rollImageDeg = img->rollDeg;
-  r.rollZeroDeg = geo ? geo->rollDeg : img->rollDeg;
-  // The view turned to rotation zero, the reference line through the ridge.
-  const Camera rolled = cam.rolled(r.rollZeroDeg);
-  r.view = renderer.render(scene, rolled, tipStyle(settings)).color;
-  const auto ridge =
-      projectToPixel(rolled, renderer.width(), renderer.height(), airway.landmarks.carinaRidge);
-  char caption[96];
-  std::snprintf(caption, sizeof caption, "rotation zero %.1f deg", r.rollZeroDeg);
-  drawCarinaOverlay(r.view,
-                    geometricCarinaRoll(airway, rolled, renderer.width(), renderer.height()),
-                    caption, ridge ? ridge->x() : -1);
+  r.geometric = geometricCarinaRoll(airway, cam, renderer.width(), renderer.height());
+  r.image = imageCarinaRoll(frame.depth);
+  if (!r.geometric && !r.image)
+    throw InfeasibleError("the main carina is not in view from the rotation site");
+  r.rollZeroDeg = r.geometric ? r.geometric->rollDeg : r.image->rollDeg;
+  drawTurnedView(airway, scene, cam, settings, renderer, r);
   return r;
+}
+
+nlohmann::json registrationToJson(const CarinaRegistration& r) {
+  nlohmann::json j;
+  j["carina_touch_depth_mm"] = r.touch.depthMm;
+  j["carina_touch_by_stuck"] = r.touch.stuck;
+  j["tip_to_ridge_mm"] = r.touch.tipToRidgeMm;
+  j["rotation_site_back_mm"] = kRotationSiteBackMm;
+  j["rotation_site_depth_mm"] = r.rotationSiteDepthMm;
+  j["roll_zero_deg"] = r.rollZeroDeg;
+  j["roll_geometric_deg"] = r.geometric ? nlohmann::json(r.geometric->rollDeg) : nullptr;
+  j["roll_image_deg"] = r.image ? nlohmann::json(r.image->rollDeg) : nullptr;
+  j["agreement_deg"] =
+      r.geometric && r.image
+          ? nlohmann::json(std::abs(wrapRoll(r.geometric->rollDeg - r.image->rollDeg)))
+          : nullptr;
+  j["roll_zero_from"] = r.geometric ? "geometric" : "image";
+  j["sign_convention"] = kRotationZeroConvention;
+  j["geometric"] = openingsJson(r.geometric);
+  j["image"] = openingsJson(r.image);
+  j["shown"] = openingsJson(r.shown);
+  const Eigen::Isometry3d tip = r.rotationSiteShape.worldFromTip();
+  const Eigen::Vector3d at = tip.translation(), axis = tip.linear().col(2);
+  j["rotation_site_tip"] = {{"position_mm", {at.x(), at.y(), at.z()}},
+                            {"direction", {axis.x(), axis.y(), axis.z()}}};
+  j["fov_deg"] = r.fovDeg;
+  return j;
 }
 
 }  // namespace endoguide

@@ -1,34 +1,50 @@
 #pragma once
 // Registering the virtual with the real bronchoscope (Section 3.2.3, Figure
 // 3.4): the insertion depth at which the tip touches the main carina (the
-// zero of l), the rotation site 30 mm back, and there the shaft rotation at
-// which the carina appears vertical (the zero of alpha). The same steps as
-// `endoguide carina` (app/carina_command.cc), callable from planning.
+// zero of l), the rotation site kRotationSiteBackMm back, and there the
+// shaft rotation at which the carina appears vertical (the zero of alpha).
+// The one registration both `endoguide carina` and `endoguide plan` run.
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <optional>
+#include <string>
 
 #include "model/instrument/instrument_model.h"
+#include "render/carina_view.h"
 #include "render/render_settings.h"
 #include "render/renderer.h"
 
 namespace endoguide {
 
-constexpr double kRotationSiteBackMm = 30;  // Figure 3.7, line 3
+// Figure 3.7, line 3: withdraw the bronchoscope this far from the carina
+// touch to the rotation site, mm.
+constexpr double kRotationSiteBackMm = 30;
+
+// How roll_zero_deg is measured, in words (carina.json, protocol.json).
+extern const char* const kRotationZeroConvention;
 
 struct CarinaRegistration {
-  CarinaTouch touch;                       // carina touch depth rl and its shape
-  double rotationSiteDepthMm = 0;          // rl - 30 mm
-  InstrumentShape rotationSiteShape;       // the best shape there
-  double rollZeroDeg = 0;                  // rotation zero, deg (render/carina_view.h convention)
-  std::optional<double> rollGeometricDeg;  // from the projected main bronchi, deg
-  std::optional<double> rollImageDeg;      // from the rendered depth image, deg
-  cv::Mat view;  // BGR tip view turned to rotation zero, vertical line drawn
+  CarinaTouch touch;                        // carina touch depth rl and its shape
+  double rotationSiteDepthMm = 0;           // rl - kRotationSiteBackMm, mm
+  InstrumentShape rotationSiteShape;        // the best shape there
+  double fovDeg = 0;                        // the tip camera's field of view, deg
+  double rollZeroDeg = 0;                   // rotation zero, deg (render/carina_view.h convention)
+  std::optional<CarinaOpenings> geometric;  // main bronchi projected into the unturned view
+  std::optional<CarinaOpenings> image;      // openings found in the rendered depth image
+  std::optional<CarinaOpenings> shown;      // openings found in the turned view (the overlay)
+  cv::Mat view;  // BGR tip view turned to rotation zero (lens distortion applied), overlay drawn
 };
 
-// InfeasibleError if the carina is never touched, the rotation site is
-// shorter than the bending section or the carina is not in view.
+// The registration with the best shape (selectivity 1) at every depth.
+// InputError naming `scenarioPath` and field 'anatomy' if the anatomy has no
+// main carina; InfeasibleError if the carina is never touched, the rotation
+// site is shorter than the bending section or the carina is not in view.
 CarinaRegistration registerCarina(const Airway& airway, const RenderAirway& renderAirway,
                                   const InstrumentScenario& instrument,
-                                  const RenderSettings& settings, Renderer& renderer);
+                                  const RenderSettings& settings, Renderer& renderer,
+                                  const std::string& scenarioPath);
+
+// The fields of carina.json (also under "registration" in protocol.json).
+nlohmann::json registrationToJson(const CarinaRegistration& r);
 
 }  // namespace endoguide

@@ -54,7 +54,7 @@ void readBendingSection(const JsonFields& f, EndoscopeSpec& s) {
   const double joints = s.bendingLinks + 1;
   const double widest = std::max(std::abs(s.bendingRangeMinDeg), s.bendingRangeMaxDeg);
   s.activeJointRangeDeg = f.positive("active_joint_range_deg", std::max(1.0, widest / joints));
-  if (s.activeJointRangeDeg >= 90) f.fail("active_joint_range_deg", "must be < 90");
+  if (s.activeJointRangeDeg >= kMaxJointRangeDeg) f.fail("active_joint_range_deg", "must be < 90");
 }
 
 void readNeedle(const JsonFields& f, EndoscopeSpec& s) {
@@ -77,7 +77,7 @@ void readJoint(const JsonFields& f, EndoscopeSpec& s) {
   if (s.jointU < 1 || s.jointU > 64) f.fail("u", "must be an integer in [1, 64]");
   if (s.jointV < 1 || s.jointV > 64) f.fail("v", "must be an integer in [1, 64]");
   s.thetaDeg = f.has("theta_deg") ? f.positive("theta_deg", 1) : 0;
-  if (s.thetaDeg * s.jointV >= 90) f.fail("theta_deg", "v * theta_deg must be < 90");
+  if (s.thetaDeg * s.jointV >= kMaxJointRangeDeg) f.fail("theta_deg", "v * theta_deg must be < 90");
 }
 
 void readWheel(const JsonFields& root, EndoscopeSpec& s) {
@@ -116,9 +116,10 @@ double EndoscopeSpec::minimumDepth() const {
   return hasBendingSection ? bendingSectionLength() + 1e-6 : 1e-6;
 }
 
-double EndoscopeSpec::jointThetaDeg() const {
-  if (thetaDeg > 0) return thetaDeg;
-  return 2 * std::asin(shaftLinkLength / (2 * minLoopRadius)) / kDeg / jointV;
+double EndoscopeSpec::jointThetaDeg(int v, double overrideDeg) const {
+  if (overrideDeg > 0) return overrideDeg;
+  if (thetaDeg > 0 && v == 0) return thetaDeg;
+  return 2 * std::asin(shaftLinkLength / (2 * minLoopRadius)) / kDeg / (v > 0 ? v : jointV);
 }
 
 double EndoscopeSpec::wheelAngleForTip(double tipDeg) const {
@@ -149,7 +150,8 @@ EndoscopeSpec endoscopeSpecFromJson(const nlohmann::json& object, const std::str
     if (s.beta < 0) m.fail("beta", "must be >= 0");
   }
   if (f.has("joint")) readJoint(f.object("joint"), s);
-  if (s.jointThetaDeg() * s.jointV >= 90) f.fail("joint", "joint range v * theta must be < 90 deg");
+  if (s.jointThetaDeg() * s.jointV >= kMaxJointRangeDeg)
+    f.fail("joint", "joint range v * theta must be < 90 deg");
   if (s.hasBendingSection) {
     readWheel(f, s);
   } else if (f.has("wheel_calibration")) {

@@ -15,6 +15,10 @@
 
 namespace endoguide {
 
+// The one limit on a joint's range v * theta (Def. 1.4.4): below a right
+// angle, for the shaft's joints (spec, model parameters) and the active ones.
+constexpr double kMaxJointRangeDeg = 90;
+
 struct WheelCalibrationPoint {
   double wheelDeg;  // bending-wheel angle, deg (positive = "up")
   double tipDeg;    // resulting tip angle from a straight tip, deg
@@ -70,8 +74,10 @@ struct EndoscopeSpec {
   double bendingSectionLength() const { return sleeve1Length + bendableLength + sleeve2Length; }
   int bendingSectionLinks() const { return hasBendingSection ? bendingLinks + 2 : 0; }
   double minimumDepth() const;  // the shortest modelled instrument, mm
-  // theta in degrees: thetaDeg if given, else f~(l, r) / v (Def. 1.4.5, 1.4.6).
-  double jointThetaDeg() const;
+  // The joint increment theta, deg (Def. 1.4.5-1.4.6), the one place it is
+  // computed: `overrideDeg` if > 0; else thetaDeg if given and v is the
+  // spec's (v = 0); else f~(l, r) / v with v = `v` or the spec's jointV.
+  double jointThetaDeg(int v = 0, double overrideDeg = 0) const;
   // Wheel angle for a tip angle by linear interpolation of the calibration
   // table (Section 1.4.2); clamps to the table's ends.
   double wheelAngleForTip(double tipDeg) const;

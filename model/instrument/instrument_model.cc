@@ -26,31 +26,13 @@ struct Prepared {
   ChainFrame start;
 };
 
-void checkParams(const ModelParams& p) {
-  auto bad = [](const std::string& field, const std::string& message) {
-    throw InputError("field 'model." + field + "': " + message);
-  };
-  if (p.p < 1) bad("p", "must be >= 1");
-  if (p.pLastSegment < 0) bad("p_last_segment", "must be >= 0");
-  if (p.nPrime < 1) bad("n_prime", "must be >= 1");
-  if (p.k < 1 || p.k > p.nPrime) bad("k", "must be in [1, n_prime]");
-  if (p.maxRecursiveCalls < 1) bad("max_recursive_calls", "must be >= 1");
-  if (p.u < 0 || p.u > 64) bad("u", "must be in [1, 64]");
-  if (p.v < 0 || p.v > 64) bad("v", "must be in [1, 64]");
-  if (p.thetaDeg < 0 || p.thetaDeg >= 90) bad("theta_deg", "must be in (0, 90)");
-}
-
 // Joint tables (Def. 1.4.4-1.4.6): shaft joints v increments of theta with
 // v theta = f~(l, r) unless given; bending-section joints the same theta,
 // as many increments as f~(l_b, r) (passive) or activeJointRangeDeg allow.
 void makeTables(const EndoscopeSpec& spec, const ModelParams& p, Prepared& out) {
-  const int u = p.u > 0 ? p.u : spec.jointU, v = p.v > 0 ? p.v : spec.jointV;
-  double thetaDeg = p.thetaDeg;
-  if (!(thetaDeg > 0))
-    thetaDeg = (spec.thetaDeg > 0 && p.v == 0)
-                   ? spec.thetaDeg
-                   : 2 * std::asin(spec.shaftLinkLength / (2 * spec.minLoopRadius)) / kDeg / v;
-  if (v * thetaDeg >= 180) throw InputError("field 'model.theta_deg': v * theta_deg must be < 180");
+  const EffectiveJoint joint = effectiveJoint(spec, p);
+  const int u = joint.u, v = joint.v;
+  const double thetaDeg = joint.thetaDeg;
   out.shaft = makeJointTable(u, v, thetaDeg * kDeg);
   int vb = v;
   if (spec.hasBendingSection) {
@@ -96,7 +78,7 @@ void checkStart(const Airway& airway, const StartPose& start) {
 
 void prepare(const Airway& airway, const EndoscopeSpec& spec, const ModelParams& p, double depth,
              const StartPose& start, const BoundingTube* tube, Prepared& out, bool tablesReady) {
-  checkParams(p);
+  checkModelParams(p, spec);
   checkStart(airway, start);
   out.layout = layoutForDepth(spec, depth, "depth_mm");
   if (!tablesReady) {
@@ -304,28 +286,6 @@ SimulationResult shapesAtDepth(const Airway& airway, const InstrumentScenario& i
     why << "no shape fits at any depth from " << from << " mm";
   }
   throw InfeasibleError(why.str());
-}
-
-nlohmann::json modelParamsToJson(const ModelParams& p, const EndoscopeSpec& spec) {
-  const int v = p.v > 0 ? p.v : spec.jointV;
-  double theta = p.thetaDeg;
-  if (!(theta > 0))
-    theta = (spec.thetaDeg > 0 && p.v == 0)
-                ? spec.thetaDeg
-                : 2 * std::asin(spec.shaftLinkLength / (2 * spec.minLoopRadius)) * 180 / M_PI / v;
-  return {{"method", p.method == ModelMethod::Exact ? "exact" : "approx"},
-          {"u", p.u > 0 ? p.u : spec.jointU},
-          {"v", v},
-          {"theta_deg", theta},
-          {"n_prime", p.nPrime},
-          {"k", p.k},
-          {"p", p.p},
-          {"p_last_segment", p.pLastSegment > 0 ? p.pLastSegment : p.p},
-          {"uv_approx", p.uvApprox},
-          {"active_bending", p.activeBending},
-          {"max_recursive_calls", p.maxRecursiveCalls},
-          {"alpha", spec.alpha},
-          {"beta", spec.beta}};
 }
 
 }  // namespace endoguide

@@ -23,27 +23,9 @@
 #include "model/instrument/bounding_tube.h"
 #include "model/instrument/endoscope_spec.h"
 #include "model/instrument/instrument_shape.h"
+#include "model/instrument/model_params.h"
 
 namespace endoguide {
-
-enum class ModelMethod { Approx, Exact };  // ~FST (Alg. 1.9) or createFST (Alg. 1.3)
-
-struct ModelParams {
-  ModelMethod method = ModelMethod::Approx;
-  int u = 0;             // rotation axes per joint; 0 = the spec's
-  int v = 0;             // rotation increments per axis; 0 = the spec's
-  double thetaDeg = 0;   // increment, deg; 0 = the spec's (or f~(l, r) / v)
-  int nPrime = 6;        // ~FST: sub-instrument ("tentacle") length n', links
-  int k = 2;             // ~FST: segment length k < n', links
-  int p = 1;             // selectivity: shapes kept per segment (the workspace size)
-  int pLastSegment = 0;  // selectivity of the last (closure) segment; 0 = p. Shapes returned.
-  bool uvApprox = true;  // ~FST: the (u, v)-approximation (Alg. 1.1): v trees of u + 1 sons
-  bool activeBending =
-      false;  // bending-section joints get the spec's activeJointRangeDeg (Fig. 1.32)
-  long maxRecursiveCalls = 200'000'000;  // budget; exceeded -> InfeasibleError
-  double sampleSpacingMm = 0;            // geometry filter: axis samples every this, mm; 0 = auto
-  int threads = 0;  // worker threads for the v trees; 0 = hardware; results do not depend on it
-};
 
 // Frame of the virtual start link's top (Alg. 1.3 input L): origin at the
 // entry, z along the insertion direction, x the first rotation axis.
@@ -134,7 +116,5 @@ struct InstrumentScenario {
 // scope got stuck (the last reachable depth and its tip) if no shape fits.
 SimulationResult shapesAtDepth(const Airway& airway, const InstrumentScenario& instrument,
                                double depthMm);
-
-nlohmann::json modelParamsToJson(const ModelParams& params, const EndoscopeSpec& spec);
 
 }  // namespace endoguide

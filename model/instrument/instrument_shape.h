@@ -2,6 +2,7 @@
 // One shape of the endoscope: its chain of rigid links in world coordinates.
 // What the instrument model produces and the renderer draws.
 #include <Eigen/Geometry>
+#include <stdexcept>
 #include <vector>
 
 namespace endoguide {
@@ -20,6 +21,13 @@ struct InstrumentShape {
   double minClearance = 0;  // min over links of -(sdf) - d/2 along the axis, mm
 
   int links() const { return int(worldFromLink.size()); }
+  // Index of the first link of `p` (sleeve 1 is the needle's reference frame,
+  // Section 1.4.2); std::logic_error if the shape has none (a catheter).
+  int firstLink(LinkPart p) const {
+    for (int i = 0; i < links(); ++i)
+      if (part[i] == p) return i;
+    throw std::logic_error("instrument shape without the part asked for (no bending section?)");
+  }
   // Frame at the top of the last link (the tip, second sleeve's end).
   Eigen::Isometry3d worldFromTip() const {
     return worldFromLink.back() * Eigen::Translation3d(0, 0, length.back());

@@ -78,32 +78,24 @@ ModelParams readModelParams(const JsonFields& f, const EndoscopeSpec& spec) {
     p.method = ModelMethod::Exact;
   else if (method != "approx")
     f.fail("method", "expected \"approx\" or \"exact\"");
+  // Types here; ranges in the one check of the model layer (model_params.h).
   p.u = f.integer("u", 0);
-  if (f.has("u") && (p.u < 1 || p.u > 64)) f.fail("u", "must be an integer in [1, 64]");
+  if (f.has("u") && p.u == 0) f.fail("u", "must be an integer in [1, 64]");
   p.v = f.integer("v", 0);
-  if (f.has("v") && (p.v < 1 || p.v > 64)) f.fail("v", "must be an integer in [1, 64]");
-  if (f.has("theta_deg")) {
-    p.thetaDeg = f.positive("theta_deg", 0);
-    if (p.thetaDeg * (p.v > 0 ? p.v : spec.jointV) >= 180)
-      f.fail("theta_deg", "v * theta_deg must be < 180");
-  }
+  if (f.has("v") && p.v == 0) f.fail("v", "must be an integer in [1, 64]");
+  if (f.has("theta_deg")) p.thetaDeg = f.positive("theta_deg", 0);
   p.nPrime = f.integer("n_prime", p.nPrime);
-  if (p.nPrime < 1 || p.nPrime > 64) f.fail("n_prime", "must be an integer in [1, 64]");
-  p.k = f.integer("k", std::min(p.k, p.nPrime));
-  if (p.k < 1 || p.k > p.nPrime) f.fail("k", "must be an integer in [1, n_prime]");
+  p.k = f.integer("k", std::min(p.k, std::max(1, p.nPrime)));
   p.p = f.integer("p", p.p);
-  if (p.p < 1 || p.p > 100000) f.fail("p", "must be an integer in [1, 100000]");
   p.pLastSegment = f.integer("p_last_segment", 0);
-  if (f.has("p_last_segment") && (p.pLastSegment < 1 || p.pLastSegment > 100000))
+  if (f.has("p_last_segment") && p.pLastSegment == 0)
     f.fail("p_last_segment", "must be an integer in [1, 100000]");
   p.maxRecursiveCalls = readLong(f, "max_recursive_calls", p.maxRecursiveCalls);
   p.uvApprox = f.boolean("uv_approx", p.uvApprox);
   p.activeBending = f.boolean("active_bending", p.activeBending);
-  if (p.activeBending && !spec.hasBendingSection)
-    f.fail("active_bending", "the instrument has no bending section");
   if (f.has("sample_spacing_mm")) p.sampleSpacingMm = f.positive("sample_spacing_mm", 1);
   p.threads = f.integer("threads", 0);
-  if (p.threads < 0 || p.threads > 64) f.fail("threads", "must be an integer in [0, 64]");
+  checkModelParams(p, spec, f.file());
   return p;
 }
 
