@@ -109,4 +109,8 @@ nlohmann::json readJsonFile(const std::string& path) {
   }
 }
 
+nlohmann::json toJson(const Eigen::Vector3d& v) {
+  return nlohmann::json::array({v.x(), v.y(), v.z()});
+}
+
 }  // namespace endoguide

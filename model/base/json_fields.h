@@ -41,4 +41,7 @@ class JsonFields {
 // Parses a JSON file; InputError with the line on a syntax error.
 nlohmann::json readJsonFile(const std::string& path);
 
+// [x, y, z]: a point or direction in result files (mm, or unitless).
+nlohmann::json toJson(const Eigen::Vector3d& v);
+
 }  // namespace endoguide
