@@ -1,14 +1,8 @@
 #include "model/instrument/instrument_json.h"
 
+#include "model/base/json_fields.h"
+
 namespace endoguide {
-
-namespace {
-
-nlohmann::json vec(const Eigen::Vector3d& v) {
-  return {v.x(), v.y(), v.z()};
-}
-
-}  // namespace
 
 const char* linkPartName(LinkPart part) {
   switch (part) {
@@ -26,16 +20,16 @@ const char* linkPartName(LinkPart part) {
 
 nlohmann::json tipToJson(const InstrumentShape& s) {
   const Eigen::Isometry3d tip = s.worldFromTip();
-  return {{"position_mm", vec(tip.translation())}, {"direction", vec(tip.linear().col(2))}};
+  return {{"position_mm", toJson(tip.translation())}, {"direction", toJson(tip.linear().col(2))}};
 }
 
 nlohmann::json shapeToJson(const InstrumentShape& s) {
   nlohmann::json links = nlohmann::json::array();
   for (int i = 0; i < s.links(); ++i)
     links.push_back({{"part", linkPartName(s.part[i])},
-                     {"origin_mm", vec(s.worldFromLink[i].translation())},
-                     {"z_axis", vec(s.worldFromLink[i].linear().col(2))},
-                     {"x_axis", vec(s.worldFromLink[i].linear().col(0))},
+                     {"origin_mm", toJson(s.worldFromLink[i].translation())},
+                     {"z_axis", toJson(s.worldFromLink[i].linear().col(2))},
+                     {"x_axis", toJson(s.worldFromLink[i].linear().col(0))},
                      {"length_mm", s.length[i]},
                      {"diameter_mm", s.diameter[i]}});
   return {{"energy", s.energy},
