@@ -1,21 +1,17 @@
-#include "planning/protocol_output.h"
-
 #include <chrono>
 #include <cstdio>
 #include <sstream>
 
 #include "endoguide/version.h"
 #include "model/base/atomic_file.h"
+#include "model/base/json_fields.h"
+#include "planning/protocol_output.h"
 #include "planning/protocol_views.h"
 #include "render/video.h"
 
 namespace endoguide {
 
 namespace {
-
-nlohmann::json vec3(const Eigen::Vector3d& v) {
-  return {v.x(), v.y(), v.z()};
-}
 
 nlohmann::json orNull(const std::optional<double>& v) {
   return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
@@ -41,7 +37,7 @@ nlohmann::json protocolJson(const Protocol& p) {
   j["carina_touch_depth_mm"] = p.carinaTouchDepthMm;
   j["rotation_site_depth_mm"] = p.rotationSiteDepthMm;
   j["biopsy_depth_mm"] = p.biopsyDepthMm;
-  j["biopsy_site"] = {{"point_mm", vec3(p.site.point)},
+  j["biopsy_site"] = {{"point_mm", toJson(p.site.point)},
                       {"description", p.site.description},
                       {"variant", p.distal ? "distal" : "proximal"},
                       {"tip_to_site_mm", p.tipToSiteMm}};
