@@ -1,3 +1,5 @@
+#include "planning/protocol_output.h"
+
 #include <chrono>
 #include <cstdio>
 #include <sstream>
@@ -5,7 +7,6 @@
 #include "endoguide/version.h"
 #include "model/base/atomic_file.h"
 #include "model/base/json_fields.h"
-#include "planning/protocol_output.h"
 #include "planning/protocol_views.h"
 #include "render/video.h"
 
