@@ -3,17 +3,10 @@
 #include <Eigen/Geometry>
 #include <cstdio>
 
+#include "model/base/json_fields.h"
 #include "model/base/text_format.h"
 
 namespace endoguide::app {
-
-namespace {
-
-nlohmann::json vec(const Eigen::Vector3d& v) {
-  return {v.x(), v.y(), v.z()};
-}
-
-}  // namespace
 
 nlohmann::json anatomySummary(const Airway& airway) {
   const Landmarks& lm = airway.landmarks;
@@ -25,16 +18,16 @@ nlohmann::json anatomySummary(const Airway& airway) {
   nlohmann::json bronchi = nlohmann::json::array();
   for (int i = 0; i < 2 && lm.hasCarina; ++i)
     bronchi.push_back({{"branch", airway.centerline.branches[lm.mainBronchi[i]].id},
-                       {"direction", vec(lm.mainBronchusDirection[i])}});
+                       {"direction", toJson(lm.mainBronchusDirection[i])}});
   return {
       {"source", airway.source},
       {"branches", airway.centerline.branches.size()},
       {"generations", airway.centerline.generations()},
-      {"bbox_mm", {vec(box.min()), vec(box.max())}},
-      {"entry_mm", vec(lm.entry)},
-      {"trachea_axis", vec(lm.tracheaAxis)},
-      {"carina_mm", vec(lm.carina)},
-      {"carina_ridge_mm", vec(lm.carinaRidge)},
+      {"bbox_mm", {toJson(box.min()), toJson(box.max())}},
+      {"entry_mm", toJson(lm.entry)},
+      {"trachea_axis", toJson(lm.tracheaAxis)},
+      {"carina_mm", toJson(lm.carina)},
+      {"carina_ridge_mm", toJson(lm.carinaRidge)},
       {"has_carina", lm.hasCarina},
       {"main_bronchi", bronchi},
       {"sdf",
