@@ -15,6 +15,7 @@
 #include "model/anatomy/phantoms.h"
 #include "model/base/atomic_file.h"
 #include "model/base/error.h"
+#include "model/base/json_fields.h"
 #include "model/ct/ct_airway.h"
 #include "model/ct/ct_dicom.h"
 #include "model/ct/ct_io.h"
@@ -56,10 +57,6 @@ std::vector<double> parseNumbers(const std::string& text, std::size_t n, const s
 Eigen::Vector3d vec3(const std::string& text, const std::string& source, const char* option) {
   const auto v = parseNumbers(text, 3, source, option);
   return {v[0], v[1], v[2]};
-}
-
-nlohmann::json json3(const Eigen::Vector3d& p) {
-  return {p.x(), p.y(), p.z()};
 }
 
 std::string pointsCsv(const std::vector<Eigen::Vector3d>& points) {
@@ -113,20 +110,20 @@ Action addSegmentCommand(CLI::App& cli) {
     nlohmann::json j;
     j["source"] = o->input;
     j["dims"] = {ct.dims.x(), ct.dims.y(), ct.dims.z()};
-    j["spacing_mm"] = json3(ct.spacing);
+    j["spacing_mm"] = toJson(ct.spacing);
     j["threshold_hu"] = result.thresholdHu;
     j["voxels"] = result.voxels;
     j["volume_mm3"] = double(result.voxels) * ct.spacing.prod();
     j["branches"] = airway.centerline.branches.size();
     j["generations"] = airway.centerline.generations();
-    j["carina_mm"] = json3(airway.landmarks.carina);
-    j["entry_mm"] = json3(airway.landmarks.entry);
-    j["seed_mm"] = json3(result.seed);
+    j["carina_mm"] = toJson(airway.landmarks.carina);
+    j["entry_mm"] = toJson(airway.landmarks.entry);
+    j["seed_mm"] = toJson(result.seed);
     j["seed_found"] = result.seedFound;
     j["leak_stopped"] = result.leakStopped;
     j["triangles"] = airway.surface.triangles.size();
     j["lesion"] = lesion
-                      ? nlohmann::json{{"center_mm", json3(lesion->center)},
+                      ? nlohmann::json{{"center_mm", toJson(lesion->center)},
                                        {"volume_mm3", lesion->volumeMm3},
                                        {"radius_mm", std::cbrt(3 * lesion->volumeMm3 / (4 * M_PI))},
                                        {"voxels", lesion->voxels.size()}}
@@ -205,13 +202,13 @@ Action addSyntheticCtCommand(CLI::App& cli) {
       nlohmann::json j;
       j["tree"] = treePath;
       j["dims"] = {s.ct.dims.x(), s.ct.dims.y(), s.ct.dims.z()};
-      j["spacing_mm"] = json3(s.ct.spacing);
-      j["origin_mm"] = json3(s.ct.origin);
-      j["carina_mm"] = json3(s.tree.branches[0].points.back());
-      j["trachea_point_mm"] = json3(s.tracheaPoint);
+      j["spacing_mm"] = toJson(s.ct.spacing);
+      j["origin_mm"] = toJson(s.ct.origin);
+      j["carina_mm"] = toJson(s.tree.branches[0].points.back());
+      j["trachea_point_mm"] = toJson(s.tracheaPoint);
       j["generations"] = s.tree.generations();
       j["branches"] = s.tree.branches.size();
-      j["lesion"] = s.lesionRadius > 0 ? nlohmann::json{{"center_mm", json3(s.lesionCenter)},
+      j["lesion"] = s.lesionRadius > 0 ? nlohmann::json{{"center_mm", toJson(s.lesionCenter)},
                                                         {"radius_mm", s.lesionRadius}}
                                        : nlohmann::json(nullptr);
       writeTextAtomically(o->json, j.dump(2) + "\n");
