@@ -2,7 +2,7 @@
 // Errors that cross layers and end as exit codes in app/ (DESIGN.md):
 // InputError -> 2 (bad input: names the file and the row or field),
 // InfeasibleError -> 3 (valid input, but no plan exists). Programmer errors
-// are checks (assert / std::logic_error) and end as exit code 1.
+// are CHECKs (check.h) or std::logic_error and end as exit code 1.
 #include <stdexcept>
 #include <string>
 

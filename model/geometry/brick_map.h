@@ -7,6 +7,8 @@
 #include <memory>
 #include <vector>
 
+#include "model/base/check.h"
+
 namespace endoguide {
 
 template <class T>
@@ -56,6 +58,7 @@ class BrickMap {
 
  private:
   std::size_t brick(int i, int j, int k) const {
+    CHECK(i >= 0 && j >= 0 && k >= 0 && i < dims_.x() && j < dims_.y() && k < dims_.z());
     return std::size_t((i >> kBits) + std::int64_t(bdims_.x()) *
                                           ((j >> kBits) + std::int64_t(bdims_.y()) * (k >> kBits)));
   }

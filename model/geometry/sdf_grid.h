@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "model/base/check.h"
+
 namespace endoguide {
 
 struct SdfGrid {
@@ -17,6 +19,7 @@ struct SdfGrid {
   std::vector<float> values;                         // (dims.prod()) x fastest, then y, z; mm
 
   std::int64_t index(int i, int j, int k) const {
+    CHECK(i >= 0 && j >= 0 && k >= 0 && i < dims.x() && j < dims.y() && k < dims.z());
     return i + std::int64_t(dims.x()) * (j + std::int64_t(dims.y()) * k);
   }
   Eigen::Vector3d voxelCenter(int i, int j, int k) const {
