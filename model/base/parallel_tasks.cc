@@ -9,9 +9,13 @@
 #include <thread>
 #include <vector>
 
+#include "model/base/check.h"
+
 namespace endoguide {
 
 namespace {
+
+thread_local bool insideTask = false;  // this thread runs a pool task
 
 class Pool {
  public:
@@ -52,8 +56,12 @@ class Pool {
       const int i = next_.fetch_add(1);
       if (i >= tasks_) return;
       try {
+        CHECK(worker >= 0 && worker < workers());
+        insideTask = true;
         (*task_)(i, worker);
+        insideTask = false;
       } catch (...) {
+        insideTask = false;
         std::lock_guard<std::mutex> lock(mutex_);
         if (!error_) error_ = std::current_exception();
       }
@@ -86,17 +94,23 @@ class Pool {
 };
 
 std::mutex poolMutex;
+std::atomic<int> defaultThreads{0};
 
 }  // namespace
 
+void setDefaultThreads(int threads) {
+  defaultThreads.store(std::max(0, threads));
+}
+
 int workerCount(int threads) {
+  if (threads <= 0) threads = defaultThreads.load();
   const int hw = std::max(1u, std::thread::hardware_concurrency());
   return std::clamp(threads <= 0 ? hw : threads, 1, 64);
 }
 
 void parallelTasks(int tasks, int threads, const std::function<void(int, int)>& task) {
   const int workers = std::min(workerCount(threads), tasks);
-  if (workers <= 1) {
+  if (workers <= 1 || insideTask) {
     for (int i = 0; i < tasks; ++i) task(i, 0);
     return;
   }

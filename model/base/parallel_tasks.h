@@ -8,9 +8,14 @@
 namespace endoguide {
 
 // Runs task(i, worker) for i in [0, tasks) on up to `threads` threads
-// (0 = hardware concurrency; 1 = inline on the caller). worker is in
-// [0, workerCount(threads)) and no two concurrent tasks share it.
+// (0 = the default below; 1 = inline on the caller). worker is in
+// [0, workerCount(threads)) and no two concurrent tasks share it. Called
+// from inside a task, it runs inline (no nested pools, no deadlock).
 void parallelTasks(int tasks, int threads, const std::function<void(int task, int worker)>& task);
 int workerCount(int threads);
+
+// What threads = 0 means: `threads` (the global --threads option) if > 0,
+// else the hardware's concurrency.
+void setDefaultThreads(int threads);
 
 }  // namespace endoguide
