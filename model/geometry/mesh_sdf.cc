@@ -5,8 +5,8 @@
 #include <cstdint>
 #include <limits>
 #include <numeric>
-#include <thread>
 
+#include "model/base/parallel_tasks.h"
 #include "model/geometry/brick_map.h"
 
 namespace endoguide {
@@ -313,22 +313,31 @@ struct Cell {
 using Cells = BrickMap<Cell>;
 constexpr Cell kNoCell{std::numeric_limits<float>::infinity(), -1};
 
-// Squared distance of every voxel within `reach` of a triangle's bounding
-// box to its closest triangle (lowest index on ties), for the z-slab [k0, k1).
-void nearSurfaceSlab(const TriangleMesh& m, const std::vector<char>& usable, double reach,
-                     const SdfGrid& grid, Cells& cells, int k0, int k1) {
+// The voxel index box within `reach` of a triangle's bounding box, clipped
+// to the grid (empty when lo > hi on an axis).
+struct VoxelBox {
+  Eigen::Vector3i lo, hi;
+};
+VoxelBox voxelBox(const V3& a, const V3& b, const V3& c, double reach, const SdfGrid& grid) {
   const double h = grid.spacing;
-  for (int t = 0; t < int(m.triangles.size()); ++t) {
-    if (!usable[t]) continue;
+  const V3 lo = (a.cwiseMin(b).cwiseMin(c) - grid.origin).array() - reach;
+  const V3 hi = (a.cwiseMax(b).cwiseMax(c) - grid.origin).array() + reach;
+  return {(lo / h).array().ceil().cast<int>().max(0),
+          (hi / h).array().floor().cast<int>().min(grid.dims.array() - 1)};
+}
+
+// Squared distance of every voxel within `reach` of a triangle's bounding
+// box to its closest triangle (lowest index on ties), for the z-slab [k0, k1);
+// `triangles` ascending.
+void nearSurfaceSlab(const TriangleMesh& m, const std::vector<int>& triangles, double reach,
+                     const SdfGrid& grid, Cells& cells, int k0, int k1) {
+  for (const int t : triangles) {
     const auto& tri = m.triangles[t];
     const V3 a = pos(m, tri[0]), b = pos(m, tri[1]), c = pos(m, tri[2]);
-    const V3 lo = (a.cwiseMin(b).cwiseMin(c) - grid.origin).array() - reach;
-    const V3 hi = (a.cwiseMax(b).cwiseMax(c) - grid.origin).array() + reach;
-    const Eigen::Vector3i ilo = (lo / h).array().ceil().cast<int>().max(0);
-    const Eigen::Vector3i ihi = (hi / h).array().floor().cast<int>().min(grid.dims.array() - 1);
-    for (int k = std::max(ilo.z(), k0); k <= std::min(ihi.z(), k1 - 1); ++k)
-      for (int j = ilo.y(); j <= ihi.y(); ++j)
-        for (int i = ilo.x(); i <= ihi.x(); ++i) {
+    const VoxelBox box = voxelBox(a, b, c, reach, grid);
+    for (int k = std::max(box.lo.z(), k0); k <= std::min(box.hi.z(), k1 - 1); ++k)
+      for (int j = box.lo.y(); j <= box.hi.y(); ++j)
+        for (int i = box.lo.x(); i <= box.hi.x(); ++i) {
           const V3 p = grid.voxelCenter(i, j, k);
           const double d2 = (closestOnTriangle<double>(p, a, b, c).point - p).squaredNorm();
           Cell& cell = cells.at(i, j, k);
@@ -339,24 +348,22 @@ void nearSurfaceSlab(const TriangleMesh& m, const std::vector<char>& usable, dou
 
 void nearSurface(const TriangleMesh& m, double reach, const SdfGrid& grid, Cells& cells,
                  int threads) {
-  std::vector<char> usable(m.triangles.size());
-  for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+  // One task per brick layer (z / kSize), so tasks never share a brick; each
+  // sees the non-degenerate triangles that reach it, in index order.
+  std::vector<std::vector<int>> byLayer(cells.layers());
+  for (int t = 0; t < int(m.triangles.size()); ++t) {
     const auto& tri = m.triangles[t];
-    usable[t] =
-        (pos(m, tri[1]) - pos(m, tri[0])).cross(pos(m, tri[2]) - pos(m, tri[0])).squaredNorm() > 0;
+    const V3 a = pos(m, tri[0]), b = pos(m, tri[1]), c = pos(m, tri[2]);
+    if (!((b - a).cross(c - a).squaredNorm() > 0)) continue;
+    const VoxelBox box = voxelBox(a, b, c, reach, grid);
+    if ((box.lo.array() > box.hi.array()).any()) continue;
+    for (int l = box.lo.z() / Cells::kSize; l <= box.hi.z() / Cells::kSize; ++l)
+      byLayer[l].push_back(t);
   }
-  // Slabs of whole bricks, so threads never share a brick.
-  const int layers = cells.layers();
-  threads = std::max(1, std::min(threads, layers));
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) {
-    const int k0 = Cells::kSize * int(std::int64_t(layers) * t / threads);
-    const int k1 =
-        std::min(grid.dims.z(), Cells::kSize * int(std::int64_t(layers) * (t + 1) / threads));
-    pool.emplace_back(nearSurfaceSlab, std::cref(m), std::cref(usable), reach, std::cref(grid),
-                      std::ref(cells), k0, k1);
-  }
-  for (auto& th : pool) th.join();
+  parallelTasks(cells.layers(), threads, [&](int layer, int) {
+    nearSurfaceSlab(m, byLayer[layer], reach, grid, cells, Cells::kSize * layer,
+                    std::min(grid.dims.z(), Cells::kSize * (layer + 1)));
+  });
   cells.forEach([](int, int, int, Cell& c) {
     if (c.triangle >= 0) c.distance = std::sqrt(c.distance);
   });
@@ -431,9 +438,9 @@ void propagate(const TriangleMesh& m, double limit, const SdfGrid& grid, Cells& 
 
 // Beyond the band each x-row takes the sign of the band's edge it meets.
 void fillBeyondBand(SdfGrid& grid, int threads) {
-  const int rows = grid.dims.y() * grid.dims.z(), nx = grid.dims.x();
-  auto fill = [&](int r0, int r1) {
-    for (int r = r0; r < r1; ++r) {
+  const int nx = grid.dims.x(), ny = grid.dims.y();
+  parallelTasks(grid.dims.z(), threads, [&](int k, int) {  // one z-slice of rows per task
+    for (int r = k * ny; r < (k + 1) * ny; ++r) {
       float* row = grid.values.data() + std::int64_t(r) * nx;
       for (int i = 0; i < nx;) {
         if (std::isfinite(row[i])) {
@@ -447,18 +454,12 @@ void fillBeyondBand(SdfGrid& grid, int threads) {
         i = e;
       }
     }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t)
-    pool.emplace_back(fill, int(std::int64_t(rows) * t / threads),
-                      int(std::int64_t(rows) * (t + 1) / threads));
-  for (auto& th : pool) th.join();
+  });
 }
 
 }  // namespace
 
 void rasterizeMesh(const TriangleMesh& m, SdfGrid& grid, int threads) {
-  if (threads <= 0) threads = int(std::max(1u, std::thread::hardware_concurrency()));
   const double h = grid.spacing;
   std::fill(grid.values.begin(), grid.values.end(), std::numeric_limits<float>::infinity());
   Cells cells(grid.dims, kNoCell);
@@ -481,10 +482,7 @@ void rasterizeMesh(const TriangleMesh& m, SdfGrid& grid, int threads) {
         },
         layer0, layer1);
   };
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t)
-    pool.emplace_back(sign, cells.layers() * t / threads, cells.layers() * (t + 1) / threads);
-  for (auto& th : pool) th.join();
+  parallelTasks(cells.layers(), threads, [&](int layer, int) { sign(layer, layer + 1); });
   fillBeyondBand(grid, threads);
 }
 

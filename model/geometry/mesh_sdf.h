@@ -53,8 +53,9 @@ ClosedMesh closeLumenMesh(const TriangleMesh& mesh);
 TriangleMesh surfaceOf(const ClosedMesh& closed);
 
 // Fills grid.values with the signed distance to the closed mesh (negative
-// inside, clamped to +-grid.band). Threads split the exact near-surface part
-// into z-slabs; the result does not depend on the thread count.
+// inside, clamped to +-grid.band) on up to `threads` threads (0 = all;
+// parallelTasks over brick layers along z): the result does not depend on
+// the thread count.
 void rasterizeMesh(const TriangleMesh& closed, SdfGrid& grid, int threads = 0);
 
 }  // namespace endoguide

@@ -130,8 +130,11 @@ TEST(MeshSdf, ThreadCountDoesNotChangeTheResult) {
   const SdfGrid one = sdfOf(closed.mesh, 0.4, 3.0f, 1);
   const SdfGrid two = sdfOf(closed.mesh, 0.4, 3.0f, 2);
   const SdfGrid five = sdfOf(closed.mesh, 0.4, 3.0f, 5);
+  const SdfGrid eight = sdfOf(closed.mesh, 0.4, 3.0f, 8);
+  ASSERT_GE(one.dims.z(), 5 * 8);  // 5+ brick layers of 8 voxels: tasks to share
   EXPECT_EQ(one.values, two.values);
   EXPECT_EQ(one.values, five.values);
+  EXPECT_EQ(one.values, eight.values);
 }
 
 TEST(MeshSdf, WindingIsNotTrusted) {
