@@ -390,12 +390,6 @@ Eigen::Vector3d meshEntry(const ClosedMesh& closed, const SdfGrid& sdf) {
   return topEntry(sdf);
 }
 
-std::string text(const Eigen::Vector3d& p) {
-  char buf[96];
-  std::snprintf(buf, sizeof buf, "(%.1f, %.1f, %.1f)", p.x(), p.y(), p.z());
-  return buf;
-}
-
 }  // namespace
 
 TriangleMesh readSurfaceMesh(const std::string& path, double scale) {
@@ -453,7 +447,8 @@ Airway airwayFromMesh(const TriangleMesh& mesh, const std::string& source,
   if (!(sdf.value(entry) < 0))
     throw inputError(source, 0,
                      std::string(options.entry ? "field 'entry_mm': " : "entry point ") +
-                         text(entry) + " mm is not inside the lumen (no lumen at the entry)");
+                         formatPoint(entry) +
+                         " mm is not inside the lumen (no lumen at the entry)");
   CenterlineGraph graph = extractCenterline(sdf, entry);
   Airway airway =
       finishAirway(std::move(sdf), std::move(graph),
