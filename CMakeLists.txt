@@ -9,13 +9,30 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(ENDOGUIDE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(ENDOGUIDE_TSAN "Build with ThreadSanitizer (not with ENDOGUIDE_SANITIZE)" OFF)
+option(ENDOGUIDE_WERROR "Treat compiler warnings as errors (CI)" OFF)
 option(ENDOGUIDE_BENCHMARKS "Build the Google Benchmark suite in tests/bench" ON)
+if(ENDOGUIDE_SANITIZE AND ENDOGUIDE_TSAN)
+  message(FATAL_ERROR "ENDOGUIDE_SANITIZE and ENDOGUIDE_TSAN exclude each other: use two build directories")
+endif()
 if(ENDOGUIDE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(ENDOGUIDE_TSAN)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+endif()
+if(ENDOGUIDE_SANITIZE OR ENDOGUIDE_TSAN)
+  add_compile_definitions(ENDOGUIDE_CHECKS=1)  # CHECK() stays on (model/base/check.h)
+endif()
 # -Wrestrict: GCC 12 false positives in std::string (GCC bug 105329).
 add_compile_options(-Wall -Wextra -Wno-restrict)
+if(ENDOGUIDE_WERROR)
+  add_compile_options(-Werror)
+endif()
+# __FILE__ (CHECK messages) relative to the source tree: the binary names no build machine's path.
+add_compile_options(-ffile-prefix-map=${CMAKE_SOURCE_DIR}/=)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
@@ -30,6 +47,17 @@ find_package(VTK 9 REQUIRED COMPONENTS
   IOLegacy)
 
 configure_file(model/base/version.h.in ${CMAKE_BINARY_DIR}/generated/endoguide/version.h @ONLY)
+
+# endoguide's assets (endoscopes, anatomies, scenarios) beside the binary as
+# an installation has them: <prefix>/bin/endoguide finds
+# <prefix>/share/endoguide/assets (model/base/asset_dir.h); the build tree
+# mirrors that, so no binary reads the source tree at run time.
+file(GLOB_RECURSE asset_files RELATIVE ${CMAKE_SOURCE_DIR}/assets CONFIGURE_DEPENDS
+  ${CMAKE_SOURCE_DIR}/assets/*)
+foreach(asset ${asset_files})
+  configure_file(assets/${asset} ${CMAKE_BINARY_DIR}/share/endoguide/assets/${asset} COPYONLY)
+endforeach()
+install(DIRECTORY assets/ DESTINATION share/endoguide/assets)
 
 add_subdirectory(model)
 add_subdirectory(render)
