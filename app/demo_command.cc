@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "app/commands.h"
+#include "model/base/asset_dir.h"
 #include "planning/protocol.h"
 
 namespace endoguide::app {
@@ -19,8 +20,7 @@ Action addDemoCommand(CLI::App& cli) {
       "Run the built-in default case: a TBNA protocol in the lung phantom with the GIF-100");
   sub->add_option("--out", *out, "output directory")->capture_default_str();
   return [out] {
-    const std::string scenario =
-        std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/scenarios/demo-lung-gif100.json";
+    const std::string scenario = assetPath("scenarios/demo-lung-gif100.json");
     std::cout << "demo: " << scenario << "\n";
     for (const auto& path : runPlan(scenario, *out, {}))
       std::cout << "wrote " << path.string() << "\n";
