@@ -22,7 +22,6 @@ find_package(GDCM REQUIRED)  # Debian libgdcm-dev: DICOM CT series, read and wri
 target_link_libraries(endoguide_ct PRIVATE ${VTK_LIBRARIES} gdcmMSFF)
 target_include_directories(endoguide_ct PRIVATE ${GDCM_INCLUDE_DIRS})
 target_link_libraries(endoguide_instrument PRIVATE ${VTK_LIBRARIES})    # instrument_vtp
-target_compile_definitions(endoguide_base PUBLIC ENDOGUIDE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 add_library(endoguide_model INTERFACE)
 target_link_libraries(endoguide_model INTERFACE endoguide_scenario)

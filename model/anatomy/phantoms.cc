@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "model/anatomy/branch_table.h"
+#include "model/base/asset_dir.h"
 
 namespace endoguide {
 
@@ -90,9 +91,7 @@ Airway mPath(const AirwayOptions& options) {
 }
 
 std::string builtinTreePath() {
-  return (std::filesystem::path(ENDOGUIDE_SOURCE_DIR) /
-          "assets/anatomies/schmidt2004-human-bronchial-tree.csv")
-      .string();
+  return assetPath("anatomies/schmidt2004-human-bronchial-tree.csv");
 }
 
 double lungPhantomScale() {
