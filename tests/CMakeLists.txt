@@ -39,3 +39,7 @@ add_test(NAME structure.include_layers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/
 add_test(NAME structure.include_layers_catches COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/structure/include_layers_catches.sh ${CMAKE_SOURCE_DIR})
 set_tests_properties(structure.include_layers structure.include_layers_catches PROPERTIES LABELS unit)
 
+
+# New code is formatted: clang-format --dry-run --Werror over the tree's C++ files.
+add_test(NAME style.clang_format COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/style/clang_format.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties(style.clang_format PROPERTIES LABELS unit)
