@@ -3,7 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
-#include <thread>
+
+#include "model/base/parallel_tasks.h"
 
 namespace endoguide {
 
@@ -52,23 +53,17 @@ Scans scanTargets(const TipGeometry& tip, const std::vector<Eigen::Isometry3d>& 
   if (!passive.empty() && passive.size() != frames.size())
     throw std::logic_error("scanTargets: one passive direction per frame");
   const int n = int(frames.size());
-  int threads = o.threads > 0 ? o.threads : int(std::max(1u, std::thread::hardware_concurrency()));
-  threads = std::max(1, std::min(threads, n));
-  std::vector<Scans> parts(threads);
-  std::vector<std::thread> pool;
-  for (int w = 0; w < threads; ++w)
-    pool.emplace_back([&, w] {
-      for (int p = w * n / threads; p < (w + 1) * n / threads; ++p)
-        scanViewpoint(tip, frames[p], passive.empty() ? Eigen::Vector3d::UnitZ() : passive[p], p,
-                      targets, sdf, o, parts[w]);
-    });
-  for (auto& t : pool) t.join();
+  std::vector<Scans> parts(n);  // one per viewpoint, joined in viewpoint order
+  parallelTasks(n, o.threads, [&](int p, int) {
+    scanViewpoint(tip, frames[p], passive.empty() ? Eigen::Vector3d::UnitZ() : passive[p], p,
+                  targets, sdf, o, parts[p]);
+  });
   Scans scans;
   scans.viewpoints = n;
   std::size_t rows = 0;
   for (const Scans& s : parts) rows += s.rows();
   scans.reserve(rows);
-  for (const Scans& s : parts)  // contiguous viewpoint ranges, in order
+  for (const Scans& s : parts)
     for (std::size_t r = 0; r < s.rows(); ++r)
       scans.add(s.alphaDeg[r], s.betaDeg[r], s.dMm[r], s.viewpoint[r]);
   for (double& a : scans.alphaDeg) a = wrapInto(a, 0);
