@@ -10,6 +10,8 @@
 #include "model/anatomy/airway_labels.h"
 #include "model/anatomy/branch_table.h"
 #include "model/anatomy/phantoms.h"
+#include "model/base/asset_dir.h"
+#include "model/scenario/scenario.h"
 
 namespace endoguide {
 namespace {
@@ -134,6 +136,38 @@ TEST(AirwayLabels, TurnedScaledPrunedPerturbedCopiesKeepTheirNames) {
   std::printf("generations 1-3: %d of %d named branches labelled right (%.1f %%)\n", correct, named,
               100.0 * correct / named);
   EXPECT_GE(correct, 0.95 * named) << correct << " of " << named;
+}
+
+// The real tree's generations 0-3 as a lumen mesh (PLY): its centerline is
+// extracted from the mesh's SDF (other branch points, other lengths, no
+// lobe columns), then matched to the atlas. Each named branch is compared
+// with the source branch it lies on (nearest start and end points).
+TEST(AirwayLabels, MeshOfTheRealTreeIsNamedLikeTheTree) {
+  AirwayOptions options;
+  options.buildSurface = false;
+  const Airway airway = loadAnatomyFile(assetPath("anatomies/schmidt2004-gen3-lumen.ply"), options);
+  const CenterlineGraph& g = airway.centerline;
+  const AirwayLabels got = labelAirway(g);
+  const AirwayLabels truth = labelsFromSource(realTree());
+  int named = 0, correct = 0;
+  for (std::size_t b = 0; b < g.branches.size(); ++b) {
+    int nearest = -1;
+    double best = 1e9;
+    for (std::size_t s = 0; s < realTree().branches.size(); ++s) {
+      const Branch& t = realTree().branches[s];
+      if (t.generation > 4) continue;
+      const double d = (t.points.front() - g.branches[b].points.front()).norm() +
+                       (t.points.back() - g.branches[b].points.back()).norm();
+      if (d < best) best = d, nearest = int(s);
+    }
+    const std::string& want = truth.branches[nearest].name;
+    if (!got.branches[b].name.empty()) EXPECT_EQ(got.branches[b].name, want) << "branch " << b;
+    if (!want.empty()) ++named, correct += got.branches[b].name == want;
+  }
+  EXPECT_GE(named, 10);
+  EXPECT_GE(correct, 0.95 * named) << correct << " of " << named;
+  EXPECT_NE(got.find("RMB"), -1);
+  EXPECT_NE(got.find("BI"), -1);
 }
 
 TEST(AirwayLabels, NoMainCarinaNoNames) {
