@@ -364,4 +364,19 @@ AirwayLabels labelAirway(const CenterlineGraph& graph) {
   return labelsByAtlas(graph, atlas, atlasLabels);
 }
 
+nlohmann::json labelsToJson(const CenterlineGraph& graph, const AirwayLabels& labels) {
+  nlohmann::json branches = nlohmann::json::array();
+  for (std::size_t b = 0; b < graph.branches.size(); ++b) {
+    const BranchLabel& l = labels.branches[b];
+    if (l.name.empty() && (graph.branches[b].generation < 1 || graph.branches[b].generation > 3))
+      continue;
+    branches.push_back({{"branch", graph.branches[b].id},
+                        {"name", l.name},
+                        {"within", l.within},
+                        {"side", l.side},
+                        {"confidence", l.confidence}});
+  }
+  return {{"method", labels.method}, {"side_cue", labels.sideCue}, {"branches", branches}};
+}
+
 }  // namespace endoguide

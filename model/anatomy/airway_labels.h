@@ -10,6 +10,7 @@
 // bronchus (perpendicular to the trachea), y = z x x (posterior). Which main
 // bronchus is the right one is decided by anatomy (the right is shorter and
 // steeper), with the LPS x axis (patient left) as a tie-breaker.
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -51,5 +52,10 @@ AirwayLabels labelsByAtlas(const CenterlineGraph& graph, const CenterlineGraph& 
 // The source's labels where it has them, else the built-in Schmidt tree as
 // the atlas (read once per process).
 AirwayLabels labelAirway(const CenterlineGraph& graph);
+
+// {"method", "side_cue", "branches": [{"branch" (the source's id), "name",
+// "within", "side", "confidence"}]} for every named branch and every branch
+// of generations 1-3 (named or not: its confidence says how sure).
+nlohmann::json labelsToJson(const CenterlineGraph& graph, const AirwayLabels& labels);
 
 }  // namespace endoguide
