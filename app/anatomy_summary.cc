@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <cstdio>
 
+#include "model/anatomy/airway_labels.h"
 #include "model/base/json_fields.h"
 #include "model/base/text_format.h"
 
@@ -29,7 +30,10 @@ nlohmann::json anatomySummary(const Airway& airway) {
       {"carina_mm", toJson(lm.carina)},
       {"carina_ridge_mm", toJson(lm.carinaRidge)},
       {"has_carina", lm.hasCarina},
+      {"proximal_extension_mm", airway.proximal.lengthMm},
+      {"proximal_extension_note", airway.proximalNote},
       {"main_bronchi", bronchi},
+      {"labels", labelsToJson(airway.centerline, labelAirway(airway.centerline))},
       {"sdf",
        {{"spacing_mm", airway.sdf.spacing},
         {"dims", {airway.sdf.dims.x(), airway.sdf.dims.y(), airway.sdf.dims.z()}},
@@ -50,14 +54,18 @@ std::string anatomySummaryText(const Airway& airway) {
                 "branches     %zu in %d generations\n"
                 "entry        %s mm\n"
                 "carina       %s mm, ridge %s mm\n"
+                "above r      %s\n"
                 "sdf          %d x %d x %d voxels at %.2f mm\n"
                 "surface      %zu vertices, %zu triangles\n"
                 "built in     %.0f ms\n",
                 airway.source.c_str(), airway.centerline.branches.size(),
                 airway.centerline.generations(), formatPoint(lm.entry).c_str(),
                 lm.hasCarina ? formatPoint(lm.carina).c_str() : "none (unbranched)",
-                formatPoint(lm.carinaRidge).c_str(), s.dims.x(), s.dims.y(), s.dims.z(), s.spacing,
-                airway.surface.vertices.size(), airway.surface.triangles.size(), airway.buildMs);
+                formatPoint(lm.carinaRidge).c_str(),
+                airway.proximalNote.empty() ? "nothing added (the source reaches r)"
+                                            : airway.proximalNote.c_str(),
+                s.dims.x(), s.dims.y(), s.dims.z(), s.spacing, airway.surface.vertices.size(),
+                airway.surface.triangles.size(), airway.buildMs);
   return buf;
 }
 

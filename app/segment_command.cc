@@ -18,6 +18,7 @@
 #include "model/base/json_fields.h"
 #include "model/ct/ct_airway.h"
 #include "model/ct/ct_dicom.h"
+#include "model/ct/ct_dicom_write.h"
 #include "model/ct/ct_io.h"
 #include "model/ct/ct_lesion.h"
 #include "model/ct/synthetic_ct.h"
@@ -69,6 +70,35 @@ std::string pointsCsv(const std::vector<Eigen::Vector3d>& points) {
   return text;
 }
 
+// The clinical look, for the options not given on the command line.
+void applyClinical(const CLI::App& sub, SyntheticCtOptions& ct) {
+  auto unset = [&](const char* option) { return sub.count(option) == 0; };
+  if (unset("--spacing")) ct.spacing = 0.7;
+  if (unset("--slice-factor")) ct.sliceFactor = 2;
+  if (unset("--generations")) ct.maxGeneration = 6;
+  if (unset("--crop-above-carina")) ct.cropAboveCarina = 60;
+  if (unset("--fov")) ct.fovWidth = 170;
+  if (unset("--tissue-hu")) ct.tissueHu = -100;  // mediastinal fat
+  if (unset("--lesion-radius")) ct.lesionRadius = 7;
+  ct.vessels = true;
+  ct.station7 = true;
+  ct.lesionHu = 45;
+}
+
+DicomCodec dicomCodec(const std::string& name, const std::string& source) {
+  const std::pair<const char*, DicomCodec> codecs[] = {{"raw", DicomCodec::Raw},
+                                                       {"jpeg2000", DicomCodec::Jpeg2000},
+                                                       {"jpeg-lossless", DicomCodec::JpegLossless},
+                                                       {"jpeg-ls", DicomCodec::JpegLs},
+                                                       {"rle", DicomCodec::Rle},
+                                                       {"deflate", DicomCodec::Deflate}};
+  for (const auto& [n, c] : codecs)
+    if (name == n) return c;
+  throw inputError(source, 0,
+                   "option '--dicom-codec': '" + name +
+                       "' (raw, jpeg2000, jpeg-lossless, jpeg-ls, rle, deflate)");
+}
+
 }  // namespace
 
 Action addSegmentCommand(CLI::App& cli) {
@@ -118,6 +148,10 @@ Action addSegmentCommand(CLI::App& cli) {
     j["generations"] = airway.centerline.generations();
     j["carina_mm"] = toJson(airway.landmarks.carina);
     j["entry_mm"] = toJson(airway.landmarks.entry);
+    j["proximal_extension_mm"] = airway.proximal.lengthMm;
+    j["proximal_extension_note"] = airway.proximalNote;
+    j["checks"] = result.checks.toJson();
+    j["notes"] = ct.notes;
     j["seed_mm"] = toJson(result.seed);
     j["seed_found"] = result.seedFound;
     j["leak_stopped"] = result.leakStopped;
@@ -152,20 +186,26 @@ Action addSegmentCommand(CLI::App& cli) {
         result.leakStopped ? " (leak stopped)" : "", long(result.voxels),
         airway.centerline.branches.size(), airway.centerline.generations(),
         j["elapsed_ms"].get<double>());
+    for (const std::string& note : ct.notes) std::printf("segment: %s\n", note.c_str());
+    if (!airway.proximalNote.empty()) std::printf("segment: %s\n", airway.proximalNote.c_str());
   };
 }
 
 Action addSyntheticCtCommand(CLI::App& cli) {
   struct Options {
-    std::string tree, nifti, dicom, json, dims, lesionCenter;
+    std::string tree, nifti, dicomDir, json, dims, lesionCenter, codec = "raw";
     SyntheticCtOptions ct;
+    DicomWriteOptions dicom;
+    bool clinical = false;
+    double crop = 60;
   };
   auto o = std::make_shared<Options>();
   CLI::App* sub = cli.add_subcommand(
       "synthetic-ct", "Voxelize a branch table into a synthetic chest CT (test data)");
   sub->add_option("--tree", o->tree, "branch table (.csv); default: the built-in Schmidt tree");
   sub->add_option("--nifti", o->nifti, "write the CT as NIfTI (.nii, .nii.gz)");
-  sub->add_option("--dicom", o->dicom, "write the CT as a DICOM series into this (new) directory");
+  sub->add_option("--dicom", o->dicomDir,
+                  "write the CT as a DICOM series into this (new) directory");
   sub->add_option("--json", o->json,
                   "write the ground truth (carina, lesion, trachea point) as JSON");
   sub->add_option("--spacing", o->ct.spacing, "voxel edge, mm (default 0.8)");
@@ -178,9 +218,31 @@ Action addSyntheticCtCommand(CLI::App& cli) {
   sub->add_option("--lesion-center", o->lesionCenter,
                   "lesion centre X,Y,Z, mm (default: beside a lobar bronchus)");
   sub->add_option("--seed", o->ct.seed, "noise seed");
-  return [o] {
+  sub->add_flag(
+      "--clinical", o->clinical,
+      "look like a clinical contrast chest CT: 0.7 mm pixels, 1.4 mm slices, cut 60 mm "
+      "above the carina, 170 mm lateral field of view, contrast vessels, mediastinal fat, "
+      "a 14 mm station 7 node (options given override)");
+  sub->add_option("--crop-above-carina", o->crop, "the volume's top this far above the carina, mm");
+  sub->add_option("--fov", o->ct.fovWidth, "lateral field of view around the carina, mm (0: all)");
+  sub->add_flag("--vessels", o->ct.vessels, "contrast-enhanced aorta and pulmonary arteries");
+  sub->add_flag("--station7", o->ct.station7, "the lesion at IASLC station 7 (subcarinal)");
+  sub->add_option("--tissue-hu", o->ct.tissueHu, "mediastinal tissue HU (default 40; fat -100)");
+  sub->add_option("--dicom-codec", o->codec,
+                  "DICOM transfer syntax: raw, jpeg2000, jpeg-lossless, jpeg-ls, rle, deflate");
+  sub->add_flag("--dicom-blank-uid", o->dicom.blankSeriesUid, "DICOM: empty Series Instance UID");
+  sub->add_flag("--dicom-uid-names", o->dicom.namesByUid,
+                "DICOM: files named by their SOP Instance UID, no extension");
+  sub->add_flag("--dicom-multiframe", o->dicom.multiFrame, "DICOM: one Enhanced CT object");
+  return [o, sub] {
     const std::string name = "synthetic-ct";
-    if (o->nifti.empty() && o->dicom.empty())
+    if (o->clinical) applyClinical(*sub, o->ct);
+    if (sub->count("--crop-above-carina")) o->ct.cropAboveCarina = o->crop;
+    if (o->ct.cropAboveCarina && !(*o->ct.cropAboveCarina >= 10 && *o->ct.cropAboveCarina <= 300))
+      throw inputError(name, 0, "option '--crop-above-carina': must be in [10, 300] mm");
+    if (!(o->ct.fovWidth >= 0)) throw inputError(name, 0, "option '--fov': must be >= 0");
+    o->dicom.codec = dicomCodec(o->codec, name);
+    if (o->nifti.empty() && o->dicomDir.empty())
       throw inputError(name, 0, "give --nifti and/or --dicom");
     if (!(o->ct.spacing >= 0.2 && o->ct.spacing <= 5))
       throw inputError(name, 0, "option '--spacing': must be in [0.2, 5] mm");
@@ -197,7 +259,7 @@ Action addSyntheticCtCommand(CLI::App& cli) {
     const std::string treePath = o->tree.empty() ? builtinTreePath() : o->tree;
     const SyntheticCt s = makeSyntheticCt(readBranchTable(treePath), o->ct);
     if (!o->nifti.empty()) writeNifti(s.ct, o->nifti);
-    if (!o->dicom.empty()) writeDicomSeries(s.ct, o->dicom);
+    if (!o->dicomDir.empty()) writeDicomSeries(s.ct, o->dicomDir, o->dicom);
     if (!o->json.empty()) {
       nlohmann::json j;
       j["tree"] = treePath;
@@ -206,6 +268,7 @@ Action addSyntheticCtCommand(CLI::App& cli) {
       j["origin_mm"] = toJson(s.ct.origin);
       j["carina_mm"] = toJson(s.tree.branches[0].points.back());
       j["trachea_point_mm"] = toJson(s.tracheaPoint);
+      j["top_mm"] = s.ct.world(Eigen::Vector3d(0, 0, s.ct.dims.z() - 1)).z();
       j["generations"] = s.tree.generations();
       j["branches"] = s.tree.branches.size();
       j["lesion"] = s.lesionRadius > 0 ? nlohmann::json{{"center_mm", toJson(s.lesionCenter)},

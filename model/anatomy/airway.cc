@@ -20,6 +20,13 @@ Airway finishAirway(SdfGrid sdf, CenterlineGraph graph, TriangleMesh surface,
                     const std::string& source, const AirwayOptions& options) {
   Airway airway;
   airway.source = source;
+  if (!options.entry && options.referenceAboveCarinaMm > 0) {
+    airway.proximal = planProximalExtension(graph, options.referenceAboveCarinaMm);
+    extendSdf(airway.proximal, sdf);
+    extendCenterline(airway.proximal, graph);
+    if (!surface.empty()) extendSurface(airway.proximal, surface);
+  }
+  airway.proximalNote = proximalExtensionNote(airway.proximal, options.sourceKind);
   airway.landmarks = computeLandmarks(graph, sdf, options.entry, source);
   if (surface.empty() && options.buildSurface) surface = surfaceFromSdf(sdf);
   airway.sdf = std::move(sdf);

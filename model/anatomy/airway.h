@@ -6,6 +6,7 @@
 
 #include "model/anatomy/centerline.h"
 #include "model/anatomy/landmarks.h"
+#include "model/anatomy/proximal_extension.h"
 #include "model/geometry/sdf_grid.h"
 #include "model/geometry/triangle_mesh.h"
 
@@ -17,6 +18,8 @@ struct Airway {
   CenterlineGraph centerline;  // branches, root = trachea
   Landmarks landmarks;         // entry r, trachea axis, carina, ridge, main bronchi
   TriangleMesh surface;        // lumen wall for rendering, mm
+  ProximalExtension proximal;  // airway added above the source's top cut up to r (length 0: none)
+  std::string proximalNote;    // that, in words for the outputs ("" when nothing was added)
   double buildMs = 0;          // wall time to build, ms
 };
 
@@ -26,6 +29,11 @@ struct AirwayOptions {
   std::optional<Eigen::Vector3d> entry;  // overrides the entry point r, mm
   bool buildSurface = true;              // false skips the mesh (simulation only)
   long maxVoxels = 400'000'000;          // coarsens the spacing beyond this
+  // r this far above the main carina along the trachea (model/anatomy/
+  // proximal_extension.h), mm; 0 = no proximal extension. Ignored when
+  // `entry` is given: that is r as the user states it.
+  double referenceAboveCarinaMm = kReferenceAboveCarinaMm;
+  std::string sourceKind = "model";  // what the source is, for the note ("CT", "mesh", "tree")
 };
 
 // Lumen = union of capsules around every centerline segment (rounded joints).
@@ -33,6 +41,7 @@ Airway airwayFromCenterline(CenterlineGraph graph, const std::string& source,
                             const AirwayOptions& options);
 
 // Finishes an Airway whose SDF (and, if not empty, surface) is known: the
+// proximal extension up to r (SDF, centerline, a given surface patched), the
 // landmarks, and the surface from the SDF if none is given.
 Airway finishAirway(SdfGrid sdf, CenterlineGraph graph, TriangleMesh surface,
                     const std::string& source, const AirwayOptions& options);

@@ -131,6 +131,22 @@ CtAirway airwayFromCt(const CtVolume& ct, const CtAirwayOptions& o) {
   out.sdfMs = msSince(t);
 
   t = std::chrono::steady_clock::now();
+  const Eigen::Vector3d entry = o.airway.entry ? *o.airway.entry : tracheaEntry(sdf, out.seed);
+  CenterlineGraph graph = extractCenterline(sdf, entry);
+  out.centerlineMs = msSince(t);
+  out.checks = checkAirway(ct, graph);
+  if (!out.checks.passed()) throw inputError(ct.source, 0, out.checks.failure);
+
+  // The trachea above the CT's top cut, before the surface is made, so that
+  // the surface runs on through the cut to r.
+  ProximalExtension proximal;
+  if (!o.airway.entry && o.airway.referenceAboveCarinaMm > 0) {
+    proximal = planProximalExtension(graph, o.airway.referenceAboveCarinaMm);
+    extendSdf(proximal, sdf);
+    extendCenterline(proximal, graph);
+  }
+
+  t = std::chrono::steady_clock::now();
   TriangleMesh surface;
   if (o.airway.buildSurface) {
     surface = surfaceFromSdf(sdf);
@@ -141,14 +157,12 @@ CtAirway airwayFromCt(const CtVolume& ct, const CtAirwayOptions& o) {
   }
   out.surfaceMs = msSince(t);
 
-  t = std::chrono::steady_clock::now();
-  const Eigen::Vector3d entry = o.airway.entry ? *o.airway.entry : tracheaEntry(sdf, out.seed);
-  CenterlineGraph graph = extractCenterline(sdf, entry);
-  out.centerlineMs = msSince(t);
   AirwayOptions airwayOptions = o.airway;
-  airwayOptions.entry = entry;
+  airwayOptions.referenceAboveCarinaMm = 0;  // done above
   out.airway =
       finishAirway(std::move(sdf), std::move(graph), std::move(surface), ct.source, airwayOptions);
+  out.airway.proximal = proximal;
+  out.airway.proximalNote = proximalExtensionNote(proximal, "CT");
   out.airway.buildMs = msSince(start);
   return out;
 }

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "model/anatomy/airway.h"
+#include "model/ct/ct_plausibility.h"
 #include "model/ct/ct_segmentation.h"
 #include "model/ct/ct_volume.h"
 
@@ -28,9 +29,12 @@ struct CtAirway {
   double thresholdHu = 0;    // kept region-growing threshold, HU
   bool leakStopped = false;  // a leak was detected and stopped
   std::int64_t voxels = 0;   // lumen voxels of the mask
+  AirwayChecks checks;       // only airways are airways: what the tree passed
   double segmentMs = 0, sdfMs = 0, surfaceMs = 0, centerlineMs = 0;  // stage wall times, ms
 };
 
+// InputError (naming what is missing, model/ct/ct_plausibility.h) for a CT
+// that shows no airway tree.
 CtAirway airwayFromCt(const CtVolume& ct, const CtAirwayOptions& options = {});
 
 // The Airway of a CT file or DICOM directory (the scenario anatomy source

@@ -2,10 +2,11 @@
 
 #include <gdcmAttribute.h>
 #include <gdcmDirectory.h>
-#include <gdcmIPPSorter.h>
+#include <gdcmImageChangeTransferSyntax.h>
 #include <gdcmImageReader.h>
 #include <gdcmImageWriter.h>
 #include <gdcmScanner.h>
+#include <gdcmSequenceOfItems.h>
 #include <gdcmTrace.h>
 #include <gdcmUIDGenerator.h>
 #include <gdcmUIDs.h>
@@ -17,8 +18,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <sstream>
 
 #include "model/base/error.h"
+#include "model/base/parallel_tasks.h"
 
 namespace endoguide {
 
@@ -26,8 +29,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const gdcm::Tag kSeriesUid(0x0020, 0x000e), kPixelSpacing(0x0028, 0x0030),
-    kPosition(0x0020, 0x0032);
+const gdcm::Tag kSopClass(0x0008, 0x0016), kImageType(0x0008, 0x0008), kStudyUid(0x0020, 0x000d),
+    kSeriesUid(0x0020, 0x000e), kFrameUid(0x0020, 0x0052), kOrientation(0x0020, 0x0037),
+    kPosition(0x0020, 0x0032), kPixelSpacing(0x0028, 0x0030), kRows(0x0028, 0x0010),
+    kColumns(0x0028, 0x0011), kFrames(0x0028, 0x0008);
+constexpr int kMinSlices = 8;  // a stack with fewer is not a CT volume (checkCtVolume)
 
 // GDCM reports problems on std::cerr unless told not to.
 struct QuietGdcm {
@@ -38,80 +44,293 @@ struct QuietGdcm {
   }
 };
 
+std::vector<double> numbers(const char* text) {
+  std::vector<double> v;
+  if (!text) return v;
+  std::string s(text);
+  std::replace(s.begin(), s.end(), '\\', ' ');
+  std::istringstream in(s);
+  for (double x; in >> x;) v.push_back(x);
+  return v;
+}
+
+std::string trimmed(const char* text) {
+  std::string s = text ? text : "";
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\0')) s.pop_back();
+  return s;
+}
+
+// One image file as the scanner saw it.
+struct DicomImage {
+  std::string file;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // ImagePositionPatient, mm
+  Eigen::Vector3d row, col;                            // ImageOrientationPatient
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();     // spacing between columns, rows, mm
+  int rows = 0, columns = 0, frames = 1;
+  std::string key;  // the stack it belongs to
+};
+
+// Why a file is not a slice of a CT stack ("" if it is one).
+std::string skipReason(const gdcm::Scanner& s, const std::string& f) {
+  const char* name = f.c_str();
+  const std::string sop = trimmed(s.GetValue(name, kSopClass));
+  if (trimmed(s.GetValue(name, kImageType)).find("LOCALIZER") != std::string::npos)
+    return "localizer";
+  if (sop == "1.2.840.10008.5.1.4.1.1.7") return "secondary capture";  // dose screens
+  if (!s.GetValue(name, kRows) || !s.GetValue(name, kColumns)) return "not an image";
+  if (numbers(s.GetValue(name, kFrames)).size() == 1 && numbers(s.GetValue(name, kFrames))[0] > 1)
+    return "";  // multi-frame (Enhanced CT): geometry in functional groups
+  if (numbers(s.GetValue(name, kOrientation)).size() != 6) return "no orientation";
+  if (numbers(s.GetValue(name, kPosition)).size() != 3) return "no position";
+  return "";
+}
+
+DicomImage describe(const gdcm::Scanner& s, const std::string& f) {
+  const char* name = f.c_str();
+  DicomImage im;
+  im.file = f;
+  im.rows = int(numbers(s.GetValue(name, kRows)).at(0));
+  im.columns = int(numbers(s.GetValue(name, kColumns)).at(0));
+  const auto fr = numbers(s.GetValue(name, kFrames));
+  im.frames = fr.empty() ? 1 : std::max(1, int(fr[0]));
+  std::vector<double> o = numbers(s.GetValue(name, kOrientation));
+  const auto p = numbers(s.GetValue(name, kPosition));
+  if (p.size() == 3) im.position = Eigen::Vector3d(p[0], p[1], p[2]);
+  const auto ps = numbers(s.GetValue(name, kPixelSpacing));
+  if (ps.size() == 2) im.pixel = Eigen::Vector2d(ps[1], ps[0]);  // DICOM: row spacing first
+  if (im.frames > 1) {  // Enhanced CT: GDCM reads the functional groups
+    gdcm::ImageReader reader;
+    reader.SetFileName(name);
+    if (!reader.Read()) throw inputError(f, 0, "corrupt or unreadable DICOM image");
+    const gdcm::Image& image = reader.GetImage();
+    o.assign(image.GetDirectionCosines(), image.GetDirectionCosines() + 6);
+    im.pixel = Eigen::Vector2d(image.GetSpacing()[0], image.GetSpacing()[1]);
+    im.position = Eigen::Vector3d(image.GetOrigin()[0], image.GetOrigin()[1], image.GetOrigin()[2]);
+  }
+  if (o.size() != 6) throw inputError(f, 0, "missing ImageOrientationPatient");
+  im.row = Eigen::Vector3d(o[0], o[1], o[2]).normalized();
+  im.col = Eigen::Vector3d(o[3], o[4], o[5]).normalized();
+  // Anonymizers blank the Series UID: a stack is also one study, frame of
+  // reference, orientation, pixel spacing and matrix size.
+  char geometry[160];
+  std::snprintf(geometry, sizeof geometry, "%.4f %.4f %.4f %.4f %.4f %.4f | %.4f %.4f | %dx%d",
+                o[0], o[1], o[2], o[3], o[4], o[5], im.pixel.x(), im.pixel.y(), im.columns,
+                im.rows);
+  im.key = trimmed(s.GetValue(name, kSeriesUid)) + " | " + trimmed(s.GetValue(name, kStudyUid)) +
+           " | " + trimmed(s.GetValue(name, kFrameUid)) + " | " + geometry +
+           (im.frames > 1 ? " | " + f : "");
+  return im;
+}
+
 template <typename T>
-void appendHu(const char* raw, std::size_t n, double slope, double intercept, std::int16_t* out) {
+void toHu(const char* raw, std::size_t n, double slope, double intercept, std::int16_t* out) {
   const T* v = reinterpret_cast<const T*>(raw);
   for (std::size_t i = 0; i < n; ++i)
     out[i] =
         std::int16_t(std::clamp(std::round(slope * double(v[i]) + intercept), -32768.0, 32767.0));
 }
 
-// Fills slice k of ct from one file; the first slice fixes the geometry.
-void readSlice(const std::string& file, int k, CtVolume& ct) {
-  gdcm::ImageReader reader;
+// The pixels of one file (all its frames) in HU; `frames` x rows x columns.
+std::vector<std::int16_t> readPixels(const std::string& file, int columns, int rows, int frames,
+                                     gdcm::ImageReader& reader) {
   reader.SetFileName(file.c_str());
   if (!reader.Read()) throw inputError(file, 0, "corrupt or unreadable DICOM image");
   const gdcm::Image& image = reader.GetImage();
   const unsigned* d = image.GetDimensions();
-  if (image.GetNumberOfDimensions() == 3 && d[2] > 1)
-    throw inputError(file, 0,
-                     "multi-frame DICOM images are not supported (need one slice per file)");
+  const unsigned depth = image.GetNumberOfDimensions() == 3 ? d[2] : 1;
   if (image.GetPixelFormat().GetSamplesPerPixel() != 1)
     throw inputError(file, 0, "not a grey-level CT image");
-  if (k == 0) {
-    ct.dims.x() = int(d[0]);
-    ct.dims.y() = int(d[1]);
-    ct.hu.assign(std::size_t(ct.voxels()), 0);
-  } else if (int(d[0]) != ct.dims.x() || int(d[1]) != ct.dims.y()) {
-    throw inputError(file, 0, "slice size differs from the series' first slice");
-  }
+  if (int(d[0]) != columns || int(d[1]) != rows || int(depth) != frames)
+    throw inputError(file, 0, "image size differs from its header");
   std::vector<char> buffer(image.GetBufferLength());
   if (!image.GetBuffer(buffer.data())) throw inputError(file, 0, "corrupt or truncated pixel data");
-  const std::size_t n = std::size_t(d[0]) * d[1];
+  const std::size_t n = std::size_t(d[0]) * d[1] * depth;
   // GDCM reads a file cut short without complaint: check what arrived.
   const gdcm::ByteValue* raw = image.GetDataElement().GetByteValue();
   const std::size_t expected = n * image.GetPixelFormat().GetPixelSize();
   if (buffer.size() < expected || (raw && raw->GetLength() < expected) ||
       (raw && fs::file_size(file) < raw->GetLength()))
     throw inputError(file, 0, "truncated pixel data");
-  std::int16_t* out = ct.hu.data() + std::size_t(k) * n;
+  std::vector<std::int16_t> out(n);
   const double slope = image.GetSlope(), intercept = image.GetIntercept();
   switch (image.GetPixelFormat().GetScalarType()) {
     case gdcm::PixelFormat::INT16:
-      appendHu<std::int16_t>(buffer.data(), n, slope, intercept, out);
+      toHu<std::int16_t>(buffer.data(), n, slope, intercept, out.data());
       break;
     case gdcm::PixelFormat::UINT16:
-      appendHu<std::uint16_t>(buffer.data(), n, slope, intercept, out);
+      toHu<std::uint16_t>(buffer.data(), n, slope, intercept, out.data());
       break;
     case gdcm::PixelFormat::INT8:
-      appendHu<std::int8_t>(buffer.data(), n, slope, intercept, out);
+      toHu<std::int8_t>(buffer.data(), n, slope, intercept, out.data());
       break;
     case gdcm::PixelFormat::UINT8:
-      appendHu<std::uint8_t>(buffer.data(), n, slope, intercept, out);
+      toHu<std::uint8_t>(buffer.data(), n, slope, intercept, out.data());
       break;
     case gdcm::PixelFormat::INT32:
-      appendHu<std::int32_t>(buffer.data(), n, slope, intercept, out);
+      toHu<std::int32_t>(buffer.data(), n, slope, intercept, out.data());
       break;
     case gdcm::PixelFormat::UINT32:
-      appendHu<std::uint32_t>(buffer.data(), n, slope, intercept, out);
+      toHu<std::uint32_t>(buffer.data(), n, slope, intercept, out.data());
       break;
     default:
       throw inputError(file, 0, "unsupported DICOM pixel format");
   }
-  if (k == 0) {
-    const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
-    if (!ds.FindDataElement(kPixelSpacing))
-      throw inputError(file, 0, "missing voxel spacing (PixelSpacing)");
-    if (!ds.FindDataElement(kPosition)) throw inputError(file, 0, "missing ImagePositionPatient");
-    const double* s = image.GetSpacing();
-    const double* o = image.GetOrigin();
-    const double* c = image.GetDirectionCosines();
-    ct.spacing.x() = s[0];
-    ct.spacing.y() = s[1];
-    ct.origin = Eigen::Vector3d(o[0], o[1], o[2]);
-    const Eigen::Vector3d row(c[0], c[1], c[2]), col(c[3], c[4], c[5]);
-    ct.direction << row, col, row.cross(col);
+  return out;
+}
+
+// Frame positions of an Enhanced (multi-frame) image: Per-frame Functional
+// Groups > Plane Position > ImagePositionPatient; empty if absent.
+std::vector<Eigen::Vector3d> framePositions(const gdcm::DataSet& ds) {
+  std::vector<Eigen::Vector3d> out;
+  const gdcm::Tag perFrame(0x5200, 0x9230), planePosition(0x0020, 0x9113);
+  if (!ds.FindDataElement(perFrame)) return out;
+  gdcm::SmartPointer<gdcm::SequenceOfItems> frames = ds.GetDataElement(perFrame).GetValueAsSQ();
+  if (!frames) return out;
+  for (gdcm::SequenceOfItems::SizeType i = 1; i <= frames->GetNumberOfItems(); ++i) {
+    const gdcm::DataSet& item = frames->GetItem(i).GetNestedDataSet();
+    if (!item.FindDataElement(planePosition)) return {};
+    gdcm::SmartPointer<gdcm::SequenceOfItems> plane =
+        item.GetDataElement(planePosition).GetValueAsSQ();
+    if (!plane || plane->GetNumberOfItems() < 1) return {};
+    gdcm::Attribute<0x0020, 0x0032> ipp;
+    ipp.SetFromDataSet(plane->GetItem(1).GetNestedDataSet());
+    out.emplace_back(ipp[0], ipp[1], ipp[2]);
   }
+  return out;
+}
+
+// Slices (one plane each) of a stack: position and pixels.
+struct Stack {
+  Eigen::Vector3d row, col, normal;
+  Eigen::Vector2d pixel;
+  int columns = 0, rows = 0;
+  std::vector<Eigen::Vector3d> positions;         // (n) sorted along the normal
+  std::vector<std::vector<std::int16_t>> pixels;  // (n) columns x rows, HU
+};
+
+// Linear interpolation along the normal between the two nearest slices,
+// bilinear within each (slices may be shifted in-plane: gantry tilt);
+// -1024 HU outside the slices.
+CtVolume resampleStack(const Stack& s, double dz, const std::string& source) {
+  const Eigen::Vector3d p0 = s.positions.front();
+  std::vector<double> h;
+  Eigen::Vector2d lo(0, 0), hi(s.columns - 1, s.rows - 1);
+  for (const auto& p : s.positions) {
+    h.push_back((p - p0).dot(s.normal));
+    const Eigen::Vector2d shift((p - p0).dot(s.row) / s.pixel.x(),
+                                (p - p0).dot(s.col) / s.pixel.y());
+    lo = lo.cwiseMin(shift), hi = hi.cwiseMax(shift + Eigen::Vector2d(s.columns - 1, s.rows - 1));
+  }
+  const Eigen::Vector2i first = lo.array().floor().cast<int>();
+  CtVolume ct;
+  ct.source = source;
+  ct.dims = Eigen::Vector3i(int(std::floor(hi.x())) - first.x() + 1,
+                            int(std::floor(hi.y())) - first.y() + 1,
+                            int(std::floor(h.back() / dz + 1e-6)) + 1);
+  ct.spacing = Eigen::Vector3d(s.pixel.x(), s.pixel.y(), dz);
+  ct.direction << s.row, s.col, s.normal;
+  ct.origin = p0 + first.x() * s.pixel.x() * s.row + first.y() * s.pixel.y() * s.col;
+  ct.hu.assign(std::size_t(ct.voxels()), -1024);
+  auto sample = [&](int slice, const Eigen::Vector3d& w) {
+    const Eigen::Vector3d d = w - s.positions[std::size_t(slice)];
+    const double u = d.dot(s.row) / s.pixel.x(), v = d.dot(s.col) / s.pixel.y();
+    const double eps = 1e-6;
+    if (u < -eps || v < -eps || u > s.columns - 1 + eps || v > s.rows - 1 + eps) return -1024.0;
+    const int i = std::clamp(int(std::floor(u)), 0, s.columns - 2);
+    const int j = std::clamp(int(std::floor(v)), 0, s.rows - 2);
+    const double fu = u - i, fv = v - j;
+    const std::int16_t* p = s.pixels[std::size_t(slice)].data() + std::size_t(j) * s.columns + i;
+    return (1 - fv) * ((1 - fu) * p[0] + fu * p[1]) +
+           fv * ((1 - fu) * p[s.columns] + fu * p[s.columns + 1]);
+  };
+  parallelTasks(ct.dims.z(), 0, [&](int k, int) {
+    const double z = k * dz;
+    const int a = int(std::upper_bound(h.begin(), h.end(), z + 1e-9) - h.begin()) - 1;
+    const int b = std::min(a + 1, int(h.size()) - 1);
+    const double t =
+        b > a ? std::clamp((z - h[std::size_t(a)]) / (h[std::size_t(b)] - h[std::size_t(a)]), 0.0,
+                           1.0)
+              : 0.0;
+    for (int j = 0; j < ct.dims.y(); ++j)
+      for (int i = 0; i < ct.dims.x(); ++i) {
+        const Eigen::Vector3d w = ct.world(Eigen::Vector3d(i, j, k));
+        const double v = (1 - t) * sample(a, w) + (t > 0 ? t * sample(b, w) : 0.0);
+        ct.hu[std::size_t(ct.index(i, j, k))] = std::int16_t(std::lround(v));
+      }
+  });
+  return ct;
+}
+
+// The stack as a volume: as is when the slices are evenly spaced along the
+// normal, else resampled (noted in ct.notes); refused where that would be wrong.
+CtVolume stackToVolume(Stack s, const std::string& directory) {
+  const int n = int(s.positions.size());
+  std::vector<int> order(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) order[std::size_t(i)] = i;
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return s.positions[std::size_t(a)].dot(s.normal) < s.positions[std::size_t(b)].dot(s.normal);
+  });
+  Stack sorted = s;
+  for (int i = 0; i < n; ++i) {
+    sorted.positions[std::size_t(i)] = s.positions[std::size_t(order[std::size_t(i)])];
+    sorted.pixels[std::size_t(i)] = std::move(s.pixels[std::size_t(order[std::size_t(i)])]);
+  }
+  std::vector<double> gaps;
+  for (int i = 1; i < n; ++i)
+    gaps.push_back((sorted.positions[std::size_t(i)] - sorted.positions[std::size_t(i - 1)])
+                       .dot(sorted.normal));
+  std::vector<double> g = gaps;
+  std::nth_element(g.begin(), g.begin() + std::ptrdiff_t(g.size() / 2), g.end());
+  const double dz = g[g.size() / 2];
+  const double minGap = *std::min_element(gaps.begin(), gaps.end());
+  const double maxGap = *std::max_element(gaps.begin(), gaps.end());
+  if (!(minGap > 1e-3))
+    throw inputError(directory, 0,
+                     "two slices at the same position (several series without a Series Instance "
+                     "UID?); give a directory with one series");
+  if (maxGap > 3 * dz + 1e-3) {
+    char b[200];
+    std::snprintf(b, sizeof b,
+                  "a gap of %.1f mm in the slices (%.2f mm apart elsewhere): slices missing",
+                  maxGap, dz);
+    throw inputError(directory, 0, b);
+  }
+  const Eigen::Vector3d step = (sorted.positions.back() - sorted.positions.front()) / (n - 1);
+  const double tiltDeg =
+      std::atan2((step - step.dot(sorted.normal) * sorted.normal).norm(), step.dot(sorted.normal)) *
+      180 / M_PI;
+  if (tiltDeg > 30) throw inputError(directory, 0, "gantry tilt above 30 deg: not resampled");
+  const bool even = maxGap - minGap <= 1e-3 * std::max(1.0, dz);
+  std::vector<std::string> notes;
+  if (tiltDeg > 0.01 || !even) {
+    CtVolume ct = resampleStack(sorted, dz, directory);
+    char b[200];
+    if (tiltDeg > 0.01)
+      std::snprintf(b, sizeof b, "gantry tilt %.1f deg: resampled to the slice normal", tiltDeg);
+    else
+      std::snprintf(b, sizeof b, "uneven slice spacing (%.2f-%.2f mm): resampled to %.2f mm",
+                    minGap, maxGap, dz);
+    ct.notes.push_back(b);
+    return ct;
+  }
+  CtVolume ct;
+  ct.source = directory;
+  ct.dims = Eigen::Vector3i(sorted.columns, sorted.rows, n);
+  ct.spacing = Eigen::Vector3d(
+      sorted.pixel.x(), sorted.pixel.y(),
+      (sorted.positions.back() - sorted.positions.front()).dot(sorted.normal) / (n - 1));
+  ct.origin = sorted.positions.front();
+  ct.direction << sorted.row, sorted.col, sorted.normal;
+  const std::size_t plane = std::size_t(sorted.columns) * sorted.rows;
+  ct.hu.resize(plane * std::size_t(n));
+  for (int k = 0; k < n; ++k)
+    std::copy(sorted.pixels[std::size_t(k)].begin(), sorted.pixels[std::size_t(k)].end(),
+              ct.hu.begin() + std::ptrdiff_t(plane * std::size_t(k)));
+  return ct;
+}
+
+std::string plural(int n, const char* what) {
+  return std::to_string(n) + " " + what + (n == 1 ? "" : "s");
 }
 
 }  // namespace
@@ -119,130 +338,95 @@ void readSlice(const std::string& file, int k, CtVolume& ct) {
 CtVolume readDicomSeries(const std::string& directory) {
   QuietGdcm quiet;
   gdcm::Directory dir;
-  dir.Load(directory, false);
+  dir.Load(directory, true);  // nested directories too
   gdcm::Scanner scanner;
-  scanner.AddTag(kSeriesUid);
+  for (const gdcm::Tag& t : {kSopClass, kImageType, kStudyUid, kSeriesUid, kFrameUid, kOrientation,
+                             kPosition, kPixelSpacing, kRows, kColumns, kFrames})
+    scanner.AddTag(t);
   if (!scanner.Scan(dir.GetFilenames()))
     throw inputError(directory, 0, "cannot scan the DICOM directory");
-  std::map<std::string, std::vector<std::string>> series;
-  // Files without a series UID (DICOMDIR, reports) are not slices.
-  for (const std::string& f : dir.GetFilenames())
-    if (scanner.IsKey(f.c_str())) {
-      const char* uid = scanner.GetValue(f.c_str(), kSeriesUid);
-      if (uid && *uid) series[uid].push_back(f);
+  // Files in any name; whatever is not a slice of an image stack is skipped.
+  std::map<std::string, std::vector<DicomImage>> stacks;
+  std::map<std::string, int> skipped;
+  for (const std::string& f : dir.GetFilenames()) {
+    if (!scanner.IsKey(f.c_str())) continue;  // not DICOM
+    const std::string why = skipReason(scanner, f);
+    if (!why.empty()) {
+      ++skipped[why];
+      continue;
     }
-  if (series.empty()) throw inputError(directory, 0, "no DICOM files in the directory");
-  if (series.size() > 1) {
-    std::string list;
-    for (const auto& [uid, files] : series)
-      list += (list.empty() ? "" : ", ") + uid + " (" + std::to_string(files.size()) + " files)";
+    DicomImage im = describe(scanner, f);
+    stacks[im.key].push_back(std::move(im));
+  }
+  if (stacks.empty() && skipped.empty())
+    throw inputError(directory, 0, "no DICOM files in the directory");
+  // The CT stacks: the groups of at least kMinSlices planes; smaller ones
+  // (a scout taken as axial images, a stray slice) are skipped.
+  std::vector<const std::vector<DicomImage>*> volumes;
+  for (const auto& [key, images] : stacks) {
+    int planes = 0;
+    for (const DicomImage& im : images) planes += im.frames;
+    if (planes >= kMinSlices)
+      volumes.push_back(&images);
+    else
+      skipped["small stack"] += int(images.size());
+  }
+  if (volumes.empty()) {
+    if (stacks.size() == 1 && stacks.begin()->second.size() == 1)
+      throw inputError(directory, 0, "not a CT volume: a single 2D DICOM slice");
     throw inputError(directory, 0,
-                     "mixed DICOM series, " + std::to_string(series.size()) + " series: " + list +
+                     "no CT image stack in the directory (" +
+                         std::to_string(dir.GetFilenames().size()) + " files, none " +
+                         "a stack of >= 8 axial slices)");
+  }
+  if (volumes.size() > 1) {
+    std::string list;
+    for (const auto* v : volumes) {
+      const std::string uid = trimmed(scanner.GetValue(v->front().file.c_str(), kSeriesUid));
+      list += (list.empty() ? "" : ", ") + (uid.empty() ? "(no Series UID)" : uid) + " (" +
+              std::to_string(v->size()) + " files)";
+    }
+    throw inputError(directory, 0,
+                     "mixed DICOM series, " + std::to_string(volumes.size()) + " series: " + list +
                          "; give a directory with one series");
   }
-  std::vector<std::string> files = series.begin()->second;
-  if (files.size() < 2) throw inputError(directory, 0, "not a CT volume: a single 2D DICOM slice");
-  gdcm::IPPSorter sorter;
-  sorter.SetComputeZSpacing(true);
-  sorter.SetZSpacingTolerance(1e-3);
-  if (!sorter.Sort(files))
-    throw inputError(directory, 0,
-                     "cannot stack the slices (missing ImagePositionPatient/Orientation, or slices "
-                     "not evenly spaced)");
-  files = sorter.GetFilenames();
-  CtVolume ct;
-  ct.source = directory;
-  ct.dims.z() = int(files.size());
-  for (int k = 0; k < int(files.size()); ++k) readSlice(files[std::size_t(k)], k, ct);
-  ct.spacing.z() = sorter.GetZSpacing();
-  if (!(ct.spacing.z() > 0))
-    throw inputError(directory, 0, "missing slice spacing (slices at one position)");
-  return ct;
-}
-
-namespace {
-
-void put(gdcm::DataSet& ds, std::uint16_t group, std::uint16_t element, std::string value,
-         gdcm::VR vr) {
-  if (value.size() % 2) value.push_back(vr == gdcm::VR::UI ? '\0' : ' ');
-  gdcm::DataElement de(gdcm::Tag(group, element));
-  de.SetVR(vr);
-  de.SetByteValue(value.data(), std::uint32_t(value.size()));
-  ds.Replace(de);
-}
-
-void writeSlice(const CtVolume& ct, int k, const std::string& study, const std::string& series,
-                const std::string& frame, const fs::path& file) {
-  gdcm::UIDGenerator uid;
-  gdcm::ImageWriter writer;
-  gdcm::Image& image = writer.GetImage();
-  image.SetNumberOfDimensions(2);
-  image.SetDimension(0, unsigned(ct.dims.x()));
-  image.SetDimension(1, unsigned(ct.dims.y()));
-  image.SetSpacing(0, ct.spacing.x());
-  image.SetSpacing(1, ct.spacing.y());
-  image.SetSpacing(2, ct.spacing.z());
-  const Eigen::Vector3d o = ct.world(Eigen::Vector3d(0, 0, k));
-  // One by one: SetOrigin(double[3]) keeps only NumberOfDimensions (2) values.
-  for (unsigned a = 0; a < 3; ++a) image.SetOrigin(a, o[a]);
-  const double cosines[6] = {ct.direction(0, 0), ct.direction(1, 0), ct.direction(2, 0),
-                             ct.direction(0, 1), ct.direction(1, 1), ct.direction(2, 1)};
-  image.SetDirectionCosines(cosines);
-  image.SetPixelFormat(gdcm::PixelFormat::INT16);
-  image.SetPhotometricInterpretation(gdcm::PhotometricInterpretation::MONOCHROME2);
-  image.SetTransferSyntax(gdcm::TransferSyntax::ExplicitVRLittleEndian);
-  image.SetSlope(1);
-  image.SetIntercept(0);
-  const std::size_t n = std::size_t(ct.dims.x()) * ct.dims.y();
-  gdcm::DataElement pixels(gdcm::Tag(0x7fe0, 0x0010));
-  pixels.SetByteValue(reinterpret_cast<const char*>(ct.hu.data() + n * std::size_t(k)),
-                      std::uint32_t(2 * n));
-  image.SetDataElement(pixels);
-  gdcm::DataSet& ds = writer.GetFile().GetDataSet();
-  put(ds, 0x0008, 0x0016, gdcm::UIDs::GetUIDString(gdcm::UIDs::CTImageStorage), gdcm::VR::UI);
-  put(ds, 0x0008, 0x0018, uid.Generate(), gdcm::VR::UI);
-  put(ds, 0x0008, 0x0060, "CT", gdcm::VR::CS);
-  put(ds, 0x0010, 0x0010, "Synthetic^CT", gdcm::VR::PN);
-  put(ds, 0x0010, 0x0020, "endoguide", gdcm::VR::LO);
-  put(ds, 0x0020, 0x000d, study, gdcm::VR::UI);
-  put(ds, 0x0020, 0x000e, series, gdcm::VR::UI);
-  put(ds, 0x0020, 0x0052, frame, gdcm::VR::UI);
-  put(ds, 0x0020, 0x0013, std::to_string(k + 1), gdcm::VR::IS);
-  char thickness[32];
-  std::snprintf(thickness, sizeof thickness, "%.6g", ct.spacing.z());
-  put(ds, 0x0018, 0x0050, thickness, gdcm::VR::DS);
-  writer.SetFileName(file.c_str());
-  if (!writer.Write()) throw inputError(file.string(), 0, "cannot write DICOM file");
-}
-
-}  // namespace
-
-void writeDicomSeries(const CtVolume& ct, const std::string& directory) {
-  QuietGdcm quiet;
-  const fs::path target = fs::path(directory).lexically_normal();
-  const fs::path name =
-      target.filename().empty() ? target.parent_path().filename() : target.filename();
-  const fs::path parent = fs::absolute(target).parent_path();
-  if (fs::exists(target) && !(fs::is_directory(target) && fs::is_empty(target)))
-    throw inputError(directory, 0, "output directory exists and is not empty");
-  if (!fs::is_directory(parent)) throw inputError(directory, 0, "parent directory does not exist");
-  const fs::path tmp = parent / ("." + name.string() + ".tmp" + std::to_string(getpid()));
-  try {
-    fs::create_directories(tmp);
-    gdcm::UIDGenerator uid;
-    const std::string study = uid.Generate(), series = uid.Generate(), frame = uid.Generate();
-    for (int k = 0; k < ct.dims.z(); ++k) {
-      char file[32];
-      std::snprintf(file, sizeof file, "slice_%04d.dcm", k);
-      writeSlice(ct, k, study, series, frame, tmp / file);
+  const std::vector<DicomImage>& images = *volumes.front();
+  Stack s;
+  s.row = images.front().row, s.col = images.front().col;
+  s.normal = s.row.cross(s.col).normalized();
+  s.pixel = images.front().pixel;
+  s.columns = images.front().columns, s.rows = images.front().rows;
+  if (!(s.pixel.minCoeff() > 0))
+    throw inputError(images.front().file, 0, "missing voxel spacing (PixelSpacing)");
+  for (const DicomImage& im : images) {
+    gdcm::ImageReader reader;  // one per file: a reader keeps what it read
+    std::vector<std::int16_t> pixels = readPixels(im.file, im.columns, im.rows, im.frames, reader);
+    std::vector<Eigen::Vector3d> at{im.position};
+    if (im.frames > 1) {
+      at = framePositions(reader.GetFile().GetDataSet());
+      if (int(at.size()) != im.frames) {  // no per-frame positions: GDCM's origin and spacing
+        const gdcm::Image& image = reader.GetImage();
+        const Eigen::Vector3d o(image.GetOrigin()[0], image.GetOrigin()[1], image.GetOrigin()[2]);
+        at.clear();
+        for (int f = 0; f < im.frames; ++f) at.push_back(o + f * image.GetSpacing()[2] * s.normal);
+      }
     }
-    if (fs::exists(target)) fs::remove(target);
-    fs::rename(tmp, target);
-  } catch (...) {
-    std::error_code ignored;
-    fs::remove_all(tmp, ignored);
-    throw;
+    const std::size_t plane = std::size_t(im.columns) * im.rows;
+    for (int f = 0; f < im.frames; ++f) {
+      s.positions.push_back(at[std::size_t(f)]);
+      s.pixels.emplace_back(pixels.begin() + std::ptrdiff_t(plane * f),
+                            pixels.begin() + std::ptrdiff_t(plane * (f + 1)));
+    }
   }
+  CtVolume ct = stackToVolume(std::move(s), directory);
+  ct.source = directory;
+  if (!skipped.empty()) {
+    std::string text = "skipped";
+    for (const auto& [why, n] : skipped) text += " " + plural(n, "file") + " (" + why + "),";
+    text.pop_back();
+    ct.notes.insert(ct.notes.begin(), text);
+  }
+  return ct;
 }
 
 }  // namespace endoguide

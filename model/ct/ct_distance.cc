@@ -4,7 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <thread>
+
+#include "model/base/parallel_tasks.h"
 
 namespace endoguide {
 
@@ -12,14 +13,12 @@ namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
+// f(begin, end) over [0, n) in up to 64 chunks on the shared pool; every
+// line is transformed alone, so the thread count changes nothing.
 template <typename F>
-void parallelFor(std::int64_t n, F&& f) {
-  const int threads = int(
-      std::max<std::int64_t>(1, std::min<std::int64_t>(std::thread::hardware_concurrency(), n)));
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t)
-    pool.emplace_back([&, t] { f(n * t / threads, n * (t + 1) / threads); });
-  for (auto& th : pool) th.join();
+void parallelFor(std::int64_t n, int threads, F&& f) {
+  const int chunks = int(std::clamp<std::int64_t>(n, 1, 64));
+  parallelTasks(chunks, threads, [&](int t, int) { f(n * t / chunks, n * (t + 1) / chunks); });
 }
 
 // 1D: d[q] = min_p f[p] + (s (q - p))^2, lower envelope of parabolas.
@@ -56,14 +55,14 @@ void transform1d(const float* f, int n, double s2, float* d, int* v, double* z) 
 }  // namespace
 
 void squaredDistanceTransform(std::vector<float>& f, const Eigen::Vector3i& dims,
-                              const Eigen::Vector3d& spacing) {
+                              const Eigen::Vector3d& spacing, int threads) {
   const std::int64_t stride[3] = {1, dims.x(), std::int64_t(dims.x()) * dims.y()};
   for (int axis = 0; axis < 3; ++axis) {
     const int n = dims[axis];
     const int a1 = axis == 0 ? 1 : 0, a2 = axis == 2 ? 1 : 2;
     const std::int64_t lines = std::int64_t(dims[a1]) * dims[a2];
     const double s2 = spacing[axis] * spacing[axis];
-    parallelFor(lines, [&](std::int64_t l0, std::int64_t l1) {
+    parallelFor(lines, threads, [&](std::int64_t l0, std::int64_t l1) {
       std::vector<float> in(static_cast<std::size_t>(n)), out(static_cast<std::size_t>(n));
       std::vector<int> v(static_cast<std::size_t>(n));
       std::vector<double> z(static_cast<std::size_t>(n) + 1);
@@ -113,19 +112,20 @@ VoxelSdf maskDistance(const std::vector<std::uint8_t>& mask, const CtVolume& ct,
     for (int axis = 0; axis < 3; ++axis) {
       const int len = sdf.dims[axis];
       const int a1 = axis == 0 ? 1 : 0, a2 = axis == 2 ? 1 : 2;
-      parallelFor(std::int64_t(sdf.dims[a1]) * sdf.dims[a2], [&](std::int64_t l0, std::int64_t l1) {
-        std::vector<float> line(static_cast<std::size_t>(len));
-        for (std::int64_t l = l0; l < l1; ++l) {
-          const std::int64_t base =
-              (l % sdf.dims[a1]) * stride[a1] + (l / sdf.dims[a1]) * stride[a2];
-          for (int i = 0; i < len; ++i)
-            line[std::size_t(i)] = sdf.values[std::size_t(base + i * stride[axis])];
-          for (int i = 1; i + 1 < len; ++i)
-            sdf.values[std::size_t(base + i * stride[axis])] = 0.25f * line[std::size_t(i - 1)] +
-                                                               0.5f * line[std::size_t(i)] +
-                                                               0.25f * line[std::size_t(i + 1)];
-        }
-      });
+      parallelFor(std::int64_t(sdf.dims[a1]) * sdf.dims[a2], 0,
+                  [&](std::int64_t l0, std::int64_t l1) {
+                    std::vector<float> line(static_cast<std::size_t>(len));
+                    for (std::int64_t l = l0; l < l1; ++l) {
+                      const std::int64_t base =
+                          (l % sdf.dims[a1]) * stride[a1] + (l / sdf.dims[a1]) * stride[a2];
+                      for (int i = 0; i < len; ++i)
+                        line[std::size_t(i)] = sdf.values[std::size_t(base + i * stride[axis])];
+                      for (int i = 1; i + 1 < len; ++i)
+                        sdf.values[std::size_t(base + i * stride[axis])] =
+                            0.25f * line[std::size_t(i - 1)] + 0.5f * line[std::size_t(i)] +
+                            0.25f * line[std::size_t(i + 1)];
+                    }
+                  });
     }
   }
   return sdf;
@@ -147,7 +147,7 @@ SdfGrid resampleToWorld(const VoxelSdf& sdf, const CtVolume& ct, double spacing)
   const Eigen::Matrix3d indexFromWorld = (ct.direction * ct.spacing.asDiagonal()).inverse();
   const Eigen::Vector3d lo = sdf.lo.cast<double>();
   const std::int64_t sx = 1, sy = sdf.dims.x(), sz = std::int64_t(sdf.dims.x()) * sdf.dims.y();
-  parallelFor(grid.dims.z(), [&](std::int64_t k0, std::int64_t k1) {
+  parallelFor(grid.dims.z(), 0, [&](std::int64_t k0, std::int64_t k1) {
     for (int k = int(k0); k < int(k1); ++k)
       for (int j = 0; j < grid.dims.y(); ++j)
         for (int i = 0; i < grid.dims.x(); ++i) {

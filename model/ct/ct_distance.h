@@ -13,9 +13,10 @@
 namespace endoguide {
 
 // In place: f = 0 at feature voxels, +inf elsewhere -> squared distance to
-// the nearest feature voxel centre, mm^2 (inf if there is none).
+// the nearest feature voxel centre, mm^2 (inf if there is none). Lines are
+// split over `threads` (0 = all cores); the result does not depend on it.
 void squaredDistanceTransform(std::vector<float>& f, const Eigen::Vector3i& dims,
-                              const Eigen::Vector3d& spacing);
+                              const Eigen::Vector3d& spacing, int threads = 0);
 
 // A signed distance in the voxel frame of a CT, on a box of its voxels.
 struct VoxelSdf {

@@ -3,20 +3,14 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <deque>
 
 #include "model/base/error.h"
+#include "model/base/text_format.h"
 
 namespace endoguide {
 
 namespace {
-
-std::string mm(const Eigen::Vector3d& p) {
-  char s[96];
-  std::snprintf(s, sizeof s, "(%.1f, %.1f, %.1f) mm", p.x(), p.y(), p.z());
-  return s;
-}
 
 // A dark round region of one axial slice.
 struct Disc {
@@ -187,7 +181,7 @@ namespace {
 Eigen::Vector3i seedVoxel(const CtVolume& ct, const Eigen::Vector3d& seedMm) {
   Eigen::Vector3i v;
   if (!ct.nearestVoxel(seedMm, &v))
-    throw inputError(ct.source, 0, "seed " + mm(seedMm) + " is outside the volume");
+    throw inputError(ct.source, 0, "seed " + formatPoint(seedMm) + " mm is outside the volume");
   Eigen::Vector3i best = v;
   for (int c = -1; c <= 1; ++c)
     for (int b = -1; b <= 1; ++b)
@@ -200,8 +194,9 @@ Eigen::Vector3i seedVoxel(const CtVolume& ct, const Eigen::Vector3d& seedMm) {
       }
   const int hu = ct.hu[std::size_t(ct.index(best.x(), best.y(), best.z()))];
   if (hu > -800)
-    throw inputError(ct.source, 0,
-                     "seed " + mm(seedMm) + " is not in air (" + std::to_string(hu) + " HU)");
+    throw inputError(
+        ct.source, 0,
+        "seed " + formatPoint(seedMm) + " mm is not in air (" + std::to_string(hu) + " HU)");
   return best;
 }
 
@@ -251,53 +246,61 @@ std::int64_t smoothMask(std::vector<std::uint8_t>& mask, const CtVolume& ct,
 
 }  // namespace
 
-AirwaySegmentation segmentAirway(const CtVolume& ct, const Eigen::Vector3d& seedMm,
-                                 const SegmentationOptions& o) {
-  AirwaySegmentation seg;
-  seg.seed = seedVoxel(ct, seedMm);
+namespace {
+
+// The explosion-controlled flood: voxels in the order they joined, the
+// region size and threshold of the last accepted step, the volume curve.
+struct Flood {
+  std::vector<std::uint32_t> order;
+  std::int64_t keptVoxels = 0;
+  double thresholdHu = 0;
+  bool exploded = false;
+  std::vector<std::pair<double, std::int64_t>> curve;
+};
+
+// One priority flood (a bucket queue over HU) from the seed; the region at
+// threshold T is the prefix of `order` joined at a level <= T. Stops inside
+// the first step that multiplies the volume by more than explosionRatio.
+Flood flood(const CtVolume& ct, const Eigen::Vector3i& seed, const SegmentationOptions& o) {
+  Flood f;
   const double voxelMm3 = ct.spacing.prod();
   const int minHu = -1024, top = int(std::floor(o.maxHu));
   auto bucketOf = [&](int hu) { return std::max(hu, minHu) - minHu; };
   std::vector<std::vector<std::uint32_t>> buckets(std::size_t(top - minHu + 1));
   std::vector<std::uint8_t> state(std::size_t(ct.voxels()), 0);  // 1 = queued
-  std::vector<std::uint32_t> order;                              // voxels in the order they joined
-  const std::int64_t s0 = ct.index(seg.seed.x(), seg.seed.y(), seg.seed.z());
+  const std::int64_t s0 = ct.index(seed.x(), seed.y(), seed.z());
   state[std::size_t(s0)] = 1;
   buckets[std::size_t(bucketOf(ct.hu[std::size_t(s0)]))].push_back(std::uint32_t(s0));
-
-  // Steps: thresholds startHu, startHu + step, ...; the region at each is the
-  // prefix of `order` joined at a level <= it.
   double nextThreshold = o.startHu;
-  std::int64_t keptVoxels = 0;  // region at the last accepted threshold
-  seg.thresholdHu = o.startHu;
-  bool exploded = false;
+  f.thresholdHu = o.startHu;
   const std::int64_t minVoxels = std::int64_t(o.minVolumeMm3 / voxelMm3);
   auto closeStep = [&](int level) {  // all levels <= `level` are done
     while (nextThreshold <= o.maxHu + 1e-9 && nextThreshold < level) {
-      const std::int64_t v = std::int64_t(order.size());
+      const std::int64_t v = std::int64_t(f.order.size());
       if (nextThreshold <= o.startHu + 1e-9 && double(v) * voxelMm3 > o.maxStartVolumeMm3)
         throw inputError(ct.source, 0,
-                         "seed " + mm(ct.world(seg.seed.cast<double>())) +
-                             " is not in an airway (its air region is larger than " +
+                         "seed " + formatPoint(ct.world(seed.cast<double>())) +
+                             " mm is not in an airway (its air region is larger than " +
                              std::to_string(int(o.maxStartVolumeMm3 / 1000)) + " mL)");
-      seg.curve.emplace_back(nextThreshold, v);
-      keptVoxels = v;
-      seg.thresholdHu = nextThreshold;
+      f.curve.emplace_back(nextThreshold, v);
+      f.keptVoxels = v;
+      f.thresholdHu = nextThreshold;
       nextThreshold += o.stepHu;
     }
   };
   const int nx = ct.dims.x(), ny = ct.dims.y(), nz = ct.dims.z();
   const std::int64_t sy = nx, sz = std::int64_t(nx) * ny;
-  for (int level = 0; level < int(buckets.size()) && !exploded; ++level) {
+  for (int level = 0; level < int(buckets.size()) && !f.exploded; ++level) {
     closeStep(level + minHu);
     std::vector<std::uint32_t>& bucket = buckets[std::size_t(level)];
     while (!bucket.empty()) {
       const std::int64_t p = bucket.back();
       bucket.pop_back();
-      order.push_back(std::uint32_t(p));
-      if (keptVoxels >= minVoxels && double(order.size()) > o.explosionRatio * double(keptVoxels) &&
+      f.order.push_back(std::uint32_t(p));
+      if (f.keptVoxels >= minVoxels &&
+          double(f.order.size()) > o.explosionRatio * double(f.keptVoxels) &&
           level + minHu > o.startHu) {
-        exploded = true;
+        f.exploded = true;
         break;
       }
       const int i = int(p % nx), j = int((p / nx) % ny), k = int(p / sz);
@@ -312,28 +315,45 @@ AirwaySegmentation segmentAirway(const CtVolume& ct, const Eigen::Vector3d& seed
         buckets[std::size_t(std::max(level, bucketOf(hu)))].push_back(std::uint32_t(q));
       }
     }
-    if (exploded) break;
   }
-  if (!exploded) closeStep(top + 1 + int(o.stepHu));
-  seg.leakStopped = exploded;
-  buckets = {};
-  state = {};
-  // The region at the kept threshold.
+  if (!f.exploded) closeStep(top + 1 + int(o.stepHu));
+  return f;
+}
+
+// The region at the kept threshold as a mask, and its voxel box.
+void regionMask(const CtVolume& ct, const Flood& f, AirwaySegmentation& seg) {
   seg.mask.assign(std::size_t(ct.voxels()), 0);
   seg.lo = ct.dims, seg.hi = Eigen::Vector3i::Constant(-1);
-  for (std::int64_t n = 0; n < keptVoxels; ++n) {
-    seg.mask[order[std::size_t(n)]] = 1;
-    const Eigen::Vector3i v = ct.ijk(order[std::size_t(n)]);
+  for (std::int64_t n = 0; n < f.keptVoxels; ++n) {
+    seg.mask[f.order[std::size_t(n)]] = 1;
+    const Eigen::Vector3i v = ct.ijk(f.order[std::size_t(n)]);
     seg.lo = seg.lo.cwiseMin(v), seg.hi = seg.hi.cwiseMax(v);
   }
-  if (keptVoxels == 0) throw inputError(ct.source, 0, "no airway region grows from the seed");
+}
+
+void growBox(const CtVolume& ct, AirwaySegmentation& seg) {
+  seg.lo = (seg.lo.array() - 1).max(0), seg.hi = (seg.hi.array() + 1).min(ct.dims.array() - 1);
+}
+
+}  // namespace
+
+AirwaySegmentation segmentAirway(const CtVolume& ct, const Eigen::Vector3d& seedMm,
+                                 const SegmentationOptions& o) {
+  AirwaySegmentation seg;
+  seg.seed = seedVoxel(ct, seedMm);
+  const Flood f = flood(ct, seg.seed, o);
+  seg.thresholdHu = f.thresholdHu;
+  seg.leakStopped = f.exploded;
+  seg.curve = f.curve;
+  if (f.keptVoxels == 0) throw inputError(ct.source, 0, "no airway region grows from the seed");
+  regionMask(ct, f, seg);
   if (std::isfinite(o.surfaceHu)) {
     settleBoundary(seg.mask, ct, seg.lo, seg.hi, seg.thresholdHu, o.surfaceHu);
-    seg.lo = (seg.lo.array() - 1).max(0), seg.hi = (seg.hi.array() + 1).min(ct.dims.array() - 1);
+    growBox(ct, seg);
   }
   fillCavities(seg.mask, ct.dims, seg.lo, seg.hi);
   smoothMask(seg.mask, ct, seg.lo, seg.hi);
-  seg.lo = (seg.lo.array() - 1).max(0), seg.hi = (seg.hi.array() + 1).min(ct.dims.array() - 1);
+  growBox(ct, seg);
   seg.voxels = std::count(seg.mask.begin(), seg.mask.end(), 1);
   return seg;
 }

@@ -19,6 +19,7 @@ struct CtVolume {
   Eigen::Matrix3d direction =
       Eigen::Matrix3d::Identity();  // columns: unit world directions of i, j, k
   std::vector<std::int16_t> hu;     // (dims.prod()) HU, i fastest, then j, k
+  std::vector<std::string> notes;   // what reading did: files skipped, resampling
 
   std::int64_t voxels() const { return std::int64_t(dims.x()) * dims.y() * dims.z(); }
   std::int64_t index(int i, int j, int k) const {

@@ -3,9 +3,9 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <thread>
 
 #include "model/base/error.h"
+#include "model/base/parallel_tasks.h"
 #include "model/geometry/capsule_sdf.h"
 
 namespace endoguide {
@@ -33,15 +33,14 @@ double syntheticWallThickness(double radius, const SyntheticCtOptions& o) {
 
 namespace {
 
+// f(begin, end) over [0, n) in up to 64 slabs on the shared pool; every
+// element is computed alone, so the thread count changes nothing.
 template <typename F>
-void parallelSlabs(int n, F&& f) {
-  const int threads = std::max(1, std::min<int>(int(std::thread::hardware_concurrency()), n));
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t)
-    pool.emplace_back([&, t] {
-      f(int(std::int64_t(n) * t / threads), int(std::int64_t(n) * (t + 1) / threads));
-    });
-  for (auto& th : pool) th.join();
+void parallelSlabs(int n, int threads, F&& f) {
+  const int slabs = std::clamp(n, 1, 64);
+  parallelTasks(slabs, threads, [&](int t, int) {
+    f(int(std::int64_t(n) * t / slabs), int(std::int64_t(n) * (t + 1) / slabs));
+  });
 }
 
 // Capsules of every segment, radius max of its ends plus `grow(r)`.
@@ -62,6 +61,37 @@ double unionDistance(const std::vector<Capsule>& caps, const Eigen::Vector3d& p)
   double d = 1e30;
   for (const Capsule& c : caps) d = std::min(d, capsuleDistance(c, p));
   return d;
+}
+
+// Contrast-enhanced vessels beside the airways, placed from the carina in
+// the LPS frame (+x left, +y posterior, +z superior) with adult sizes: the
+// ascending aorta, its arch over the left main bronchus, the descending
+// aorta; the pulmonary trunk and the right and left pulmonary arteries.
+std::vector<Capsule> mediastinalVessels(const Eigen::Vector3d& c) {
+  auto at = [&](double x, double y, double z) {
+    return Eigen::Vector3d(c + Eigen::Vector3d(x, y, z));
+  };
+  return {
+      {at(-8, -32, -40), at(-6, -30, 20), 14},    // ascending aorta
+      {at(-6, -30, 20), at(4, -10, 38), 13},      // arch
+      {at(4, -10, 38), at(22, 22, 32), 12},       //
+      {at(22, 22, 32), at(24, 30, -110), 11},     // descending aorta
+      {at(10, -42, -45), at(10, -30, -12), 13},   // pulmonary trunk
+      {at(10, -30, -12), at(-45, -16, -16), 10},  // right pulmonary artery
+      {at(10, -30, -12), at(40, -4, -4), 10},     // left pulmonary artery
+  };
+}
+
+// A subcarinal (IASLC station 7) node centre: on the line below the carina
+// along the trachea's axis, the first point (1 mm steps from 12 mm) with 3 mm
+// of tissue between the node and every airway wall.
+Eigen::Vector3d station7Center(const CenterlineGraph& tree, const std::vector<Capsule>& outer,
+                               double radius) {
+  const Branch& trachea = tree.branches[0];
+  const Eigen::Vector3d c = trachea.points.back(), down = trachea.direction();
+  for (double s = 12; s < 60; s += 1)
+    if (unionDistance(outer, c + s * down) - radius >= 3) return c + s * down;
+  return c + 60 * down;
 }
 
 // A lesion centre in the lung beside a segmental bronchus (generation 3, else
@@ -110,7 +140,8 @@ double hashNormal(unsigned seed, std::int64_t index) {
 }
 
 // In-place separable Gaussian blur of a dims-shaped float field.
-void gaussianBlur(std::vector<float>& f, const Eigen::Vector3i& dims, double sigmaVoxels) {
+void gaussianBlur(std::vector<float>& f, const Eigen::Vector3i& dims, double sigmaVoxels,
+                  int threads) {
   if (sigmaVoxels <= 0) return;
   const int r = std::max(1, int(std::ceil(3 * sigmaVoxels)));
   std::vector<float> w(std::size_t(2 * r + 1));
@@ -123,7 +154,7 @@ void gaussianBlur(std::vector<float>& f, const Eigen::Vector3i& dims, double sig
     const int n = dims[axis];
     const int a1 = axis == 0 ? 1 : 0, a2 = axis == 2 ? 1 : 2;
     const int lines = dims[a1] * dims[a2];
-    parallelSlabs(lines, [&](int l0, int l1) {
+    parallelSlabs(lines, threads, [&](int l0, int l1) {
       std::vector<float> line(static_cast<std::size_t>(n));
       for (int l = l0; l < l1; ++l) {
         const std::int64_t base =
@@ -167,19 +198,31 @@ SyntheticCt makeSyntheticCt(const CenterlineGraph& fullTree, const SyntheticCtOp
   const double h = o.spacing;
   const auto inner = capsules(tree, [](double) { return 0.0; });
   const auto outer = capsules(tree, [&](double r) { return syntheticWallThickness(r, o); });
-  const auto tissue = capsules(
+  auto tissue = capsules(
       tree, [&](double r) { return syntheticWallThickness(r, o) + o.tissueRadius; }, 1);
+  const Branch& trachea = tree.branches[0];
+  const Eigen::Vector3d carina = trachea.points.back();
+  if (o.station7)  // the subcarinal space: mediastinal tissue between the main bronchi
+    tissue.push_back({carina, carina + 45 * trachea.direction(), 22});
+  const std::vector<Capsule> vessels =
+      o.vessels ? mediastinalVessels(carina) : std::vector<Capsule>{};
 
   // The grid: the tree's box plus the margin, cut 3 mm below the trachea's
-  // start so the trachea leaves the volume at the top, as in a chest CT.
+  // start (or cropAboveCarina above the carina) so the trachea leaves the
+  // volume at the top, as in a chest CT; fovWidth cuts it laterally.
   Eigen::AlignedBox3d box;
   for (const Capsule& c : outer)
     for (const Eigen::Vector3d& p : {c.a, c.b})
       box.extend(p - Eigen::Vector3d::Constant(c.radius))
           .extend(p + Eigen::Vector3d::Constant(c.radius));
-  const double top = tree.branches[0].points.front().z() - 3;
+  double top = trachea.points.front().z() - 3;
+  if (o.cropAboveCarina) top = std::min(top, carina.z() + *o.cropAboveCarina);
   Eigen::Vector3d lo = box.min().array() - o.margin, hi = box.max().array() + o.margin;
   hi.z() = top;
+  if (o.fovWidth > 0) {
+    lo.x() = std::max(lo.x(), carina.x() - 0.5 * o.fovWidth);
+    hi.x() = std::min(hi.x(), carina.x() + 0.5 * o.fovWidth);
+  }
   CtVolume& ct = out.ct;
   ct.source = "synthetic CT";
   ct.spacing = Eigen::Vector3d::Constant(h);
@@ -200,14 +243,15 @@ SyntheticCt makeSyntheticCt(const CenterlineGraph& fullTree, const SyntheticCtOp
   din.origin = ct.origin, din.spacing = h, din.dims = ct.dims, din.band = band;
   din.values.assign(std::size_t(ct.voxels()), band);
   SdfGrid dout = din;
-  rasterizeCapsules(inner, din);
-  rasterizeCapsules(outer, dout);
+  rasterizeCapsules(inner, din, o.threads);
+  rasterizeCapsules(outer, dout, o.threads);
 
   out.lesionRadius = o.lesionRadius;
-  out.lesionCenter =
-      o.lesionRadius > 0
-          ? (o.lesionCenter ? *o.lesionCenter : placeLesion(tree, outer, tissue, o.lesionRadius))
-          : Eigen::Vector3d::Zero();
+  out.lesionCenter = o.lesionRadius > 0
+                         ? (o.lesionCenter ? *o.lesionCenter
+                            : o.station7   ? station7Center(tree, outer, o.lesionRadius)
+                                           : placeLesion(tree, outer, tissue, o.lesionRadius))
+                         : Eigen::Vector3d::Zero();
   Eigen::AlignedBox3d tissueBox;
   for (const Capsule& c : tissue)
     for (const Eigen::Vector3d& p : {c.a, c.b})
@@ -215,7 +259,7 @@ SyntheticCt makeSyntheticCt(const CenterlineGraph& fullTree, const SyntheticCtOp
           .extend(p + Eigen::Vector3d::Constant(c.radius));
 
   std::vector<float> hu(std::size_t(ct.voxels()));
-  parallelSlabs(ct.dims.z(), [&](int k0, int k1) {
+  parallelSlabs(ct.dims.z(), o.threads, [&](int k0, int k1) {
     for (int k = k0; k < k1; ++k)
       for (int j = 0; j < ct.dims.y(); ++j)
         for (int i = 0; i < ct.dims.x(); ++i) {
@@ -224,6 +268,8 @@ SyntheticCt makeSyntheticCt(const CenterlineGraph& fullTree, const SyntheticCtOp
           double background = o.lungHu;
           if (tissueBox.contains(p))
             background += (o.tissueHu - o.lungHu) * coverage(unionDistance(tissue, p), h);
+          if (!vessels.empty())
+            background += (o.vesselHu - background) * coverage(unionDistance(vessels, p), h);
           if (o.lesionRadius > 0)
             background += (o.lesionHu - background) *
                           coverage((p - out.lesionCenter).norm() - o.lesionRadius, h);
@@ -235,17 +281,21 @@ SyntheticCt makeSyntheticCt(const CenterlineGraph& fullTree, const SyntheticCtOp
   });
   din.values = {};
   dout.values = {};
-  gaussianBlur(hu, ct.dims, o.blurSigma / h);
+  gaussianBlur(hu, ct.dims, o.blurSigma / h, o.threads);
   if (o.sliceFactor > 1) thickSlices(hu, ct, o.sliceFactor);
   ct.hu.resize(hu.size());
-  parallelSlabs(ct.dims.z(), [&](int k0, int k1) {
+  parallelSlabs(ct.dims.z(), o.threads, [&](int k0, int k1) {
     for (std::int64_t idx = ct.index(0, 0, k0); idx < ct.index(0, 0, k1); ++idx) {
       const double v = hu[std::size_t(idx)] + o.noiseSigma * hashNormal(o.seed, idx);
       ct.hu[std::size_t(idx)] = std::int16_t(std::clamp(std::round(v), -1024.0, 3071.0));
     }
   });
-  const Branch& trachea = tree.branches[0];
-  out.tracheaPoint = trachea.points.front() + 10 * trachea.direction();
+  // On the trachea's axis, 10 mm below its start or the volume's top.
+  const Eigen::Vector3d d = trachea.direction();
+  const double drop =
+      trachea.points.front().z() - ct.world(Eigen::Vector3d(0, 0, ct.dims.z() - 1)).z();
+  const double along = o.cropAboveCarina ? (drop + 10) / std::max(0.1, -d.z()) : 10;
+  out.tracheaPoint = trachea.points.front() + along * d;
   return out;
 }
 

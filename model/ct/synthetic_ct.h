@@ -29,6 +29,14 @@ struct SyntheticCtOptions {
   double blurSigma = 0.5;                       // point spread, Gaussian sigma, mm
   double noiseSigma = 20;                       // image noise, HU (sd)
   unsigned seed = 1;                            // noise seed (the volume depends on nothing else)
+  // A clinical look (issue 10): a chest CT starts near the thoracic inlet,
+  // its field of view cuts the lungs laterally, contrast fills the vessels.
+  std::optional<double> cropAboveCarina;  // mm: the volume's top this far above the carina
+  double fovWidth = 0;    // mm: lateral (x) extent around the carina; 0 = the tree's
+  bool vessels = false;   // aorta and pulmonary arteries at vesselHu beside the airways
+  double vesselHu = 320;  // HU (contrast-enhanced: +250..+400)
+  bool station7 = false;  // the lesion at IASLC station 7 (subcarinal), in mediastinal tissue
+  int threads = 0;        // 0 = all cores; the volume does not depend on it
 };
 
 struct SyntheticCt {
@@ -45,8 +53,9 @@ CenterlineGraph pruneGenerations(const CenterlineGraph& tree, int maxGeneration)
 // Wall thickness of a lumen of radius r under `options`, mm.
 double syntheticWallThickness(double radius, const SyntheticCtOptions& options);
 
-// Voxelizes the tree. Threads split the volume into slabs; the result does
-// not depend on the thread count (noise is a hash of the voxel index).
+// Voxelizes the tree. Threads (model/base/parallel_tasks.h) split the volume
+// into 64 slabs; the result does not depend on the thread count (every voxel
+// is computed alone; noise is a hash of the voxel index).
 SyntheticCt makeSyntheticCt(const CenterlineGraph& tree, const SyntheticCtOptions& options);
 
 }  // namespace endoguide

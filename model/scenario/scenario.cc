@@ -16,20 +16,22 @@ namespace fs = std::filesystem;
 
 namespace {
 
-Airway loadTree(const std::string& path, double scale, const AirwayOptions& options) {
+Airway loadTree(const std::string& path, double scale, AirwayOptions options) {
   if (!fs::exists(path)) throw inputError(path, 0, "file not found");
+  options.sourceKind = "branch table";
   return airwayFromCenterline(readBranchTable(path, scale), path, options);
 }
 
-Airway loadMesh(const std::string& path, double scale, const AirwayOptions& options) {
+Airway loadMesh(const std::string& path, double scale, AirwayOptions options) {
   if (!fs::exists(path)) throw inputError(path, 0, "file not found");
+  options.sourceKind = "mesh";
   return airwayFromMesh(readSurfaceMesh(path, scale), path, options);
 }
 
 Airway loadPhantom(const JsonFields& a, const AirwayOptions& options) {
   const std::string name = a.string("phantom");
   a.allowOnly({"phantom", "length_mm", "radius_mm", "bend_radius_mm", "angle_deg", "entry_mm",
-               "sdf_spacing_mm"});
+               "sdf_spacing_mm", "reference_above_carina_mm"});
   TubeParameters p;
   p.length = a.positive("length_mm", name == "bent" ? 100 : p.length);
   p.radius = a.positive("radius_mm", p.radius);
@@ -64,16 +66,21 @@ Airway loadScenarioAnatomy(const Scenario& scenario, AirwayOptions options, doub
   const JsonFields a = scenario.fields().object("anatomy");
   if (a.has("entry_mm")) options.entry = a.vector3("entry_mm");
   if (a.has("sdf_spacing_mm")) options.sdfSpacing = a.positive("sdf_spacing_mm", 0.5);
+  if (a.has("reference_above_carina_mm")) {
+    options.referenceAboveCarinaMm = a.number("reference_above_carina_mm", kReferenceAboveCarinaMm);
+    if (!(options.referenceAboveCarinaMm >= 0 && options.referenceAboveCarinaMm <= 300))
+      a.fail("reference_above_carina_mm", "must be in [0, 300] mm (0: no proximal extension)");
+  }
   const int sources =
       int(a.has("tree")) + int(a.has("mesh")) + int(a.has("phantom")) + int(a.has("ct"));
   if (sources != 1) a.fail("tree", "exactly one of 'tree', 'mesh', 'phantom', 'ct' is needed");
   if (a.has("phantom")) return loadPhantom(a, options);
   if (a.has("ct")) {
-    a.allowOnly({"ct", "seed_mm", "entry_mm", "sdf_spacing_mm"});
+    a.allowOnly({"ct", "seed_mm", "entry_mm", "sdf_spacing_mm", "reference_above_carina_mm"});
     const auto seed = a.has("seed_mm") ? std::optional(a.vector3("seed_mm")) : std::nullopt;
     return loadCtAnatomy(scenario.resolve(a.string("ct")), seed, options);
   }
-  a.allowOnly({"tree", "mesh", "scale", "entry_mm", "sdf_spacing_mm"});
+  a.allowOnly({"tree", "mesh", "scale", "entry_mm", "sdf_spacing_mm", "reference_above_carina_mm"});
   const double s = scale > 0 ? scale : a.positive("scale", 1.0);
   if (a.has("tree")) return loadTree(scenario.resolve(a.string("tree")), s, options);
   return loadMesh(scenario.resolve(a.string("mesh")), s, options);

@@ -1,8 +1,8 @@
-// CT -> Airway speed target (issue 6): a 512 x 512 x 400 chest CT (the real
-// tree voxelized at 0.78 mm, all 17 generations) read from NIfTI and turned
-// into a full Airway (segmentation, SDF, surface, centerline, landmarks) in
-// <= 30 s with <= 4 GB peak RSS. The CT is made in a child process, so the
-// parent's peak RSS (getrusage) is the pipeline's alone.
+// CT -> Airway speed target (issue 10; issue 6 had 30 s): a 512 x 512 x 400
+// chest CT (the real tree voxelized at 0.78 mm, all 17 generations) read
+// from NIfTI and turned into a full Airway (segmentation, SDF, surface,
+// centerline, checks, landmarks) in <= 5 s with <= 2 GB peak RSS. The CT is made in a child
+// process, so the parent's peak RSS (getrusage) is the pipeline's alone.
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -13,6 +13,8 @@
 #include "model/anatomy/branch_table.h"
 #include "model/anatomy/phantoms.h"
 #include "model/ct/ct_airway.h"
+#include "model/ct/ct_dicom.h"
+#include "model/ct/ct_dicom_write.h"
 #include "model/ct/ct_io.h"
 #include "model/ct/synthetic_ct.h"
 
@@ -68,6 +70,35 @@ void BM_CtToAirway(benchmark::State& state) {
   state.counters["centerline_ms"] = result.centerlineMs;
 }
 BENCHMARK(BM_CtToAirway)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
+
+// A 20-slice 512 x 512 DICOM series read (<= 0.5 s, issue 10), as written
+// by the scanner (raw) and compressed (JPEG 2000 lossless, the slowest codec).
+void BM_DicomRead20(benchmark::State& state) {
+  const DicomCodec codec = DicomCodec(state.range(0));
+  const auto dir =
+      std::filesystem::temp_directory_path() /
+      ("endoguide-bench-dicom-" + std::to_string(getpid()) + "-" + std::to_string(state.range(0)));
+  std::filesystem::remove_all(dir);
+  {
+    SyntheticCtOptions o;
+    o.spacing = 0.78;
+    o.maxGeneration = 3;
+    o.dims = Eigen::Vector3i(512, 512, 20);
+    DicomWriteOptions w;
+    w.codec = codec;
+    writeDicomSeries(makeSyntheticCt(readBranchTable(builtinTreePath()), o).ct, dir.string(), w);
+  }
+  for (auto _ : state) {
+    const CtVolume ct = readDicomSeries(dir.string());
+    benchmark::DoNotOptimize(ct.hu.data());
+  }
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_DicomRead20)
+    ->Arg(int(DicomCodec::Raw))
+    ->Arg(int(DicomCodec::Jpeg2000))
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace endoguide

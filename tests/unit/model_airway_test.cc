@@ -259,5 +259,86 @@ TEST(AtomicFile, AFailedWriteLeavesNoFile) {
   EXPECT_TRUE(std::filesystem::exists(target));
 }
 
+// A Y: trachea (radius 8) 60 mm long, carina at the origin, main bronchi
+// 70 deg apart; turned by `turn`.
+CenterlineGraph shortY(const Eigen::Matrix3d& turn = Eigen::Matrix3d::Identity()) {
+  CenterlineGraph g;
+  auto branch = [&](int parent, Eigen::Vector3d a, Eigen::Vector3d b, double r) {
+    Branch x;
+    x.id = int(g.branches.size());
+    x.parent = parent;
+    x.generation = parent < 0 ? 0 : 1;
+    x.points = {turn * a, turn * b};
+    x.radii = {r, r};
+    g.branches.push_back(x);
+  };
+  const double s = std::sin(35 * M_PI / 180), c = std::cos(35 * M_PI / 180);
+  branch(-1, {0, 0, 60}, {0, 0, 0}, 8);
+  branch(0, {0, 0, 0}, 40 * Eigen::Vector3d(s, 0, -c), 5);
+  branch(0, {0, 0, 0}, 40 * Eigen::Vector3d(-s, 0, -c), 5);
+  g.linkChildren();
+  return g;
+}
+
+TEST(ProximalExtension, ContinuesAShortTracheaToTheReferencePoint) {
+  AirwayOptions o;
+  o.sdfSpacing = 0.5;
+  const Airway a = airwayFromCenterline(shortY(), "y", o);
+  const ProximalExtension& e = a.proximal;
+  EXPECT_NEAR(e.lengthMm, 60, 1e-9);
+  EXPECT_NEAR(e.sourceTracheaMm, 60, 1e-9);
+  EXPECT_TRUE(e.reference.isApprox(Eigen::Vector3d(0, 0, 120), 1e-9)) << e.reference.transpose();
+  EXPECT_TRUE(a.landmarks.entry.isApprox(e.reference, 1e-9));
+  EXPECT_NEAR(a.centerline.branches[0].length(), kReferenceAboveCarinaMm, 1e-9);
+  // Open from the carina to r: no wall at the cut, lumen of the trachea's radius.
+  for (double z = 0; z <= 117; z += 0.25) {
+    ASSERT_LT(a.sdf.value({0, 0, z}), -4) << z;
+    ASSERT_NEAR(a.sdf.value({7.5, 0, z}), -0.5, 0.1) << z;
+  }
+  EXPECT_LT(a.sdf.value(e.reference), -kCapBeyondReferenceMm + 0.1);  // r inside, below the cap
+  // Capped just beyond r.
+  EXPECT_GT(a.sdf.value({0, 0, 120 + kCapBeyondReferenceMm + 1}), 0.5);
+  EXPECT_NEAR(a.surface.bounds().max().z(), 120 + kCapBeyondReferenceMm, 0.3);
+  EXPECT_NE(a.proximalNote.find("trachea extended 60 mm above the"), std::string::npos)
+      << a.proximalNote;
+}
+
+TEST(ProximalExtension, TurnsWithTheAnatomy) {
+  const Eigen::Matrix3d turn = (Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitX()) *
+                                Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()))
+                                   .toRotationMatrix();
+  const ProximalExtension e = planProximalExtension(shortY(turn), 100);
+  EXPECT_NEAR(e.lengthMm, 40, 1e-9);
+  EXPECT_TRUE(e.reference.isApprox(turn * Eigen::Vector3d(0, 0, 100), 1e-9));
+  EXPECT_NEAR(e.radius, 8, 1e-12);
+}
+
+TEST(ProximalExtension, NothingWhereTheSourceReachesR) {
+  EXPECT_EQ(realTree().proximal.lengthMm, 0);  // the Schmidt trachea is 124 mm long
+  EXPECT_TRUE(realTree().landmarks.entry.isApprox(realTree().centerline.branches[0].points[0]));
+  EXPECT_TRUE(realTree().proximalNote.empty());
+  AirwayOptions o = noSurface(0.5);
+  o.entry = Eigen::Vector3d(0, 0, 50);  // an entry given is r as the user states it
+  EXPECT_EQ(airwayFromCenterline(shortY(), "y", o).proximal.lengthMm, 0);
+  o.entry.reset();
+  o.referenceAboveCarinaMm = 0;  // switched off
+  EXPECT_EQ(airwayFromCenterline(shortY(), "y", o).proximal.lengthMm, 0);
+}
+
+TEST(ProximalExtension, MeshCapOverTheCutIsRemoved) {
+  // The Y's surface, cut flat at the trachea's top like a segmented mesh.
+  AirwayOptions o;
+  o.sdfSpacing = 0.5;
+  o.referenceAboveCarinaMm = 0;
+  TriangleMesh mesh = airwayFromCenterline(shortY(), "y", o).surface;
+  ProximalExtension e = planProximalExtension(shortY(), kReferenceAboveCarinaMm);
+  extendSurface(e, mesh);
+  for (const Eigen::Vector3i& t : mesh.triangles) {
+    const Eigen::Vector3d c =
+        (mesh.vertices[t[0]] + mesh.vertices[t[1]] + mesh.vertices[t[2]]).cast<double>() / 3;
+    if (c.z() > 60 - kOverlapMm && c.z() < 120) ASSERT_GT(c.head<2>().norm(), 7.7) << c.transpose();
+  }
+}
+
 }  // namespace
 }  // namespace endoguide

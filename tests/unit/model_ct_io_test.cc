@@ -10,6 +10,7 @@
 
 #include "model/base/error.h"
 #include "model/ct/ct_dicom.h"
+#include "model/ct/ct_dicom_write.h"
 #include "model/ct/ct_io.h"
 #include "model/ct/ct_segmentation.h"
 #include "tests/unit/model_ct_util.h"

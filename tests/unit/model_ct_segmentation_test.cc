@@ -120,5 +120,31 @@ TEST(CtDistance, ExactTransformMatchesBruteForce) {
       }
 }
 
+TEST(CtDistance, SameForEveryThreadCount) {
+  const Eigen::Vector3i dims(40, 33, 29);
+  std::vector<float> base(std::size_t(dims.prod()), std::numeric_limits<float>::infinity());
+  for (std::size_t i = 0; i < base.size(); i += 997) base[i] = 0;
+  std::vector<float> one = base;
+  squaredDistanceTransform(one, dims, {0.7, 1.1, 2.0}, 1);
+  for (int threads : {2, 3, 8}) {
+    std::vector<float> f = base;
+    squaredDistanceTransform(f, dims, {0.7, 1.1, 2.0}, threads);
+    EXPECT_EQ(f, one) << threads;
+  }
+}
+
+TEST(CtSynthetic, SameVolumeForEveryThreadCount) {
+  SyntheticCtOptions o;
+  o.spacing = 2.0;
+  o.maxGeneration = 3;
+  o.threads = 1;
+  const CenterlineGraph tree = readBranchTable(builtinTreePath());
+  const CtVolume one = makeSyntheticCt(tree, o).ct;
+  for (int threads : {2, 5}) {
+    o.threads = threads;
+    EXPECT_EQ(makeSyntheticCt(tree, o).ct.hu, one.hu) << threads;
+  }
+}
+
 }  // namespace
 }  // namespace endoguide

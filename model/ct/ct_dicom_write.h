@@ -1,0 +1,37 @@
+#pragma once
+// Writing DICOM the way scanners and PACS do (GDCM): the test data of the
+// DICOM reader (compressed, UID blanked, named by UID, multi-frame, with a
+// localizer, a dose report and a DICOMDIR beside the slices).
+#include <string>
+
+#include "model/ct/ct_volume.h"
+
+namespace endoguide {
+
+enum class DicomCodec { Raw, Jpeg2000, JpegLossless, JpegLs, Rle, Deflate };
+
+struct DicomWriteOptions {
+  DicomCodec codec = DicomCodec::Raw;  // transfer syntax (Raw: explicit VR little endian)
+  bool blankSeriesUid = false;         // Series Instance UID present but empty (anonymizers)
+  bool namesByUid = false;             // files named by their SOP Instance UID, no extension
+  bool multiFrame = false;             // one Enhanced CT Image object holding every slice
+};
+
+// Writes one CT Image Storage file per slice (slice_0000.dcm, ...; int16 HU)
+// at ct.world(0, 0, k) with ct.direction's first two columns as orientation
+// (a third column off the normal is a gantry tilt) into `directory`, which
+// must not exist or be empty; atomically (a temporary directory renamed
+// once complete).
+void writeDicomSeries(const CtVolume& ct, const std::string& directory,
+                      const DicomWriteOptions& options = {});
+
+// A coronal localizer (scout) of the volume: its mean along y, ImageType
+// ORIGINAL\PRIMARY\LOCALIZER, in the series of `sliceFile`.
+void writeDicomLocalizer(const CtVolume& ct, const std::string& sliceFile, const std::string& file);
+
+// A radiation dose structured report (no pixels) and a DICOMDIR-like media
+// directory object: files a PACS export puts beside the slices.
+void writeDicomDoseReport(const std::string& file);
+void writeDicomDir(const std::string& file);
+
+}  // namespace endoguide

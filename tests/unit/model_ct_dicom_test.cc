@@ -1,0 +1,167 @@
+// DICOM as it comes (issue 10): series written by GDCM itself the ways PACS
+// exports come (compressed, UID blanked, any names, nested, with a scout, a
+// dose report and a DICOMDIR, multi-frame, tilted, uneven) read back to the
+// voxels they were written from.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <filesystem>
+
+#include "model/base/error.h"
+#include "model/ct/ct_dicom.h"
+#include "model/ct/ct_dicom_write.h"
+#include "model/ct/ct_io.h"
+#include "tests/unit/model_ct_util.h"
+#include "tests/unit/model_test_util.h"
+
+namespace endoguide {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::smallVolume;
+using testing::TempDir;
+
+Eigen::Matrix3d oblique() {
+  return (Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
+void expectInputError(const std::string& path, const std::string& fragment) {
+  try {
+    readCtVolume(path);
+    FAIL() << "no error for " << path;
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+  }
+}
+
+void expectSameVolume(const CtVolume& a, const CtVolume& b) {
+  ASSERT_EQ(a.dims, b.dims);
+  EXPECT_TRUE(a.spacing.isApprox(b.spacing, 1e-5)) << b.spacing.transpose();
+  EXPECT_LT((a.origin - b.origin).norm(), 1e-3);
+  EXPECT_TRUE(a.direction.isApprox(b.direction, 1e-5));
+  EXPECT_EQ(a.hu, b.hu);
+}
+
+TEST(CtDicom, EveryCodecIsLossless) {
+  const CtVolume ct = smallVolume({16, 12, 9}, oblique());
+  for (DicomCodec c : {DicomCodec::Jpeg2000, DicomCodec::JpegLossless, DicomCodec::JpegLs,
+                       DicomCodec::Rle, DicomCodec::Deflate}) {
+    TempDir dir;
+    DicomWriteOptions o;
+    o.codec = c;
+    writeDicomSeries(ct, (dir.path / "s").string(), o);
+    SCOPED_TRACE(int(c));
+    expectSameVolume(ct, readCtVolume((dir.path / "s").string()));
+  }
+}
+
+TEST(CtDicom, AnonymizedNestedExportWithScoutDoseReportAndDicomdir) {
+  TempDir dir;
+  const CtVolume ct = smallVolume({16, 12, 10}, Eigen::Matrix3d::Identity());
+  DicomWriteOptions o;
+  o.blankSeriesUid = true;
+  o.namesByUid = true;
+  o.codec = DicomCodec::Jpeg2000;
+  const fs::path root = dir.path / "export";
+  fs::create_directories(root / "DICOM");
+  writeDicomSeries(ct, (root / "DICOM" / "ST000001").string(), o);
+  const fs::path anySlice = fs::directory_iterator(root / "DICOM" / "ST000001")->path();
+  EXPECT_NE(anySlice.string().substr(anySlice.string().size() - 4), ".dcm");
+  writeDicomLocalizer(ct, anySlice.string(), (root / "DICOM" / "ST000001" / "SCOUT1").string());
+  writeDicomDoseReport((root / "DOSE").string());
+  writeDicomDir((root / "DICOMDIR").string());
+  std::ofstream(root / "README.TXT") << "not DICOM\n";
+  const CtVolume back = readCtVolume(root.string());
+  expectSameVolume(ct, back);
+  ASSERT_FALSE(back.notes.empty());
+  EXPECT_NE(back.notes[0].find("localizer"), std::string::npos) << back.notes[0];
+  EXPECT_NE(back.notes[0].find("not an image"), std::string::npos) << back.notes[0];
+}
+
+TEST(CtDicom, EnhancedMultiFrame) {
+  TempDir dir;
+  const CtVolume ct = smallVolume({16, 12, 9}, oblique());
+  DicomWriteOptions o;
+  o.multiFrame = true;
+  writeDicomSeries(ct, (dir.path / "mf").string(), o);
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path / "mf"), fs::directory_iterator()), 1);
+  expectSameVolume(ct, readCtVolume((dir.path / "mf").string()));
+}
+
+// HU linear in the world position: resampling a tilted or unevenly spaced
+// stack must give it back exactly (up to rounding) where slices cover.
+double linearHu(const Eigen::Vector3d& w) {
+  return 3 * w.x() - 2 * w.y() + 4 * w.z() - 1500;  // all below -900 HU: "air" for the reader
+}
+
+CtVolume linearVolume(const Eigen::Vector3i& dims, const Eigen::Matrix3d& direction) {
+  CtVolume ct = smallVolume(dims, direction);
+  for (int k = 0; k < dims.z(); ++k)
+    for (int j = 0; j < dims.y(); ++j)
+      for (int i = 0; i < dims.x(); ++i)
+        ct.hu[std::size_t(ct.index(i, j, k))] =
+            std::int16_t(std::lround(linearHu(ct.world(Eigen::Vector3d(i, j, k)))));
+  return ct;
+}
+
+void expectLinear(const CtVolume& ct, double tolerance) {
+  int checked = 0;
+  for (std::int64_t v = 0; v < ct.voxels(); ++v) {
+    if (ct.hu[std::size_t(v)] == -1024) continue;  // beyond the slices
+    const Eigen::Vector3d w = ct.world(ct.ijk(v).cast<double>());
+    ASSERT_NEAR(ct.hu[std::size_t(v)], linearHu(w), tolerance) << ct.ijk(v).transpose();
+    ++checked;
+  }
+  EXPECT_GT(checked, ct.voxels() / 2);
+}
+
+TEST(CtDicom, GantryTiltIsResampledToTheNormal) {
+  TempDir dir;
+  // Slices 1.3 mm apart along the normal, each shifted 0.35 mm along y: a 15 deg tilt.
+  Eigen::Matrix3d sheared = Eigen::Matrix3d::Identity();
+  sheared.col(2) = Eigen::Vector3d(0, std::tan(15 * M_PI / 180), 1);
+  CtVolume ct = linearVolume({20, 24, 12}, sheared);
+  writeDicomSeries(ct, (dir.path / "tilt").string());
+  const CtVolume back = readCtVolume((dir.path / "tilt").string());
+  ASSERT_FALSE(back.notes.empty());
+  EXPECT_NE(back.notes.back().find("tilt 15.0 deg"), std::string::npos) << back.notes.back();
+  EXPECT_TRUE(back.direction.isApprox(Eigen::Matrix3d::Identity(), 1e-9));
+  EXPECT_NEAR(back.spacing.z(), 1.3, 1e-6);
+  expectLinear(back, 1.01);
+}
+
+TEST(CtDicom, UnevenSpacingIsResampledAndGapsRefused) {
+  TempDir dir;
+  const CtVolume ct = linearVolume({14, 12, 16}, Eigen::Matrix3d::Identity());
+  writeDicomSeries(ct, (dir.path / "uneven").string());
+  for (int k : {3, 8, 9})  // gaps of two and three spacings
+    fs::remove(dir.path / "uneven" / ("slice_000" + std::to_string(k) + ".dcm"));
+  const CtVolume back = readCtVolume((dir.path / "uneven").string());
+  ASSERT_FALSE(back.notes.empty());
+  EXPECT_NE(back.notes.back().find("uneven"), std::string::npos) << back.notes.back();
+  EXPECT_EQ(back.dims.z(), 16);
+  expectLinear(back, 1.01);
+  // Four slices missing in a row is a hole, not unevenness.
+  for (int k : {10, 11})
+    fs::remove(dir.path / "uneven" / ("slice_00" + std::to_string(k) + ".dcm"));
+  expectInputError((dir.path / "uneven").string(), "slices missing");
+}
+
+TEST(CtDicom, TwoBlankUidSeriesOfOneGeometryAreRefused) {
+  TempDir dir;
+  const CtVolume ct = smallVolume({12, 10, 9}, Eigen::Matrix3d::Identity());
+  DicomWriteOptions o;
+  o.blankSeriesUid = true;
+  writeDicomSeries(ct, (dir.path / "a").string(), o);
+  fs::create_directory(dir.path / "both");
+  for (const auto& f : fs::directory_iterator(dir.path / "a")) {
+    fs::copy_file(f.path(), dir.path / "both" / ("1" + f.path().filename().string()));
+    fs::copy_file(f.path(), dir.path / "both" / ("2" + f.path().filename().string()));
+  }
+  expectInputError((dir.path / "both").string(), "same position");
+}
+
+}  // namespace
+}  // namespace endoguide
