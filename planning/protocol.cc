@@ -150,6 +150,8 @@ Inputs readInputs(const std::string& path, const PlanOptions& options, Protocol&
   in.render = readRenderSettings(in.scenario);
   in.airway = loadScenarioAnatomy(in.scenario);
   p.anatomySource = in.airway.source;
+  p.proximalExtensionMm = in.airway.proximal.lengthMm;
+  p.proximalNote = in.airway.proximalNote;
   in.instrument = readInstrumentScenario(in.scenario, in.airway);
   p.spec = in.instrument.spec;
   tipGeometry(in.instrument.spec);  // InputError now for a scope without a bendable tip

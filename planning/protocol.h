@@ -42,6 +42,8 @@ struct Protocol {
   // Inputs.
   std::string scenarioPath, name, anatomySource;
   EndoscopeSpec spec;
+  double proximalExtensionMm = 0;  // airway added above the anatomy's top cut up to r, mm
+  std::string proximalNote;        // that, in words ("" when nothing was added)
   TargetInput target;
   BiopsySiteInput site;
   NeedleSettings settings;

@@ -42,6 +42,26 @@ int readPositiveInt(const JsonFields& f, const char* key, int fallback, int most
   return v;
 }
 
+// "ct_seed_mm" (+ "window_hu"): the lesion segmented from the anatomy's own CT.
+TargetInput readCtLesionTarget(const Scenario& s, const JsonFields& f, TargetInput t) {
+  for (const char* k : {"center_mm", "semi_axes_mm", "radius_mm", "axes", "mesh"})
+    if (f.has(k)) f.fail(k, "not allowed with 'ct_seed_mm'");
+  const JsonFields anatomy = s.fields().object("anatomy");
+  if (!anatomy.has("ct")) f.fail("ct_seed_mm", "needs a CT anatomy ('anatomy.ct')");
+  t.ct = s.resolve(anatomy.string("ct"));
+  t.ctSeed = f.vector3("ct_seed_mm");
+  if (f.has("window_hu")) {
+    const nlohmann::json& w = f.raw("window_hu");
+    if (!w.is_array() || w.size() != 2 || !w[0].is_number() || !w[1].is_number() ||
+        !(w[0].get<double>() < w[1].get<double>()))
+      f.fail("window_hu", "must be [lo, hi] with lo < hi (HU)");
+    t.windowLoHu = w[0].get<double>(), t.windowHiHu = w[1].get<double>();
+  }
+  t.description = "lesion grown in the CT from " + formatPoint(*t.ctSeed) + ", " +
+                  std::to_string(t.points) + " points";
+  return t;
+}
+
 }  // namespace
 
 TargetInput readTargetInput(const Scenario& s) {
@@ -49,12 +69,14 @@ TargetInput readTargetInput(const Scenario& s) {
   if (!root.has("target"))
     root.fail("target", "missing (an ellipsoid {center_mm, semi_axes_mm} or {mesh})");
   const JsonFields f = root.object("target");
-  f.allowOnly({"center_mm", "semi_axes_mm", "radius_mm", "axes", "points", "seed", "mesh"});
+  f.allowOnly({"center_mm", "semi_axes_mm", "radius_mm", "axes", "points", "seed", "mesh",
+               "ct_seed_mm", "window_hu"});
   TargetInput t;
   t.points = readPositiveInt(f, "points", 5000, 1'000'000);
   const int seed = f.integer("seed", 1);
   if (seed < 0) f.fail("seed", "must be >= 0");
   t.seed = std::uint64_t(seed);
+  if (f.has("ct_seed_mm")) return readCtLesionTarget(s, f, t);
   if (f.has("mesh")) {
     for (const char* k : {"center_mm", "semi_axes_mm", "radius_mm", "axes"})
       if (f.has(k)) f.fail(k, "not allowed with 'mesh'");
@@ -88,6 +110,9 @@ std::vector<Eigen::Vector3d> targetPoints(const TargetInput& t, const Scenario& 
   std::vector<Eigen::Vector3d> points;
   if (t.ellipsoid) {
     points = sampleEllipsoid(*t.ellipsoid);
+  } else if (t.ctSeed) {
+    points =
+        lesionTargetPoints(t.ct, *t.ctSeed, t.windowLoHu, t.windowHiHu, t.points, t.seed);
   } else {
     try {
       points = sampleInsideMesh(readSurfaceMesh(t.mesh), t.points, t.seed);

@@ -17,11 +17,14 @@ namespace endoguide {
 
 struct TargetInput {
   std::optional<TargetEllipsoid>
-      ellipsoid;            // "center_mm", "semi_axes_mm" | "radius_mm", "axes", "points", "seed"
-  std::string mesh;         // "mesh": lesion surface file (resolved), else ""
-  int points = 5000;        // |T^Delta|
-  std::uint64_t seed = 1;   // sampling seed
-  std::string description;  // for the sheet's footer
+      ellipsoid;     // "center_mm", "semi_axes_mm" | "radius_mm", "axes", "points", "seed"
+  std::string mesh;  // "mesh": lesion surface file (resolved), else ""
+  std::optional<Eigen::Vector3d> ctSeed;  // "ct_seed_mm": a lesion seed in the anatomy's CT, mm
+  std::string ct;                         // that CT (resolved), with "ct_seed_mm"
+  double windowLoHu = -400, windowHiHu = 400;  // "window_hu": the lesion's HU window
+  int points = 5000;                           // |T^Delta|
+  std::uint64_t seed = 1;                      // sampling seed
+  std::string description;                     // for the sheet's footer
 };
 
 struct BiopsySiteInput {

@@ -52,6 +52,8 @@ nlohmann::json protocolJson(const Protocol& p) {
   j["tip_model"] = p.settings.tipModel == TipModel::Free ? "free" : "collision";
   j["wall_margin_mm"] = p.settings.wallMarginMm;
   j["target"] = {{"description", p.target.description}, {"points", int(p.targetPoints.size())}};
+  j["proximal_extension_mm"] = p.proximalExtensionMm;
+  j["proximal_extension_note"] = p.proximalNote;
   j["scan_rows"] = p.scans.rows();
   nlohmann::json needles = nlohmann::json::array();
   for (const ProtocolNeedle& n : p.needles)
@@ -128,7 +130,7 @@ ProtocolSheet protocolSheet(const Protocol& p) {
                 p.carinaTouchDepthMm, p.biopsyDepthMm, p.insertionDepthMm, p.rollZeroDeg);
   s.inputs = {
       {"scenario", p.scenarioPath},
-      {"anatomy", p.anatomySource},
+      {"anatomy", p.anatomySource + (p.proximalNote.empty() ? "" : "; " + p.proximalNote)},
       {"endoscope",
        p.spec.name + (p.spec.file.empty()
                           ? ""

@@ -3,6 +3,9 @@
 #include <random>
 #include <stdexcept>
 
+#include "model/ct/ct_io.h"
+#include "model/ct/ct_lesion.h"
+
 namespace endoguide {
 
 std::vector<Eigen::Vector3d> sampleEllipsoid(const TargetEllipsoid& e) {
@@ -60,6 +63,32 @@ std::vector<Eigen::Vector3d> sampleInsideMesh(const TriangleMesh& mesh, int poin
     if (crossings(mesh, p) % 2 == 1) out.push_back(p);
   }
   return out;
+}
+
+std::vector<Eigen::Vector3d> sampleInsideVoxels(const std::vector<Eigen::Vector3d>& centres,
+                                                const Eigen::Matrix3d& edges, int points,
+                                                std::uint64_t seed) {
+  if (centres.empty()) throw std::invalid_argument("the lesion has no voxels");
+  std::mt19937_64 rng(seed);
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(std::size_t(points));
+  while (int(out.size()) < points) {
+    const std::size_t v = std::size_t(unitFromBits(rng()) * double(centres.size()));
+    Eigen::Vector3d u;
+    for (int a = 0; a < 3; ++a) u[a] = unitFromBits(rng()) - 0.5;
+    out.push_back(centres[std::min(v, centres.size() - 1)] + edges * u);
+  }
+  return out;
+}
+
+std::vector<Eigen::Vector3d> lesionTargetPoints(const std::string& ctPath,
+                                                const Eigen::Vector3d& seedMm, double loHu,
+                                                double hiHu, int points, std::uint64_t seed) {
+  const CtVolume ct = readCtVolume(ctPath);
+  LesionOptions o;
+  o.loHu = loHu, o.hiHu = hiHu;
+  const SegmentedLesion lesion = segmentLesion(ct, seedMm, o);
+  return sampleInsideVoxels(lesion.points, ct.direction * ct.spacing.asDiagonal(), points, seed);
 }
 
 }  // namespace endoguide

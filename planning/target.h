@@ -1,9 +1,11 @@
 #pragma once
 // The target domain T^Delta (Section 2.1.1): a point cloud in world mm,
 // from an ellipsoid (the lymph node of Experiment 2.5: 10 x 4 mm, 5000
-// points) or from the inside of a closed lesion mesh.
+// points), from the inside of a closed lesion mesh, or from a lesion
+// segmented in the CT itself.
 #include <Eigen/Core>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "model/geometry/triangle_mesh.h"
@@ -26,6 +28,19 @@ std::vector<Eigen::Vector3d> sampleEllipsoid(const TargetEllipsoid& e);
 // count). Throws std::invalid_argument if the mesh encloses no volume.
 std::vector<Eigen::Vector3d> sampleInsideMesh(const TriangleMesh& mesh, int points,
                                               std::uint64_t seed = 1);
+
+// Points uniformly inside a union of voxel boxes (a lesion's mask): the
+// voxels' centres and the box's edge vectors (columns: direction x spacing, mm).
+std::vector<Eigen::Vector3d> sampleInsideVoxels(const std::vector<Eigen::Vector3d>& centres,
+                                                const Eigen::Matrix3d& edges, int points,
+                                                std::uint64_t seed = 1);
+
+// The lesion grown from `seedMm` in the CT at `ctPath` within [loHu, hiHu]
+// (model/ct/ct_lesion.h: InputError naming the CT if the seed is not in the
+// window or the region leaks), `points` samples inside its voxels.
+std::vector<Eigen::Vector3d> lesionTargetPoints(const std::string& ctPath,
+                                                const Eigen::Vector3d& seedMm, double loHu,
+                                                double hiHu, int points, std::uint64_t seed = 1);
 
 // Uniform [0, 1) from a 64-bit generator word, platform-independent.
 inline double unitFromBits(std::uint64_t bits) {
