@@ -9,6 +9,7 @@
 #include "model/anatomy/lumen_centerline.h"
 #include "model/anatomy/mesh_airway.h"
 #include "model/anatomy/phantoms.h"
+#include "model/geometry/mesh_repair.h"
 #include "model/geometry/mesh_sdf.h"
 
 namespace endoguide {

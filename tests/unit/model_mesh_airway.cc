@@ -10,6 +10,7 @@
 #include "model/anatomy/mesh_airway.h"
 #include "model/anatomy/phantoms.h"
 #include "model/base/error.h"
+#include "model/geometry/mesh_repair.h"
 #include "model/geometry/mesh_sdf.h"
 
 namespace endoguide {

@@ -7,6 +7,7 @@
 #include <map>
 #include <random>
 
+#include "model/geometry/mesh_repair.h"
 #include "model/geometry/mesh_sdf.h"
 
 namespace endoguide {
