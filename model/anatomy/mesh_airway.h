@@ -1,18 +1,13 @@
 #pragma once
-// Airways from lumen surface meshes: STL, OBJ, PLY, OFF, glTF (assimp), VTP (VTK).
+// Airways from lumen surface meshes (read by mesh_file.h, included here for
+// the callers that read the file and build the airway).
 #include <string>
 
 #include "model/anatomy/airway.h"
+#include "model/anatomy/mesh_file.h"
 #include "model/geometry/triangle_mesh.h"
 
 namespace endoguide {
-
-// Reads a surface mesh, every coordinate times `scale`. InputError for an
-// unreadable, empty or malformed file.
-TriangleMesh readSurfaceMesh(const std::string& path, double scale = 1.0);
-
-// Writes a mesh as STL (binary), PLY (binary), OBJ or VTP (by extension), atomically.
-void writeSurfaceMesh(const TriangleMesh& mesh, const std::string& path);
 
 // The Airway of a lumen mesh: SDF with a robust inside/outside decision, the
 // centerline graph extracted from the lumen, the landmarks.

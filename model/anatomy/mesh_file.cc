@@ -1,0 +1,355 @@
+#include "model/anatomy/mesh_file.h"
+
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <vtkCallbackCommand.h>
+#include <vtkCellArray.h>
+#include <vtkCommand.h>
+#include <vtkFloatArray.h>
+#include <vtkNew.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkTriangleFilter.h>
+#include <vtkXMLPolyDataReader.h>
+#include <vtkXMLPolyDataWriter.h>
+
+#include <algorithm>
+#include <assimp/Importer.hpp>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "model/base/atomic_file.h"
+#include "model/base/error.h"
+#include "model/base/text_format.h"
+
+namespace endoguide {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string readPrefix(const std::string& path, std::size_t n) {
+  std::ifstream in(path, std::ios::binary);
+  std::string s(n, '\0');
+  in.read(s.data(), std::streamsize(n));
+  s.resize(std::size_t(in.gcount()));
+  return s;
+}
+
+// Empty and truncated STL files (assimp accepts some of them silently).
+void checkStl(const std::string& path, std::uintmax_t size) {
+  const std::string head = readPrefix(path, 84);
+  std::uint32_t facets = 0;
+  if (head.size() == 84) std::memcpy(&facets, head.data() + 80, 4);
+  const bool binary =
+      head.size() == 84 && (head.rfind("solid", 0) != 0 || size == 84 + 50ull * facets);
+  if (binary) {
+    if (facets == 0) throw inputError(path, 0, "binary STL has no triangles");
+    if (size < 84 + 50ull * facets)
+      throw inputError(path, 0,
+                       "truncated binary STL: " + std::to_string(facets) + " triangles need " +
+                           std::to_string(84 + 50ull * facets) + " bytes, the file has " +
+                           std::to_string(size));
+    return;
+  }
+  if (head.rfind("solid", 0) != 0)
+    throw inputError(path, 0, "not an STL file (too short for a binary STL, no 'solid')");
+  std::ifstream in(path, std::ios::binary);
+  const std::uintmax_t tail = std::min<std::uintmax_t>(size, 4096);
+  in.seekg(std::streamoff(size - tail));
+  std::string end(tail, '\0');
+  in.read(end.data(), std::streamsize(tail));
+  if (end.find("endsolid") == std::string::npos)
+    throw inputError(path, 0, "truncated ASCII STL: no 'endsolid'");
+}
+
+// OBJ face indices in range (1-based, or negative = relative to the end).
+void checkObj(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  long vertices = 0;
+  for (int number = 1; std::getline(in, line); ++number) {
+    std::istringstream ss(line);
+    std::string tag;
+    ss >> tag;
+    if (tag == "v") ++vertices;
+    if (tag != "f") continue;
+    int corners = 0;
+    for (std::string corner; ss >> corner; ++corners) {
+      char* endp = nullptr;
+      const long index = std::strtol(corner.c_str(), &endp, 10);
+      if (endp == corner.c_str() || (*endp != '\0' && *endp != '/'))
+        throw inputError(path, number, "face: not a vertex index: '" + corner + "'");
+      const long resolved = index < 0 ? vertices + index + 1 : index;
+      if (index == 0 || resolved < 1 || resolved > vertices)
+        throw inputError(path, number,
+                         "face: vertex index " + std::to_string(index) + " out of range (" +
+                             std::to_string(vertices) + " vertices so far)");
+    }
+    if (corners < 3) throw inputError(path, number, "face with fewer than 3 vertices");
+  }
+}
+
+int plyTypeSize(const std::string& type) {
+  if (type == "char" || type == "uchar" || type == "int8" || type == "uint8") return 1;
+  if (type == "short" || type == "ushort" || type == "int16" || type == "uint16") return 2;
+  if (type == "double" || type == "float64") return 8;
+  return 4;
+}
+
+// A PLY file must hold everything its header declares (assimp 5.2 hangs on
+// some truncated ones).
+void checkPly(const std::string& path, std::uintmax_t size) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line, format;
+  std::uintmax_t minimum = 0, elements = 0, perElement = 0, count = 0;
+  bool ended = false;
+  auto closeElement = [&] {
+    minimum += count * perElement, elements += count, perElement = 0, count = 0;
+  };
+  for (int number = 1; std::getline(in, line) && number < 10000; ++number) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream ss(line);
+    std::string word;
+    ss >> word;
+    if (word == "format") ss >> format;
+    if (word == "element") closeElement(), ss >> word >> count;
+    if (word == "property") {
+      std::string type, countType, itemType;
+      ss >> type;
+      if (type == "list")
+        ss >> countType >> itemType,
+            perElement += plyTypeSize(countType) + 3 * plyTypeSize(itemType);
+      else
+        perElement += plyTypeSize(type);
+    }
+    if (word == "end_header") {
+      ended = true;
+      break;
+    }
+  }
+  if (!ended) throw inputError(path, 0, "truncated PLY header (no 'end_header')");
+  closeElement();
+  const std::uintmax_t body = size - std::uintmax_t(in.tellg());
+  if (format == "ascii") {
+    std::uintmax_t lines = 0;
+    while (std::getline(in, line))
+      if (line.find_first_not_of(" \t\r") != std::string::npos) ++lines;
+    if (lines < elements)
+      throw inputError(path, 0,
+                       "truncated PLY: " + std::to_string(elements) + " elements declared, " +
+                           std::to_string(lines) + " lines");
+  } else if (body < minimum) {
+    throw inputError(path, 0,
+                     "truncated PLY: the header needs at least " + std::to_string(minimum) +
+                         " bytes of data, the file has " + std::to_string(body));
+  }
+}
+
+// An OFF file must hold the vertices and faces its counts line declares.
+void checkOff(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::vector<std::string> lines;
+  while (std::getline(in, line)) {
+    const std::size_t hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    if (line.find_first_not_of(" \t\r") != std::string::npos) lines.push_back(line);
+  }
+  if (lines.empty()) throw inputError(path, 0, "empty OFF file");
+  std::istringstream first(lines[0]);
+  std::string tag;
+  first >> tag;
+  std::size_t countsLine = 0;
+  long vertices = -1, faces = -1;
+  if (!(first >> vertices >> faces)) {
+    countsLine = 1;
+    if (lines.size() < 2 || !(std::istringstream(lines[1]) >> vertices >> faces))
+      throw inputError(path, 2, "OFF: no vertex and face counts");
+  }
+  if (vertices < 0 || faces < 0) throw inputError(path, 2, "OFF: negative counts");
+  if (long(lines.size() - countsLine - 1) < vertices + faces)
+    throw inputError(path, 0,
+                     "truncated OFF: " + std::to_string(vertices) + " vertices and " +
+                         std::to_string(faces) + " faces declared, " +
+                         std::to_string(lines.size() - countsLine - 1) + " lines");
+}
+
+TriangleMesh readWithAssimp(const std::string& path) {
+  Assimp::Importer importer;
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  const aiScene* scene =
+      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                  aiProcess_PreTransformVertices | aiProcess_SortByPType |
+                                  aiProcess_ValidateDataStructure);
+  if (!scene)
+    throw inputError(path, 0, std::string("cannot read mesh: ") + importer.GetErrorString());
+  TriangleMesh m;
+  for (unsigned s = 0; s < scene->mNumMeshes; ++s) {
+    const aiMesh* mesh = scene->mMeshes[s];
+    const int base = int(m.vertices.size());
+    for (unsigned v = 0; v < mesh->mNumVertices; ++v)
+      m.vertices.emplace_back(mesh->mVertices[v].x, mesh->mVertices[v].y, mesh->mVertices[v].z);
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      const aiFace& face = mesh->mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      for (int c = 0; c < 3; ++c)
+        if (face.mIndices[c] >= mesh->mNumVertices)
+          throw inputError(path, 0, "face index out of range");
+      m.triangles.emplace_back(base + int(face.mIndices[0]), base + int(face.mIndices[1]),
+                               base + int(face.mIndices[2]));
+    }
+  }
+  return m;
+}
+
+TriangleMesh readVtp(const std::string& path) {
+  vtkNew<vtkXMLPolyDataReader> reader;
+  if (!reader->CanReadFile(path.c_str()))
+    throw inputError(path, 0, "not a VTK XML PolyData (.vtp) file");
+  // VTK reports errors through events; keep them off stderr and fail instead.
+  bool failed = false;
+  vtkNew<vtkCallbackCommand> onError;
+  onError->SetClientData(&failed);
+  onError->SetCallback(
+      [](vtkObject*, unsigned long, void* flag, void*) { *static_cast<bool*>(flag) = true; });
+  reader->AddObserver(vtkCommand::ErrorEvent, onError);
+  reader->AddObserver(vtkCommand::WarningEvent, onError);
+  reader->SetFileName(path.c_str());
+  vtkNew<vtkTriangleFilter> triangles;
+  triangles->SetInputConnection(reader->GetOutputPort());
+  triangles->PassLinesOff();
+  triangles->PassVertsOff();
+  triangles->AddObserver(vtkCommand::ErrorEvent, onError);
+  const int previous = vtkObject::GetGlobalWarningDisplay();
+  vtkObject::GlobalWarningDisplayOff();
+  triangles->Update();
+  vtkObject::SetGlobalWarningDisplay(previous);
+  if (failed || reader->GetErrorCode() != 0)
+    throw inputError(path, 0, "cannot read VTP file (malformed or truncated)");
+  vtkPolyData* poly = triangles->GetOutput();
+  TriangleMesh m;
+  m.vertices.resize(std::size_t(poly->GetNumberOfPoints()));
+  for (vtkIdType i = 0; i < poly->GetNumberOfPoints(); ++i) {
+    double p[3];
+    poly->GetPoint(i, p);
+    m.vertices[i] = Eigen::Vector3f(float(p[0]), float(p[1]), float(p[2]));
+  }
+  vtkIdType n;
+  const vtkIdType* ids;
+  vtkCellArray* polys = poly->GetPolys();
+  for (polys->InitTraversal(); polys->GetNextCell(n, ids);)
+    if (n == 3) m.triangles.emplace_back(int(ids[0]), int(ids[1]), int(ids[2]));
+  return m;
+}
+
+template <class T>
+void put(std::ofstream& out, const T& value) {
+  out.write(reinterpret_cast<const char*>(&value), sizeof value);
+}
+
+void writeStl(const TriangleMesh& m, std::ofstream& out) {
+  char header[80] = "endoguide lumen surface, mm";
+  out.write(header, 80);
+  put(out, std::uint32_t(m.triangles.size()));
+  for (const auto& t : m.triangles) {
+    const Eigen::Vector3f &a = m.vertices[t[0]], &b = m.vertices[t[1]], &c = m.vertices[t[2]];
+    const Eigen::Vector3f n = (b - a).cross(c - a).normalized();
+    for (const Eigen::Vector3f& v : {n, a, b, c}) put(out, v.x()), put(out, v.y()), put(out, v.z());
+    put(out, std::uint16_t(0));
+  }
+}
+
+void writePly(const TriangleMesh& m, std::ofstream& out) {
+  out << "ply\nformat binary_little_endian 1.0\ncomment endoguide lumen surface, mm\nelement "
+         "vertex "
+      << m.vertices.size()
+      << "\nproperty float x\nproperty float y\nproperty float z\nelement face "
+      << m.triangles.size() << "\nproperty list uchar int vertex_indices\nend_header\n";
+  for (const auto& v : m.vertices) put(out, v.x()), put(out, v.y()), put(out, v.z());
+  for (const auto& t : m.triangles)
+    put(out, std::uint8_t(3)), put(out, t[0]), put(out, t[1]), put(out, t[2]);
+}
+
+void writeObj(const TriangleMesh& m, std::ofstream& out) {
+  out << "# endoguide lumen surface, mm\n";
+  char line[128];
+  for (const auto& v : m.vertices) {
+    std::snprintf(line, sizeof line, "v %.9g %.9g %.9g\n", v.x(), v.y(), v.z());
+    out << line;
+  }
+  for (const auto& t : m.triangles)
+    out << "f " << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << '\n';
+}
+
+void writeVtp(const TriangleMesh& m, const std::string& path, const fs::path& tmp) {
+  vtkNew<vtkPoints> points;
+  points->SetDataTypeToFloat();
+  for (const auto& v : m.vertices) points->InsertNextPoint(v.x(), v.y(), v.z());
+  vtkNew<vtkCellArray> polys;
+  for (const auto& t : m.triangles) {
+    const vtkIdType ids[3] = {t[0], t[1], t[2]};
+    polys->InsertNextCell(3, ids);
+  }
+  vtkNew<vtkPolyData> poly;
+  poly->SetPoints(points);
+  poly->SetPolys(polys);
+  vtkNew<vtkXMLPolyDataWriter> writer;
+  writer->SetFileName(tmp.c_str());
+  writer->SetInputData(poly);
+  writer->SetDataModeToBinary();
+  if (writer->Write() != 1) throw inputError(path, 0, "cannot write VTP file");
+}
+
+}  // namespace
+
+void checkSurfaceMesh(const TriangleMesh& m, const std::string& source) {
+  if (m.triangles.empty()) throw inputError(source, 0, "mesh has no triangles");
+  for (std::size_t v = 0; v < m.vertices.size(); ++v)
+    if (!m.vertices[v].allFinite())
+      throw inputError(source, 0, "vertex " + std::to_string(v) + ": non-finite coordinate");
+  for (const auto& t : m.triangles)
+    if (t.minCoeff() < 0 || t.maxCoeff() >= int(m.vertices.size()))
+      throw inputError(source, 0, "triangle vertex index out of range");
+}
+
+TriangleMesh readSurfaceMesh(const std::string& path, double scale) {
+  if (!fs::exists(path)) throw inputError(path, 0, "file not found");
+  if (!fs::is_regular_file(path)) throw inputError(path, 0, "not a regular file");
+  if (!std::ifstream(path, std::ios::binary)) throw inputError(path, 0, "cannot open file");
+  if (!(scale > 0 && std::isfinite(scale))) throw inputError(path, 0, "field 'scale': must be > 0");
+  const std::uintmax_t size = fs::file_size(path);
+  if (size == 0) throw inputError(path, 0, "empty file");
+  const std::string ext = lowerExtension(path);
+  if (ext == ".stl") checkStl(path, size);
+  if (ext == ".obj") checkObj(path);
+  if (ext == ".ply") checkPly(path, size);
+  if (ext == ".off") checkOff(path);
+  TriangleMesh m = ext == ".vtp" ? readVtp(path) : readWithAssimp(path);
+  checkSurfaceMesh(m, path);
+  if (scale != 1)
+    for (auto& v : m.vertices) v *= float(scale);
+  return m;
+}
+
+void writeSurfaceMesh(const TriangleMesh& mesh, const std::string& path) {
+  const std::string ext = lowerExtension(path);
+  if (ext != ".stl" && ext != ".ply" && ext != ".obj" && ext != ".vtp")
+    throw inputError(path, 0, "unknown mesh format (use .stl, .ply, .obj or .vtp)");
+  writeAtomically(path, [&](const fs::path& tmp) {
+    if (ext == ".vtp") return writeVtp(mesh, path, tmp);
+    std::ofstream out(tmp, std::ios::binary);
+    if (ext == ".stl") writeStl(mesh, out);
+    if (ext == ".ply") writePly(mesh, out);
+    if (ext == ".obj") writeObj(mesh, out);
+    out.close();
+    if (!out) throw inputError(path, 0, "cannot write mesh file");
+  });
+}
+
+}  // namespace endoguide
