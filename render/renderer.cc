@@ -6,115 +6,17 @@
 #include <opencv2/imgproc.hpp>
 #include <optional>
 
+#include "model/base/check.h"
 #include "model/base/error.h"
+#include "render/depth_buffer.h"
 #include "render/distortion.h"
 #include "render/gl_context.h"
 #include "render/gl_resources.h"
+#include "render/shaders.h"
 
 namespace endoguide {
 
 namespace {
-
-// Lit per vertex (the mesh is finer than the pixels it covers): mode 0
-// tissue under the headlight (or a light at the camera without falloff);
-// mode 1 translucent, multiplied into the picture (order free).
-const char* kAirwayVs = R"(#version 450 core
-layout(location = 0) in vec3 pos;
-layout(location = 1) in vec3 nrm;
-uniform mat4 viewProj;
-uniform vec3 eye;
-uniform vec3 viewDir;
-uniform int ortho;
-uniform int mode;
-uniform int headlight;
-uniform float lightDistance;
-out vec3 vcolor;
-void main() {
-  gl_Position = viewProj * vec4(pos, 1);
-  vec3 l = ortho == 1 ? -viewDir : eye - pos;
-  float d = length(l);
-  float ndl = abs(dot(nrm, l)) / max(d, 1e-6);
-  if (mode == 0) {
-    // Tone-map the light, not the colour, so the tissue keeps its hue.
-    vec3 tissue = vec3(0.90, 0.46, 0.40);
-    float fall = headlight == 1 ? min(lightDistance * lightDistance / (d * d), 3.0) : 1.0;
-    float ambient = headlight == 1 ? 0.0 : 0.15;
-    float light = pow(1.0 - exp(-1.6 * (ambient + 0.85 * ndl) * fall), 1.0 / 2.2);
-    float gloss = 0.25 * pow(ndl, 24.0) * min(fall, 1.0);
-    vcolor = min(tissue * light + vec3(gloss), vec3(1.0));
-  } else {
-    float rim = 1.0 - ndl;
-    float a = 0.05 + 0.6 * rim * rim * rim;
-    vcolor = mix(vec3(1.0), vec3(0.78, 0.42, 0.40), a);
-  }
-})";
-
-const char* kAirwayFs = R"(#version 450 core
-in vec3 vcolor;
-out vec4 color;
-void main() { color = vec4(vcolor, 1.0); })";
-
-const char* kInstanceVs = R"(#version 450 core
-layout(location = 0) in vec3 pos;
-layout(location = 1) in vec3 nrm;
-layout(location = 2) in mat4 model;
-layout(location = 6) in vec4 icolor;
-layout(location = 7) in vec4 params;
-uniform mat4 viewProj;
-out vec3 wpos;
-out vec3 wnrm;
-out vec3 lpos;
-out vec3 lnrm;
-out vec4 vcolor;
-out vec4 vparams;
-void main() {
-  vec4 w = model * vec4(pos, 1);
-  wpos = w.xyz;
-  wnrm = mat3(model) * nrm;
-  lpos = pos;
-  lnrm = nrm;
-  vcolor = icolor;
-  vparams = params;
-  gl_Position = viewProj * w;
-})";
-
-// params.x > 0: the white line along the link's local +x side.
-const char* kInstanceFs = R"(#version 450 core
-in vec3 wpos;
-in vec3 wnrm;
-in vec3 lpos;
-in vec3 lnrm;
-in vec4 vcolor;
-in vec4 vparams;
-uniform vec3 eye;
-uniform vec3 viewDir;
-uniform int ortho;
-uniform int headlight;
-uniform float lightDistance;
-uniform float alphaScale;
-out vec4 color;
-void main() {
-  vec3 n = normalize(wnrm);
-  vec3 l = ortho == 1 ? -viewDir : eye - wpos;
-  float d = length(l);
-  l /= max(d, 1e-6);
-  float ndl = abs(dot(n, l));
-  vec3 base = vcolor.rgb;
-  if (vparams.x > 0.0 && abs(lnrm.z) < 0.5 && lpos.x > 0.0 && abs(lpos.y) < 0.2) base = vec3(1.0);
-  float fall = headlight == 1 ? min(lightDistance * lightDistance / (d * d), 6.0) : 1.0;
-  vec3 c = (base * (0.25 + 0.75 * ndl) + vec3(0.3) * pow(ndl, 40.0)) * fall;
-  color = vec4(min(c, vec3(1.0)), vcolor.a * alphaScale);
-})";
-
-const char* kLineVs = R"(#version 450 core
-layout(location = 0) in vec3 pos;
-uniform mat4 viewProj;
-void main() { gl_Position = viewProj * vec4(pos, 1); })";
-
-const char* kLineFs = R"(#version 450 core
-uniform vec4 lineColor;
-out vec4 color;
-void main() { color = lineColor; })";
 
 struct Instance {
   float model[16];
@@ -240,7 +142,9 @@ struct Renderer::Impl {
   Eigen::Matrix4f cacheViewProj = Eigen::Matrix4f::Zero();
   AirwayStyle cacheStyle = AirwayStyle::Hidden;
 
-  Impl(int w, int h) {
+  const int width, height;  // pixels
+
+  Impl(int w, int h) : width(w), height(h) {
     std::vector<float> v;
     std::vector<GLuint> idx;
     cylinderMesh(v, idx);
@@ -351,6 +255,156 @@ struct Renderer::Impl {
                         GLsizei(counts.size()));
     return triangles;
   }
+
+  // Binds the (multisampled) framebuffer, clears it and sets the fixed state.
+  void beginFrame(const ViewStyle& style) {
+    const int w = width, h = height;
+    if (style.samples > 0 && msSamples != style.samples) {
+      if (msFbo) {
+        glDeleteFramebuffers(1, &msFbo);
+        glDeleteRenderbuffers(1, &msColorRb);
+        glDeleteRenderbuffers(1, &msDepthRb);
+      }
+      makeFramebuffer(msFbo, msColorRb, msDepthRb, w, h, style.samples);
+      msSamples = style.samples;
+    }
+    glBindFramebuffer(GL_FRAMEBUFFER, style.samples > 0 ? msFbo : fbo);
+    glViewport(0, 0, w, h);
+    if (window) {
+      glEnable(GL_SCISSOR_TEST);
+      glScissor(window->x, window->y, window->width, window->height);  // GL y = image row
+    }
+    glClearColor(style.background.x(), style.background.y(), style.background.z(), 1);
+    glClearDepth(1.0);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDepthMask(GL_TRUE);
+    glDisable(GL_BLEND);
+    glFrontFace(GL_CW);  // rows are flipped: counter-clockwise in the world is clockwise on screen
+  }
+
+  // The opaque pass: tissue airway, instruments, tentacles, lesion. Returns
+  // the lesion's instance (the x-ray pass draws it again).
+  std::vector<Instance> drawOpaque(const Scene& scene, const Camera& camera, const ViewStyle& style,
+                                   const Eigen::Matrix4f& viewProj, bool cull, RenderedImage& out) {
+    const bool ortho = camera.orthoHeight > 0;
+    // From inside, the walls' inner (back) faces face the camera.
+    if (scene.airway && style.airway == AirwayStyle::Tissue) {
+      setLighting(airway.id(), camera, style, viewProj);
+      glUniform1i(airway.uniform("mode"), 0);
+      glEnable(GL_CULL_FACE);
+      glCullFace(ortho ? GL_BACK : GL_FRONT);
+      out.triangles = drawAirway(*scene.airway, camera, width, height, cull, !ortho);
+      glDisable(GL_CULL_FACE);
+    }
+    std::vector<Instance> cyl, sph;
+    for (const InstrumentShape& s : scene.instrument)
+      addShape(s, 1, nullptr, 1, style.instrumentStripe, cyl);
+    const Eigen::Vector3f grey(0.55f, 0.55f, 0.6f), lesionColor(0.85f, 0.15f, 0.85f);
+    for (const InstrumentShape& s : scene.tentacles) addShape(s, 0.35f, &grey, 1, false, cyl);
+    if (scene.lesion) {
+      const double r = scene.lesion->radius;
+      Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
+      f.translation() = scene.lesion->center;
+      sph.push_back(instanceOf(f, {r, r, r}, lesionColor, 1, false));
+    }
+    setLighting(instance.id(), camera, style, viewProj);
+    glUniform1f(instance.uniform("alphaScale"), 1.0f);
+    drawInstances(cylinder, cyl);
+    drawInstances(sphere, sph);
+    return sph;
+  }
+
+  // Lines over the opaque picture: the airway's slice contours, the bounding-tube rings.
+  void drawOverlays(const Scene& scene, const Eigen::Matrix4f& viewProj, const ViewStyle& style) {
+    if (scene.airway && style.airway == AirwayStyle::Contours) {
+      const RenderAirway::Gpu& gpu = scene.airway->gpu();
+      glUseProgram(line.id());
+      glUniformMatrix4fv(line.uniform("viewProj"), 1, GL_FALSE, viewProj.data());
+      const Eigen::Vector4f c(0.25f, 0.25f, 0.3f, 1);
+      glUniform4fv(line.uniform("lineColor"), 1, c.data());
+      glBindVertexArray(gpu.contourVao.id);
+      glDrawArrays(GL_LINES, 0, gpu.contourCount);
+    }
+    if (scene.rings.empty()) return;
+    std::vector<Eigen::Vector3f> pts;
+    for (const TubeRing& ring : scene.rings) {
+      const Eigen::Vector3d u = ring.normal.unitOrthogonal(), v = ring.normal.cross(u);
+      const int n = 40;
+      for (int i = 0; i < n; ++i)
+        for (int j : {i, i + 1}) {
+          const double a = 2 * M_PI * j / n;
+          pts.push_back(
+              (ring.center + ring.radius * (std::cos(a) * u + std::sin(a) * v)).cast<float>());
+        }
+    }
+    drawLines(pts, {0.1f, 0.55f, 0.85f, 1}, viewProj);
+  }
+
+  // Translucent layers without depth writes: the workspace, a translucent
+  // airway (multiplied in, order free), the x-ray lesion through every wall.
+  void drawTranslucent(const Scene& scene, const Camera& camera, const ViewStyle& style,
+                       const Eigen::Matrix4f& viewProj, const std::vector<Instance>& lesion,
+                       bool cull, RenderedImage& out) {
+    glDepthMask(GL_FALSE);
+    glEnable(GL_BLEND);
+    if (!scene.workspace.empty()) {
+      std::vector<Instance> ws;
+      for (const InstrumentShape& s : scene.workspace) addShape(s, 1, nullptr, 0.15f, false, ws);
+      setLighting(instance.id(), camera, style, viewProj);
+      glUniform1f(instance.uniform("alphaScale"), 1.0f);
+      glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+      drawInstances(cylinder, ws);
+    }
+    if (scene.airway && style.airway == AirwayStyle::Translucent) {
+      setLighting(airway.id(), camera, style, viewProj);
+      glUniform1i(airway.uniform("mode"), 1);
+      glBlendFunc(GL_ZERO, GL_SRC_COLOR);
+      out.triangles = drawAirway(*scene.airway, camera, width, height, cull, false);
+    }
+    if (style.xray && scene.lesion) {
+      setLighting(instance.id(), camera, style, viewProj);
+      glUniform1f(instance.uniform("alphaScale"), 0.55f);
+      glUniform1i(instance.uniform("headlight"), 0);
+      glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+      glDisable(GL_DEPTH_TEST);  // through every wall, unlit by the falloff
+      drawInstances(sphere, lesion);
+      glEnable(GL_DEPTH_TEST);
+    }
+    glDepthMask(GL_TRUE);
+    glDisable(GL_BLEND);
+  }
+
+  // Resolves the multisampled picture, reads colour (the window, if any) and
+  // depth back, and applies the lens distortion.
+  void readBack(const Camera& camera, const ViewStyle& style, bool withDepth, RenderedImage& out) {
+    const int w = width, h = height;
+    if (style.samples > 0) {
+      glBindFramebuffer(GL_READ_FRAMEBUFFER, msFbo);
+      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo);
+      glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT,
+                        GL_NEAREST);
+    }
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    const cv::Rect rect = window ? *window : cv::Rect(0, 0, w, h);
+    CHECK(rect.x >= 0 && rect.y >= 0 && rect.x + rect.width <= w && rect.y + rect.height <= h);
+    bgra.create(rect.height, rect.width, CV_8UC4);
+    glReadPixels(rect.x, rect.y, rect.width, rect.height, GL_BGRA, GL_UNSIGNED_BYTE, bgra.data);
+    cv::cvtColor(bgra, out.color, cv::COLOR_BGRA2BGR);
+    glDisable(GL_SCISSOR_TEST);
+    if (withDepth && !window) {
+      out.depth.create(h, w, CV_32F);
+      glReadPixels(0, 0, w, h, GL_DEPTH_COMPONENT, GL_FLOAT, out.depth.data);
+      linearizeDepth(out.depth, camera.nearMm, camera.farMm, camera.orthoHeight > 0);
+    }
+    checkGl("rendering");
+    if (camera.distortion > 0 && !window) {
+      out.color = applyDistortion(out.color, camera, false);
+      if (withDepth) out.depth = applyDistortion(out.depth, camera, true);
+    }
+  }
 };
 
 Renderer::Renderer(int width, int height) : width_(width), height_(height) {
@@ -367,150 +421,15 @@ Renderer::~Renderer() = default;
 RenderedImage Renderer::render(const Scene& scene, const Camera& camera, const ViewStyle& style,
                                bool withDepth) {
   Impl& im = *impl_;
-  const int w = width_, h = height_;
-  if (style.samples > 0 && im.msSamples != style.samples) {
-    if (im.msFbo) {
-      glDeleteFramebuffers(1, &im.msFbo);
-      glDeleteRenderbuffers(1, &im.msColorRb);
-      glDeleteRenderbuffers(1, &im.msDepthRb);
-    }
-    Impl::makeFramebuffer(im.msFbo, im.msColorRb, im.msDepthRb, w, h, style.samples);
-    im.msSamples = style.samples;
-  }
-  const bool ms = style.samples > 0;
-  glBindFramebuffer(GL_FRAMEBUFFER, ms ? im.msFbo : im.fbo);
-  glViewport(0, 0, w, h);
-  if (im.window) {
-    glEnable(GL_SCISSOR_TEST);
-    glScissor(im.window->x, im.window->y, im.window->width, im.window->height);  // GL y = image row
-  }
-  glClearColor(style.background.x(), style.background.y(), style.background.z(), 1);
-  glClearDepth(1.0);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-  glEnable(GL_DEPTH_TEST);
-  glDepthFunc(GL_LESS);
-  glDepthMask(GL_TRUE);
-  glDisable(GL_BLEND);
-  glFrontFace(GL_CW);  // rows are flipped: counter-clockwise in the world is clockwise on screen
-  const Eigen::Matrix4f viewProj = projectionMatrix(camera, w, h) * viewMatrix(camera);
-  const bool ortho = camera.orthoHeight > 0;
-  RenderedImage frame;
-
-  // Opaque airway: from inside, the walls' inner (back) faces face the camera.
-  if (scene.airway && style.airway == AirwayStyle::Tissue) {
-    im.setLighting(im.airway.id(), camera, style, viewProj);
-    glUniform1i(im.airway.uniform("mode"), 0);
-    glEnable(GL_CULL_FACE);
-    glCullFace(ortho ? GL_BACK : GL_FRONT);
-    frame.triangles = im.drawAirway(*scene.airway, camera, w, h, culling, !ortho);
-    glDisable(GL_CULL_FACE);
-  }
-
-  // Opaque instruments, tentacles, lesion.
-  std::vector<Instance> cyl, sph;
-  for (const InstrumentShape& s : scene.instrument)
-    addShape(s, 1, nullptr, 1, style.instrumentStripe, cyl);
-  const Eigen::Vector3f grey(0.55f, 0.55f, 0.6f), lesionColor(0.85f, 0.15f, 0.85f);
-  for (const InstrumentShape& s : scene.tentacles) addShape(s, 0.35f, &grey, 1, false, cyl);
-  if (scene.lesion) {
-    const double r = scene.lesion->radius;
-    Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
-    f.translation() = scene.lesion->center;
-    sph.push_back(instanceOf(f, {r, r, r}, lesionColor, 1, false));
-  }
-  im.setLighting(im.instance.id(), camera, style, viewProj);
-  glUniform1f(im.instance.uniform("alphaScale"), 1.0f);
-  im.drawInstances(im.cylinder, cyl);
-  im.drawInstances(im.sphere, sph);
-
-  if (scene.airway && style.airway == AirwayStyle::Contours) {
-    const RenderAirway::Gpu& gpu = scene.airway->gpu();
-    glUseProgram(im.line.id());
-    glUniformMatrix4fv(im.line.uniform("viewProj"), 1, GL_FALSE, viewProj.data());
-    const Eigen::Vector4f c(0.25f, 0.25f, 0.3f, 1);
-    glUniform4fv(im.line.uniform("lineColor"), 1, c.data());
-    glBindVertexArray(gpu.contourVao.id);
-    glDrawArrays(GL_LINES, 0, gpu.contourCount);
-  }
-  if (!scene.rings.empty()) {
-    std::vector<Eigen::Vector3f> pts;
-    for (const TubeRing& ring : scene.rings) {
-      const Eigen::Vector3d u = ring.normal.unitOrthogonal(), v = ring.normal.cross(u);
-      const int n = 40;
-      for (int i = 0; i < n; ++i)
-        for (int j : {i, i + 1}) {
-          const double a = 2 * M_PI * j / n;
-          pts.push_back(
-              (ring.center + ring.radius * (std::cos(a) * u + std::sin(a) * v)).cast<float>());
-        }
-    }
-    im.drawLines(pts, {0.1f, 0.55f, 0.85f, 1}, viewProj);
-  }
-
-  // Translucent layers: no depth writes.
-  glDepthMask(GL_FALSE);
-  glEnable(GL_BLEND);
-  if (!scene.workspace.empty()) {
-    std::vector<Instance> ws;
-    for (const InstrumentShape& s : scene.workspace) addShape(s, 1, nullptr, 0.15f, false, ws);
-    im.setLighting(im.instance.id(), camera, style, viewProj);
-    glUniform1f(im.instance.uniform("alphaScale"), 1.0f);
-    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-    im.drawInstances(im.cylinder, ws);
-  }
-  if (scene.airway && style.airway == AirwayStyle::Translucent) {
-    im.setLighting(im.airway.id(), camera, style, viewProj);
-    glUniform1i(im.airway.uniform("mode"), 1);
-    glBlendFunc(GL_ZERO, GL_SRC_COLOR);
-    frame.triangles = im.drawAirway(*scene.airway, camera, w, h, culling, false);
-  }
-  if (style.xray && scene.lesion) {  // the hidden part of the lesion, through the wall
-    im.setLighting(im.instance.id(), camera, style, viewProj);
-    glUniform1f(im.instance.uniform("alphaScale"), 0.55f);
-    glUniform1i(im.instance.uniform("headlight"), 0);
-    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-    glDisable(GL_DEPTH_TEST);  // through every wall, unlit by the falloff
-    im.drawInstances(im.sphere, sph);
-    glEnable(GL_DEPTH_TEST);
-  }
-  glDepthMask(GL_TRUE);
-  glDisable(GL_BLEND);
-
-  if (ms) {
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, im.msFbo);
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, im.fbo);
-    glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT,
-                      GL_NEAREST);
-  }
-  glBindFramebuffer(GL_FRAMEBUFFER, im.fbo);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  const cv::Rect rect = im.window ? *im.window : cv::Rect(0, 0, w, h);
-  im.bgra.create(rect.height, rect.width, CV_8UC4);
-  glReadPixels(rect.x, rect.y, rect.width, rect.height, GL_BGRA, GL_UNSIGNED_BYTE, im.bgra.data);
-  cv::cvtColor(im.bgra, frame.color, cv::COLOR_BGRA2BGR);
-  glDisable(GL_SCISSOR_TEST);
-  if (withDepth && !im.window) {
-    frame.depth.create(h, w, CV_32F);
-    glReadPixels(0, 0, w, h, GL_DEPTH_COMPONENT, GL_FLOAT, frame.depth.data);
-    const double n = camera.nearMm, f = camera.farMm;
-    for (int y = 0; y < h; ++y) {
-      float* row = frame.depth.ptr<float>(y);
-      for (int x = 0; x < w; ++x) {
-        const double d = row[x];
-        if (d >= 1.0) {
-          row[x] = std::numeric_limits<float>::infinity();
-          continue;
-        }
-        row[x] = float(ortho ? n + d * (f - n) : 2 * n * f / (f + n - (2 * d - 1) * (f - n)));
-      }
-    }
-  }
-  checkGl("rendering");
-  if (camera.distortion > 0 && !im.window) {
-    frame.color = applyDistortion(frame.color, camera, false);
-    if (withDepth) frame.depth = applyDistortion(frame.depth, camera, true);
-  }
-  return frame;
+  im.beginFrame(style);
+  const Eigen::Matrix4f viewProj = projectionMatrix(camera, width_, height_) * viewMatrix(camera);
+  RenderedImage image;
+  const std::vector<Instance> lesion =
+      im.drawOpaque(scene, camera, style, viewProj, culling, image);
+  im.drawOverlays(scene, viewProj, style);
+  im.drawTranslucent(scene, camera, style, viewProj, lesion, culling, image);
+  im.readBack(camera, style, withDepth, image);
+  return image;
 }
 
 }  // namespace endoguide
