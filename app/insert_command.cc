@@ -8,6 +8,7 @@
 #include "app/commands.h"
 #include "model/base/atomic_file.h"
 #include "model/base/error.h"
+#include "model/base/resource_limits.h"
 #include "model/instrument/instrument_json.h"
 #include "model/scenario/instrument_scenario.h"
 #include "model/scenario/scenario.h"
@@ -17,6 +18,9 @@
 namespace endoguide::app {
 
 namespace {
+
+// Depths of one insertion: 1 m in 0.1 mm steps (a 5 million step request ran for minutes).
+constexpr double kMaxInsertionSteps = 10000;
 
 struct InsertOptions {
   std::string scenario, out;
@@ -93,6 +97,10 @@ Action addInsertCommand(CLI::App& cli) {
     const double b = pick(to, o->to, instrument.toMm, o->scenario, "--to");
     const double s = pick(step, o->step, instrument.stepMm, o->scenario, "--step");
     if (b < a) throw inputError(o->scenario, 0, "option '--to': must be >= --from");
+    // Bounded before any work: (to - from) / step + 1 depths.
+    checkLimit(o->scenario,
+               "option '--step': (to - from) / step + 1 depths =", std::floor((b - a) / s) + 1,
+               kMaxInsertionSteps);
     if (b > instrument.spec.shaftLength)
       throw inputError(o->scenario, 0,
                        "option '--to': beyond the instrument's working length of " +

@@ -6,12 +6,17 @@
 #include "app/depth_option.h"
 #include "model/base/atomic_file.h"
 #include "model/base/error.h"
+#include "model/base/resource_limits.h"
 #include "model/instrument/instrument_json.h"
 #include "model/instrument/instrument_vtp.h"
 #include "model/scenario/instrument_scenario.h"
 #include "model/scenario/scenario.h"
 
 namespace endoguide::app {
+
+// Selectivity p: shapes kept per segment. The dissertation works with tens to
+// hundreds; beyond this the search takes hours (p = 1e8 hung).
+constexpr int kMaxSelectivity = 10000;
 
 Action addSimulateCommand(CLI::App& cli) {
   struct Options {
@@ -43,6 +48,7 @@ Action addSimulateCommand(CLI::App& cli) {
     if (o->exact) instrument.params.method = ModelMethod::Exact;
     if (p->count()) {
       if (o->p < 1) throw inputError(o->scenario, 0, "option '--p': must be >= 1");
+      checkLimit(o->scenario, "option '--p'", o->p, kMaxSelectivity);
       instrument.params.p = o->p;
       instrument.params.pLastSegment = 0;
     }
