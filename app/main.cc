@@ -1,11 +1,14 @@
 // endoguide: model-based planning of transbronchial needle aspiration.
 #include <CLI/CLI.hpp>
+#include <filesystem>
 #include <iostream>
 #include <vector>
 
 #include "app/commands.h"
 #include "endoguide/version.h"
 #include "model/base/error.h"
+#include "model/base/parallel_tasks.h"
+#include "model/base/resource_limits.h"
 
 int main(int argc, char** argv) {
   using namespace endoguide;
@@ -14,6 +17,16 @@ int main(int argc, char** argv) {
       "target"};
   cli.set_version_flag("--version", std::string("endoguide ") + kVersion);
   cli.require_subcommand(1);
+  // Global options, before or after the command (fallthrough).
+  int threads = 0;
+  std::string maxMemory;
+  cli.add_option("--threads", threads,
+                 "worker threads (default: every core); outputs do not depend on it")
+      ->check(CLI::Range(1, 64));
+  cli.add_option("--max-memory", maxMemory,
+                 "memory budget, e.g. 8G (default: the machine's memory); inputs that would "
+                 "need more are refused (exit 2)");
+  cli.fallthrough();
   std::vector<std::pair<CLI::App*, app::Action>> commands;
   auto add = [&](app::Action (*make)(CLI::App&)) {
     app::Action action = make(cli);
@@ -42,6 +55,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
+    setDefaultThreads(threads);
+    if (!maxMemory.empty()) setMemoryBudget(parseByteSize("--max-memory", maxMemory));
     for (auto& [sub, action] : commands)
       if (sub->parsed()) action();
     return 0;
@@ -51,6 +66,11 @@ int main(int argc, char** argv) {
   } catch (const InfeasibleError& e) {
     std::cerr << "endoguide: infeasible: " << e.what() << "\n";
     return 3;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // A path the user gave that cannot be used (an output folder that is a
+    // file, no permission, a full disk): bad input, naming the path.
+    std::cerr << "endoguide: " << e.path1().string() << ": " << e.code().message() << "\n";
+    return 2;
   } catch (const std::exception& e) {
     std::cerr << "endoguide: internal error: " << e.what() << "\n";
     return 1;
