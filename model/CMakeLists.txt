@@ -19,7 +19,8 @@ endoguide_model_layer(scenario endoguide_ct endoguide_instrument)
 target_link_libraries(endoguide_geometry PRIVATE ${VTK_LIBRARIES})      # surface_from_sdf
 target_link_libraries(endoguide_anatomy PRIVATE assimp::assimp ${VTK_LIBRARIES})  # mesh files, VTP
 find_package(GDCM REQUIRED)  # Debian libgdcm-dev: DICOM CT series, read and written
-target_link_libraries(endoguide_ct PRIVATE ${VTK_LIBRARIES} gdcmMSFF)
+find_package(ZLIB REQUIRED)  # ct_header_limits: the header of a .nii.gz
+target_link_libraries(endoguide_ct PRIVATE ${VTK_LIBRARIES} gdcmMSFF ZLIB::ZLIB)
 target_include_directories(endoguide_ct PRIVATE ${GDCM_INCLUDE_DIRS})
 target_link_libraries(endoguide_instrument PRIVATE ${VTK_LIBRARIES})    # instrument_vtp
 
