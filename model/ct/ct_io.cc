@@ -24,6 +24,7 @@
 #include "model/base/atomic_file.h"
 #include "model/base/error.h"
 #include "model/ct/ct_dicom.h"
+#include "model/ct/ct_header_limits.h"
 
 namespace endoguide {
 
@@ -311,6 +312,7 @@ bool isCtPath(const std::string& path) {
 
 CtVolume readCtVolume(const std::string& path) {
   if (!fs::exists(path)) throw inputError(path, 0, "file not found");
+  checkCtHeader(path);  // before VTK trusts the header (ct_header_limits.h)
   const std::string p = lower(path);
   CtVolume ct;
   if (fs::is_directory(path))
