@@ -43,3 +43,8 @@ set_tests_properties(structure.include_layers structure.include_layers_catches P
 # New code is formatted: clang-format --dry-run --Werror over the tree's C++ files.
 add_test(NAME style.clang_format COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/style/clang_format.sh ${CMAKE_SOURCE_DIR})
 set_tests_properties(style.clang_format PROPERTIES LABELS unit)
+
+# libFuzzer harnesses (tests/fuzz/README.md): -DENDOGUIDE_FUZZ=ON with clang++.
+if(ENDOGUIDE_FUZZ)
+  add_subdirectory(fuzz)
+endif()
