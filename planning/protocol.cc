@@ -162,6 +162,7 @@ Inputs readInputs(const std::string& path, const PlanOptions& options, Protocol&
   const nlohmann::json& j = in.scenario.json;
   if (!(j.contains("model") && j["model"].contains("p")))
     in.instrument.params.p = options.defaultWorkspace;
+  p.params = in.instrument.params;
   return in;
 }
 
@@ -171,6 +172,11 @@ void takeRegistration(const CarinaRegistration& reg, Protocol& p) {
   p.rollZeroDeg = reg.rollZeroDeg;
   if (reg.geometric) p.rollGeometricDeg = reg.geometric->rollDeg;
   if (reg.image) p.rollImageDeg = reg.image->rollDeg;
+  p.rightBronchusImageSide = reg.rightBronchusImageSide;
+  p.mainBronchusIds = reg.mainBronchusIds;
+  p.carinaContact = reg.touch.contact;
+  p.carinaFaceToWallMm = reg.touch.faceToWallMm;
+  p.carinaTouchBy = reg.touch.stuck ? "stuck" : reg.touch.passed ? "passed" : "contact";
 }
 
 // Stage 2: rb and l = |rb - rl| (Eq. 3.1) along the route to the site.

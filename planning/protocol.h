@@ -4,6 +4,7 @@
 // 3.1), the workspace at that depth as the initial position domain P, and
 // the k-needle strategy (Chapter 2) with the instructions of Figure 3.7.
 #include <Eigen/Core>
+#include <array>
 #include <functional>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -41,9 +42,10 @@ struct ProtocolView {
 struct Protocol {
   // Inputs.
   std::string scenarioPath, name, anatomySource;
-  EndoscopeSpec spec;
   double proximalExtensionMm = 0;  // airway added above the anatomy's top cut up to r, mm
   std::string proximalNote;        // that, in words ("" when nothing was added)
+  EndoscopeSpec spec;
+  ModelParams params;  // the instrument model's parameters (workspace mode, p, ...)
   TargetInput target;
   BiopsySiteInput site;
   NeedleSettings settings;
@@ -54,6 +56,11 @@ struct Protocol {
   double rotationSiteDepthMm = 0;  // rl - 30 mm
   double rollZeroDeg = 0;          // rotation zero, deg
   std::optional<double> rollGeometricDeg, rollImageDeg;
+  std::string rightBronchusImageSide;  // "left" / "right": where the right main bronchus opens
+  std::array<int, 2> mainBronchusIds{-1, -1};  // branch ids of the right and left main bronchi
+  Eigen::Vector3d carinaContact = Eigen::Vector3d::Zero();  // wall point the tip face meets, mm
+  double carinaFaceToWallMm = 0;  // the face's clearance there (<= the touch tolerance), mm
+  std::string carinaTouchBy;      // "contact", "stuck" or "passed" (instrument_model.h)
 
   // Insertion (Eq. 3.1).
   double biopsyDepthMm = 0;     // rb: r -> biopsy site, mm

@@ -14,6 +14,12 @@ namespace endoguide {
 
 namespace {
 
+std::string fmtMm(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g mm", v);
+  return b;
+}
+
 nlohmann::json orNull(const std::optional<double>& v) {
   return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
 }
@@ -26,6 +32,19 @@ std::string pct(double v) {
 
 }  // namespace
 
+std::vector<std::string> protocolAssumptions(const Protocol& p) {
+  std::vector<std::string> a = {
+      std::string("start pose: the scope's x axis (image up for positive wheel angles) is ") +
+          kStartXAxis + ", the natural hold (DESIGN.md; not in the text)",
+      "carina touch: the tip's flat face within " + fmtMm(kCarinaTouchToleranceMm) +
+          " of the wall near the ridge, depths searched every " + fmtMm(kCarinaTouchStepMm),
+  };
+  if (!p.spec.wheelCalibrationMeasured)
+    a.push_back("bending wheel: not calibrated, wheel angle = tip angle");
+  for (const std::string& s : p.spec.assumptions) a.push_back("endoscope: " + s);
+  return a;
+}
+
 nlohmann::json protocolJson(const Protocol& p) {
   const double P = double(p.workspace.size());
   nlohmann::json j;
@@ -33,6 +52,8 @@ nlohmann::json protocolJson(const Protocol& p) {
   j["name"] = p.name;
   j["version"] = kVersion;
   j["anatomy"] = p.anatomySource;
+  j["proximal_extension_mm"] = p.proximalExtensionMm;
+  j["proximal_extension_note"] = p.proximalNote;
   j["endoscope"] = p.spec.name;
   j["insertion_depth_mm"] = p.insertionDepthMm;
   j["carina_touch_depth_mm"] = p.carinaTouchDepthMm;
@@ -45,6 +66,23 @@ nlohmann::json protocolJson(const Protocol& p) {
   j["roll_zero_deg"] = p.rollZeroDeg;
   j["roll_geometric_deg"] = orNull(p.rollGeometricDeg);
   j["roll_image_deg"] = orNull(p.rollImageDeg);
+  const std::string other = p.rightBronchusImageSide == "left" ? "right" : "left";
+  j["main_bronchi"] = {
+      {{"bronchus", "right"},
+       {"branch_id", p.mainBronchusIds[0]},
+       {"image_side", p.rightBronchusImageSide}},
+      {{"bronchus", "left"}, {"branch_id", p.mainBronchusIds[1]}, {"image_side", other}}};
+  j["carina_touch"] = {
+      {"by", p.carinaTouchBy},
+      {"tolerance_mm", kCarinaTouchToleranceMm},
+      {"step_mm", kCarinaTouchStepMm},
+      {"face_to_wall_mm", p.carinaFaceToWallMm},
+      {"contact_mm", {p.carinaContact.x(), p.carinaContact.y(), p.carinaContact.z()}}};
+  j["model"] = modelParamsToJson(p.params, p.spec);
+  j["start_x_axis"] = kStartXAxis;
+  j["wheel_calibrated"] = p.spec.wheelCalibrationMeasured;
+  j["wheel_calibration_source"] = p.spec.wheelCalibrationSource;
+  j["assumptions"] = protocolAssumptions(p);
   j["candidates"] = int(p.workspace.size());
   j["coverable"] = P > 0 ? p.coverable / P : 0.0;
   j["cell"] = {p.settings.cell.alphaDeg, p.settings.cell.betaDeg, p.settings.cell.dMm};
@@ -52,8 +90,6 @@ nlohmann::json protocolJson(const Protocol& p) {
   j["tip_model"] = p.settings.tipModel == TipModel::Free ? "free" : "collision";
   j["wall_margin_mm"] = p.settings.wallMarginMm;
   j["target"] = {{"description", p.target.description}, {"points", int(p.targetPoints.size())}};
-  j["proximal_extension_mm"] = p.proximalExtensionMm;
-  j["proximal_extension_note"] = p.proximalNote;
   j["scan_rows"] = p.scans.rows();
   nlohmann::json needles = nlohmann::json::array();
   for (const ProtocolNeedle& n : p.needles)
@@ -109,6 +145,12 @@ ProtocolSheet protocolSheet(const Protocol& p) {
                 pct(p.coverable / P).c_str(), p.exactK, pct(p.greedyCovered / P).c_str(),
                 pct(p.exactCovered / P).c_str(), p.exactOptimal ? "" : " (search budget reached)");
   s.summary = b;
+  if (!p.spec.wheelCalibrationMeasured)
+    s.wheelNote = escapeMarkup(
+        "Bending wheel not calibrated for the " + p.spec.name +
+        ": the wheel angle is the tip angle (a placeholder table" +
+        (p.spec.wheelCalibrationSource.empty() ? "" : ": " + p.spec.wheelCalibrationSource) +
+        "). Section 1.4.2 asks for a measured table.");
   if (p.setCoverNeedles)
     s.summary += " " + pct(p.settings.coverage) + " need " + std::to_string(*p.setCoverNeedles) +
                  " needle(s)" + (p.setCoverOptimal ? "." : " (greedy bound).");

@@ -14,6 +14,10 @@ namespace endoguide {
 // protocol.json (documented in assets/scenarios/README.md, "TBNA protocol").
 nlohmann::json protocolJson(const Protocol& p);
 
+// The values the protocol rests on that are neither in the text nor from a
+// datasheet: the model's and the endoscope spec's (protocol.json "assumptions").
+std::vector<std::string> protocolAssumptions(const Protocol& p);
+
 // The A4 sheet's content.
 ProtocolSheet protocolSheet(const Protocol& p);
 

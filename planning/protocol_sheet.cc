@@ -172,7 +172,8 @@ class Writer {
     cairo_rectangle(cr_, x, y, kContentW, rowH + 2);
     cairo_fill(cr_);
     for (int c = 0; c < 8; ++c) {
-      text(cx, y + 3, widths[c] - 4, std::string("<b>") + heads[c] + "</b>", 7.5, kInk,
+      const std::string mark = c == 2 && !s_.wheelNote.empty() ? "*" : "";
+      text(cx, y + 3, widths[c] - 4, std::string("<b>") + heads[c] + mark + "</b>", 7.5, kInk,
            PANGO_ALIGN_RIGHT);
       cx += widths[c];
     }
@@ -341,6 +342,8 @@ class Layout {
         3;
     y_ += w_.table(kMargin, y_) + 3;
     if (!s_.summary.empty()) y_ += w_.text(kMargin, y_, kContentW, s_.summary, 7.5, kGrey) + 4;
+    if (!s_.wheelNote.empty())
+      y_ += w_.text(kMargin, y_, kContentW, "* " + s_.wheelNote, 7.5, kInk) + 4;
     y_ += 4;
   }
 

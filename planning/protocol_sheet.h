@@ -40,6 +40,7 @@ struct ProtocolSheet {
   std::string conventions;                // sign conventions for the operator
   std::vector<SheetNeedle> needles;
   std::string summary;               // one line under the table (coverage, greedy vs exact)
+  std::string wheelNote;             // "" if the wheel table is measured; else why not (marked *)
   SheetImage carinaView;             // registration view, carina vertical
   SheetImage overview;               // external view of workspace and target
   std::vector<SheetImage> tipViews;  // (needles) tip view per needle

@@ -61,9 +61,14 @@ void writeInstructions(Protocol& p) {
   m.push_back(
       printf2("Withdraw the bronchoscope <b>%.0f mm</b> to the rotation site (model: %.0f mm).",
               kRotationSiteBackMm, p.rotationSiteDepthMm));
+  const std::string right = p.rightBronchusImageSide.empty() ? "left" : p.rightBronchusImageSide;
+  const std::string left = right == "left" ? "right" : "left";
   m.push_back(
       "Rotate the shaft until the carina appears vertical in the bronchoscope's view: the two "
-      "main-bronchus openings side by side, as in the registration view.");
+      "main-bronchus openings side by side, <b>the right main bronchus on the " +
+      right + " of the image</b> (the left one on the " + left +
+      "), as in the registration view (R, L). Not the twin 180° away: there every α would be "
+      "180° off.");
   m.push_back(
       "Move the stopper to the mouthpiece and set its rotation pointer to <b>0°</b> (zero of the "
       "shaft rotation).");

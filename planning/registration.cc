@@ -14,7 +14,9 @@ const char* const kRotationZeroConvention =
     "rotation site, that shows the main carina vertical (the two main-bronchus openings side by "
     "side). Positive = turning the shaft clockwise as seen by the operator looking down the scope "
     "toward the carina (right-handed about the viewing direction); the picture then turns "
-    "counter-clockwise. Values in (-90, 90]: the smaller turn.";
+    "counter-clockwise. Values in (-90, 90]: the smaller turn. The carina is also vertical 180 "
+    "deg further (its twin, every alpha 180 deg off): main_bronchi says on which side of the image "
+    "each main bronchus lies at rotation zero (the registration view labels them R and L).";
 
 namespace {
 
@@ -49,13 +51,31 @@ void drawTurnedView(const Airway& airway, const Scene& scene, const Camera& cam,
   const RenderedImage frame = renderer.render(scene, rolled, tipStyle(settings), true);
   r.view = frame.color;
   r.shown = imageCarinaRoll(frame.depth);
+  // Which opening is which: the main bronchi projected into the turned view.
+  const Landmarks& lm = airway.landmarks;
+  const int right = rightMainBronchus(lm);
+  const auto at =
+      geometricCarinaRoll(airway, rolled.rolled(0), renderer.width(), renderer.height());
+  std::array<std::string, 2> labels;
+  if (at) {
+    const double rx = at->centers[right].x(), lx = at->centers[1 - right].x();
+    r.rightBronchusImageSide = rx <= lx ? "left" : "right";
+    if (!r.shown) r.shown = at;  // nothing measured in the picture: mark the projections
+    // The measured opening nearer the right bronchus's projection is "R".
+    const bool first = (r.shown->centers[0] - at->centers[right]).norm() <=
+                       (r.shown->centers[1] - at->centers[right]).norm();
+    labels = first ? std::array<std::string, 2>{"R", "L"} : std::array<std::string, 2>{"L", "R"};
+  }
+  for (int i = 0; i < 2; ++i)
+    r.mainBronchusIds[i] =
+        airway.centerline.branches[lm.mainBronchi[i == 0 ? right : 1 - right]].id;
   const auto ridge = projectToPixel(rolled.rolled(0), renderer.width(), renderer.height(),
                                     airway.landmarks.carinaRidge);
   std::ostringstream caption;
   caption << std::fixed << std::setprecision(1) << "rotation zero " << r.rollZeroDeg << " deg";
   if (r.geometric && r.image) caption << " (image " << r.image->rollDeg << ")";
   const double column = ridge && settings.distortion == 0 ? ridge->x() : -1;
-  drawCarinaOverlay(r.view, r.shown, caption.str(), column);
+  drawCarinaOverlay(r.view, r.shown, caption.str(), column, labels);
 }
 
 nlohmann::json openingsJson(const std::optional<CarinaOpenings>& o) {
@@ -117,6 +137,12 @@ nlohmann::json registrationToJson(const CarinaRegistration& r) {
   j["rotation_site_tip"] = {{"position_mm", {at.x(), at.y(), at.z()}},
                             {"direction", {axis.x(), axis.y(), axis.z()}}};
   j["fov_deg"] = r.fovDeg;
+  const std::string other = r.rightBronchusImageSide == "left" ? "right" : "left";
+  j["main_bronchi"] = {
+      {{"bronchus", "right"},
+       {"branch_id", r.mainBronchusIds[0]},
+       {"image_side", r.rightBronchusImageSide}},
+      {{"bronchus", "left"}, {"branch_id", r.mainBronchusIds[1]}, {"image_side", other}}};
   return j;
 }
 

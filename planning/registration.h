@@ -4,6 +4,7 @@
 // zero of l), the rotation site kRotationSiteBackMm back, and there the
 // shaft rotation at which the carina appears vertical (the zero of alpha).
 // The one registration both `endoguide carina` and `endoguide plan` run.
+#include <array>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -32,6 +33,10 @@ struct CarinaRegistration {
   std::optional<CarinaOpenings> geometric;  // main bronchi projected into the unturned view
   std::optional<CarinaOpenings> image;      // openings found in the rendered depth image
   std::optional<CarinaOpenings> shown;      // openings found in the turned view (the overlay)
+  // At rotation zero: the patient's right main bronchus opens on this side
+  // of the image ("left" or "right"); the 180 deg twin swaps them.
+  std::string rightBronchusImageSide;
+  std::array<int, 2> mainBronchusIds{-1, -1};  // branch ids: [0] right, [1] left main bronchus
   cv::Mat view;  // BGR tip view turned to rotation zero (lens distortion applied), overlay drawn
 };
 

@@ -88,17 +88,33 @@ Camera tracheaCamera(const Landmarks& landmarks, double backMm, const Eigen::Vec
   return lookAt(eye, eye + landmarks.tracheaAxis, up, fovDeg);
 }
 
+int rightMainBronchus(const Landmarks& landmarks) {
+  return landmarks.mainBronchusDirection[0].x() <= landmarks.mainBronchusDirection[1].x() ? 0 : 1;
+}
+
 void drawCarinaOverlay(cv::Mat& bgr, const std::optional<CarinaOpenings>& openings,
-                       const std::string& caption, double lineColumn) {
+                       const std::string& caption, double lineColumn,
+                       const std::array<std::string, 2>& labels) {
   const int w = bgr.cols, h = bgr.rows;
   const int thick = std::max(1, w / 256);
   const int x = lineColumn >= 0 && lineColumn < w ? int(std::lround(lineColumn)) : w / 2;
   cv::line(bgr, {x, 0}, {x, h - 1}, {0, 255, 255}, thick, cv::LINE_AA);
-  if (openings)
-    for (const Eigen::Vector2d& c : openings->centers)
-      cv::circle(bgr, {int(std::lround(c.x())), int(std::lround(c.y()))}, 3 * thick, {255, 255, 0},
-                 thick, cv::LINE_AA);
   const double scale = std::max(0.4, w / 900.0);
+  if (openings)
+    for (int i = 0; i < 2; ++i) {
+      const cv::Point c(int(std::lround(openings->centers[i].x())),
+                        int(std::lround(openings->centers[i].y())));
+      cv::circle(bgr, c, 3 * thick, {255, 255, 0}, thick, cv::LINE_AA);
+      if (labels[i].empty()) continue;
+      const double big = 2 * scale;
+      const cv::Size size =
+          cv::getTextSize(labels[i], cv::FONT_HERSHEY_SIMPLEX, big, 2 * thick, nullptr);
+      const cv::Point at(c.x - size.width / 2, c.y - 4 * thick);
+      cv::putText(bgr, labels[i], at, cv::FONT_HERSHEY_SIMPLEX, big, {0, 0, 0}, 4 * thick,
+                  cv::LINE_AA);
+      cv::putText(bgr, labels[i], at, cv::FONT_HERSHEY_SIMPLEX, big, {255, 255, 0}, 2 * thick,
+                  cv::LINE_AA);
+    }
   int base = 0;
   const cv::Size size = cv::getTextSize(caption, cv::FONT_HERSHEY_SIMPLEX, scale, thick, &base);
   cv::rectangle(bgr, {8, 8}, {16 + size.width, 16 + size.height + base}, {0, 0, 0}, cv::FILLED);

@@ -50,8 +50,15 @@ Camera tracheaCamera(const Landmarks& landmarks, double backMm, const Eigen::Vec
                      double fovDeg = 120);
 
 // Draws a vertical reference line (through `lineColumn`, or the image
-// centre if < 0), the two opening centres and a caption into a BGR picture.
+// centre if < 0), the two opening centres, each with its label if given
+// (e.g. "R", "L": the patient's side of each main bronchus), and a caption
+// into a BGR picture.
 void drawCarinaOverlay(cv::Mat& bgr, const std::optional<CarinaOpenings>& openings,
-                       const std::string& caption, double lineColumn = -1);
+                       const std::string& caption, double lineColumn = -1,
+                       const std::array<std::string, 2>& labels = {});
+
+// Which of the two main bronchi is the patient's right one: the one whose
+// direction points more toward LPS -x (DICOM LPS: +x = the patient's left).
+int rightMainBronchus(const Landmarks& landmarks);
 
 }  // namespace endoguide

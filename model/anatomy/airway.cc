@@ -3,7 +3,7 @@
 #include <Eigen/Geometry>
 #include <chrono>
 
-#include "model/geometry/capsule_sdf.h"
+#include "model/geometry/capsule_union_sdf.h"
 #include "model/geometry/surface_from_sdf.h"
 
 namespace endoguide {
@@ -57,7 +57,7 @@ Airway airwayFromCenterline(CenterlineGraph graph, const std::string& source,
   const double spacing =
       chooseSpacing(box.sizes(), options.sdfSpacing, preferred, options.maxVoxels);
   SdfGrid sdf = makeGrid(box.min(), box.max(), spacing, options.band);
-  rasterizeCapsules(capsules, sdf);
+  rasterizeCapsuleUnion(capsules, sdf);  // exact at branch points too
   Airway airway = finishAirway(std::move(sdf), std::move(graph), {}, source, options);
   airway.buildMs =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();

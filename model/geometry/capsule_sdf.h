@@ -1,7 +1,8 @@
 #pragma once
 // Lumen as a union of capsules (cylinders with rounded joints): the SDF of
 // the union is the minimum of the capsules' SDFs, exact outside the lumen
-// and a conservative (never too deep) distance inside.
+// and a conservative (never too deep) distance inside (the exact one:
+// capsule_union_sdf.h).
 #include <Eigen/Core>
 #include <vector>
 

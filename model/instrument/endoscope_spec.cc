@@ -132,12 +132,21 @@ double EndoscopeSpec::tipAngleForWheel(double wheelDeg) const {
 EndoscopeSpec endoscopeSpecFromJson(const nlohmann::json& object, const std::string& file,
                                     const std::string& fieldPath) {
   const JsonFields f(object, file, fieldPath);
-  f.allowOnly({"name", "source", "description", "shaft", "bending_section", "needle", "material",
-               "joint", "wheel_calibration", "camera"});
+  f.allowOnly({"name", "source", "assumptions", "description", "shaft", "bending_section", "needle",
+               "material", "joint", "wheel_calibration", "wheel_calibration_measured",
+               "wheel_calibration_source", "camera"});
   EndoscopeSpec s;
   s.file = file;
   s.name = f.string("name");
   s.source = f.string("source", "");
+  if (f.has("assumptions")) {
+    const auto& a = f.raw("assumptions");
+    if (!a.is_array()) f.fail("assumptions", "expected an array of strings");
+    for (const auto& x : a) {
+      if (!x.is_string()) f.fail("assumptions", "expected an array of strings");
+      s.assumptions.push_back(x.get<std::string>());
+    }
+  }
   readShaft(f.object("shaft"), s);
   if (f.has("bending_section") && !f.raw("bending_section").is_null())
     readBendingSection(f.object("bending_section"), s);
@@ -154,6 +163,10 @@ EndoscopeSpec endoscopeSpecFromJson(const nlohmann::json& object, const std::str
     f.fail("joint", "joint range v * theta must be < 90 deg");
   if (s.hasBendingSection) {
     readWheel(f, s);
+    s.wheelCalibrationMeasured = f.boolean("wheel_calibration_measured", false);
+    s.wheelCalibrationSource = f.string("wheel_calibration_source", "");
+    if (s.wheelCalibrationMeasured && s.wheelCalibrationSource.empty())
+      f.fail("wheel_calibration_source", "a measured table must name its source");
   } else if (f.has("wheel_calibration")) {
     f.fail("wheel_calibration", "a catheter (no bending_section) has no bending wheel");
   }
@@ -178,6 +191,7 @@ nlohmann::json endoscopeSpecToJson(const EndoscopeSpec& s) {
   using nlohmann::json;
   json j = {{"name", s.name},
             {"source", s.source},
+            {"assumptions", s.assumptions},
             {"shaft",
              {{"length_mm", s.shaftLength},
               {"diameter_mm", s.shaftDiameter},
@@ -197,6 +211,8 @@ nlohmann::json endoscopeSpecToJson(const EndoscopeSpec& s) {
     json wheel = json::array();
     for (const auto& w : s.wheelCalibration) wheel.push_back({w.wheelDeg, w.tipDeg});
     j["wheel_calibration"] = wheel;
+    j["wheel_calibration_measured"] = s.wheelCalibrationMeasured;
+    j["wheel_calibration_source"] = s.wheelCalibrationSource;
   }
   if (s.channelDiameter > 0)
     j["needle"] = {

@@ -25,9 +25,10 @@ struct WheelCalibrationPoint {
 };
 
 struct EndoscopeSpec {
-  std::string name;    // e.g. "OLYMPUS GIF-100"
-  std::string source;  // where the values come from
-  std::string file;    // the spec file ("" if inline)
+  std::string name;                      // e.g. "OLYMPUS GIF-100"
+  std::string source;                    // where the values come from
+  std::string file;                      // the spec file ("" if inline)
+  std::vector<std::string> assumptions;  // values that are neither in the text nor from a datasheet
 
   // Shaft (Def. 1.4.9).
   double shaftLength = 0;      // working length: the deepest possible insertion, mm
@@ -67,7 +68,9 @@ struct EndoscopeSpec {
   double thetaDeg = 0;  // 0 = derived: v theta = 2 asin(l / 2r)
 
   std::vector<WheelCalibrationPoint> wheelCalibration;  // (>= 2) increasing wheel angles
-  double cameraFovDeg = 0;  // diagonal field of view of the tip camera, deg
+  bool wheelCalibrationMeasured = false;  // the table was measured on the scope (Section 1.4.2)
+  std::string wheelCalibrationSource;     // where the table comes from
+  double cameraFovDeg = 0;                // diagonal field of view of the tip camera, deg
 
   // Derived.
   double bendingLinkLength() const { return bendingLinks > 0 ? bendableLength / bendingLinks : 0; }

@@ -74,6 +74,7 @@ bool FstSearch::recurse(int r) {
   const double length = L.length[link], radius = L.radius[link];
   const Eigen::Vector3d z0 = f.rotation.col(2);
   const bool last = r + 1 == count_;
+  const bool tip = link + 1 == L.links();  // the distal link ends in a flat face (Def. 1.4.7)
   bool attached = false;
   for (const JointChoice c : choices) {
     const double bent = f.energy + pr.alpha * t.kappa2[c];
@@ -83,8 +84,10 @@ bool FstSearch::recurse(int r) {
     const Eigen::Vector3d z = g.rotation.col(2);
     g.torsion = f.torsion;
     g.energy = bent + pr.beta * torsionSquared(z0, z, c != 0, g.torsion);
-    if (closed(g.energy)) continue;                               // energy filter (Alg. 1.6)
-    if (!pr.geometry.inside(f.top, z, length, radius)) continue;  // geometry filter (Alg. 1.8)
+    if (closed(g.energy)) continue;  // energy filter (Alg. 1.6)
+    if (!(tip ? pr.geometry.insideFlatEnd(f.top, g.rotation, length, radius)
+              : pr.geometry.inside(f.top, z, length, radius)))
+      continue;  // geometry filter (Alg. 1.8)
     g.top = f.top + length * z;
     path_[r] = c;
     if (last) {

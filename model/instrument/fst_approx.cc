@@ -118,9 +118,10 @@ std::vector<BeamState> segmentStep(const FstSetup& setup, const std::vector<Beam
 
 }  // namespace
 
-int subInstrumentCount(int n, int nPrime, int k) {
-  if (n <= nPrime) return 1;
-  return (n - nPrime + k - 1) / k + 1;
+int subInstrumentCount(int n, int nPrime, int k, int closure) {
+  const int c = closure > 0 ? std::min(closure, nPrime) : nPrime;
+  if (n <= c) return 1;
+  return (n - c + k - 1) / k + 1;
 }
 
 FstOutcome runExactFst(const FstSetup& setup, const ChainFrame& start, int selectivity,
@@ -140,14 +141,15 @@ FstOutcome runExactFst(const FstSetup& setup, const ChainFrame& start, int selec
 }
 
 FstOutcome runApproxFst(const FstSetup& setup, const ChainFrame& start, int nPrime, int k, int p,
-                        int pLast, long budget, ApproxCache* cache) {
+                        int pLast, long budget, ApproxCache* cache, int closure) {
   FstOutcome out;
   const LinkLayout& L = *setup.layout;
-  const int n = L.links(), m = subInstrumentCount(n, nPrime, k);
+  const int n = L.links(), m = subInstrumentCount(n, nPrime, k, closure);
   out.segments = m;
   std::vector<BeamState> beam{BeamState{{}, start}};
   // Reuse the cached segments whose tentacles lie in the fixed shaft prefix.
-  auto cacheable = [&](int h) { return h < m - 1 && h * k + nPrime <= L.fixedLinks; };
+  auto tentacle = [&](int h) { return std::min(nPrime, n - h * k); };
+  auto cacheable = [&](int h) { return h < m - 1 && h * k + tentacle(h) <= L.fixedLinks; };
   int h = 0;
   if (cache) {
     while (h < int(cache->beams.size()) && cacheable(h)) ++h;
@@ -157,12 +159,12 @@ FstOutcome runApproxFst(const FstSetup& setup, const ChainFrame& start, int nPri
     out.reusedSegments = h;
   }
   for (; h < m; ++h) {
-    const bool closure = h == m - 1;
-    const int count = closure ? n - k * (m - 1) : nPrime;
+    const bool last = h == m - 1;
+    const int count = tentacle(h);
     const long before = out.calls;
     try {
-      beam = segmentStep(setup, beam, count, closure ? count : k, closure ? pLast : p,
-                         budget - out.calls, out.calls);
+      beam = segmentStep(setup, beam, count, last ? count : k, last ? pLast : p, budget - out.calls,
+                         out.calls);
     } catch (const InfeasibleError&) {
       budgetExceeded(budget);
     }

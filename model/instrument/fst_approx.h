@@ -51,10 +51,13 @@ struct FstOutcome {
 // Throws InfeasibleError naming "max_recursive_calls" when `budget` is passed.
 FstOutcome runExactFst(const FstSetup& setup, const ChainFrame& start, int selectivity,
                        long budget);
+// `closure` (<= n') is the closure's longest length: segments of k links
+// are taken from tentacles of min(n', links left) links while more than
+// `closure` links are left (closure = n' is Eq. 1.9).
 FstOutcome runApproxFst(const FstSetup& setup, const ChainFrame& start, int nPrime, int k, int p,
-                        int pLast, long budget, ApproxCache* cache = nullptr);
+                        int pLast, long budget, ApproxCache* cache = nullptr, int closure = 0);
 
-// Sub-instrument count m (Eq. 1.9), at least 1.
-int subInstrumentCount(int n, int nPrime, int k);
+// Sub-instrument count m (Eq. 1.9 with the closure's length c; c = n' by default), at least 1.
+int subInstrumentCount(int n, int nPrime, int k, int closure = 0);
 
 }  // namespace endoguide

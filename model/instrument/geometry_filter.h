@@ -6,8 +6,11 @@
 // cylinder between them (up to the sampling). inside() visits only some
 // samples: a sample with margin m = -sdf - r >= 0 proves the next
 // m / kLipschitz mm, since the trilinear SDF changes by at most
-// kLipschitz mm per mm. The bounding tube filter (Alg. 1.7) is
-// BoundingTube::contains on the link's origin.
+// kLipschitz mm per mm. The distal link ends in a flat face (Def. 1.4.7, a
+// cylinder, not a capsule): insideFlatEnd() tests spheres only up to z = l
+// - r and the end zone [l - r, l] as points on its side and its face disc.
+// The bounding tube filter (Alg. 1.7) is BoundingTube::contains on the
+// link's origin.
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
@@ -18,6 +21,7 @@ namespace endoguide {
 
 struct GeometryFilter {
   static constexpr double kLipschitz = 2.0;  // > sqrt(3), the trilinear bound for a 1-Lipschitz SDF
+  static constexpr double kPointMm = 0.5;    // spacing of the end zone's points, mm
   const SdfGrid* sdf = nullptr;
   double spacing = 1.0;  // h: the longest gap between axis samples, mm
 
@@ -35,6 +39,58 @@ struct GeometryFilter {
       i += 1 + int(margin * skip);
     }
     return true;
+  }
+
+  // The distal link (frame R, base b): a cylinder with a flat end face.
+  bool insideFlatEnd(const Eigen::Vector3d& base, const Eigen::Matrix3d& R, double length,
+                     double radius) const {
+    const Eigen::Vector3d z = R.col(2);
+    const double z0 = std::max(0.0, length - radius);
+    if (z0 > 0 && !inside(base, z, z0, radius)) return false;
+    // Quick accept: the end zone lies in the ball around its middle that reaches its rim.
+    const double half = (length - z0) / 2;
+    if (-double(sdf->value(base + (z0 + half) * z)) >= std::hypot(radius, half)) return true;
+    return endZoneClearance(base, R, z0, length, radius, nullptr, true) >= 0;
+  }
+
+  // Smallest -sdf over points of the end zone [z0, l]: rims every <= kPointMm
+  // along z, the face disc (z = l) in rings; with `faceOnly` just the face.
+  // `at` (if given) receives the point of smallest clearance. With `early`
+  // it returns at the first point outside (a negative value).
+  double endZoneClearance(const Eigen::Vector3d& base, const Eigen::Matrix3d& R, double z0,
+                          double length, double radius, Eigen::Vector3d* at, bool early,
+                          bool faceOnly = false) const {
+    double best = INFINITY;
+    auto visit = [&](const Eigen::Vector3d& p) {
+      const double m = -double(sdf->value(p));
+      if (m < best) {
+        best = m;
+        if (at) *at = p;
+      }
+      return !(early && m < 0);
+    };
+    const Eigen::Vector3d x = R.col(0), y = R.col(1), z = R.col(2);
+    const int rims = faceOnly ? 0 : std::max(1, int(std::ceil((length - z0) / kPointMm)));
+    const int around = std::max(8, int(std::ceil(2 * M_PI * radius / kPointMm)));
+    for (int i = 0; i < rims; ++i) {  // side rims, z0 .. l (exclusive; the face rim is below)
+      const Eigen::Vector3d c = base + (z0 + (length - z0) * i / rims) * z;
+      for (int a = 0; a < around; ++a) {
+        const double phi = 2 * M_PI * a / around;
+        if (!visit(c + radius * (std::cos(phi) * x + std::sin(phi) * y))) return best;
+      }
+    }
+    const Eigen::Vector3d face = base + length * z;
+    if (!visit(face)) return best;
+    const int rings = std::max(1, int(std::ceil(radius / kPointMm)));
+    for (int k = rings; k >= 1; --k) {  // the rim first: it meets the wall first
+      const double rho = radius * k / rings;
+      const int n = std::max(6, int(std::ceil(2 * M_PI * rho / kPointMm)));
+      for (int a = 0; a < n; ++a) {
+        const double phi = 2 * M_PI * a / n;
+        if (!visit(face + rho * (std::cos(phi) * x + std::sin(phi) * y))) return best;
+      }
+    }
+    return best;
   }
 
   // Every sample, no skipping: the filter's definition (for tests).

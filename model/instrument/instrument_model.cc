@@ -34,8 +34,9 @@ void makeTables(const EndoscopeSpec& spec, const ModelParams& p, Prepared& out) 
   const int u = joint.u, v = joint.v;
   const double thetaDeg = joint.thetaDeg;
   out.shaft = makeJointTable(u, v, thetaDeg * kDeg);
-  int vb = v;
-  if (spec.hasBendingSection) {
+  int vb = v;  // passive, Section 1.4.2: the same maneuverability as the shaft
+  if (spec.hasBendingSection &&
+      (p.activeBending || p.bendingJoints == BendingJoints::Flexibility)) {
     const double rangeDeg =
         p.activeBending ? spec.activeJointRangeDeg
                         : 2 * std::asin(spec.bendingLinkLength() / (2 * spec.minLoopRadius)) / kDeg;
@@ -125,9 +126,15 @@ InstrumentShape shapeOf(const Prepared& pr, const BeamState& s) {
     shape.part.push_back(L.part[i]);
     shape.bendingEnergy += pr.setup.alpha * t.kappa2[c];
     shape.torsionEnergy += pr.setup.beta * torsionSquared(z0, g.rotation.col(2), c != 0, torsion);
-    shape.minClearance =
-        std::min(shape.minClearance,
-                 pr.setup.geometry.clearance(f.top, g.rotation.col(2), L.length[i], L.radius[i]));
+    const GeometryFilter& geo = pr.setup.geometry;
+    const bool tip = i + 1 == L.links();
+    const double body = tip ? std::max(0.0, L.length[i] - L.radius[i]) : L.length[i];
+    double clearance =
+        body > 0 ? geo.clearance(f.top, g.rotation.col(2), body, L.radius[i]) : INFINITY;
+    if (tip)
+      clearance = std::min(clearance, geo.endZoneClearance(f.top, g.rotation, body, L.length[i],
+                                                           L.radius[i], nullptr, false));
+    shape.minClearance = std::min(shape.minClearance, clearance);
     f = g;
   }
   shape.energy = shape.bendingEnergy + shape.torsionEnergy;
@@ -139,11 +146,11 @@ SimulationResult simulatePrepared(const Prepared& pr, const ModelParams& p, Appr
   SimulationResult r;
   r.depthMm = pr.layout.depth;
   r.links = pr.layout.links();
-  const int pLast = p.pLastSegment > 0 ? p.pLastSegment : p.p;
-  const FstOutcome o =
-      p.method == ModelMethod::Exact
-          ? runExactFst(pr.setup, pr.start, pLast, p.maxRecursiveCalls)
-          : runApproxFst(pr.setup, pr.start, p.nPrime, p.k, p.p, pLast, p.maxRecursiveCalls, cache);
+  const int pLast = closureSelectivity(p);
+  const FstOutcome o = p.method == ModelMethod::Exact
+                           ? runExactFst(pr.setup, pr.start, pLast, p.maxRecursiveCalls)
+                           : runApproxFst(pr.setup, pr.start, p.nPrime, p.k, segmentSelectivity(p),
+                                          pLast, p.maxRecursiveCalls, cache, p.closureLinks);
   r.recursiveCalls = o.calls;
   r.segments = o.segments;
   for (const BeamState& s : o.shapes) r.shapes.push_back(shapeOf(pr, s));
@@ -157,15 +164,12 @@ SimulationResult simulatePrepared(const Prepared& pr, const ModelParams& p, Appr
 StartPose defaultStartPose(const Airway& airway) {
   const Landmarks& lm = airway.landmarks;
   const Eigen::Vector3d z = lm.tracheaAxis.normalized();
-  Eigen::Vector3d x;
-  if (lm.hasCarina && lm.mainBronchusDirection[0].cross(z).norm() > 1e-3) {
-    // x normal to the bifurcation plane: rotations about x bend toward the bronchi.
-    x = z.cross(lm.mainBronchusDirection[0]).normalized();
-  } else {
-    Eigen::Index axis;
-    z.cwiseAbs().minCoeff(&axis);
-    x = (Eigen::Vector3d::Unit(axis) - z * z[axis]).normalized();
+  Eigen::Vector3d x = -Eigen::Vector3d::UnitY();  // anterior in LPS
+  x -= z * z.dot(x);
+  if (x.norm() < 0.1) {  // the trachea runs antero-posteriorly: toward the head instead
+    x = Eigen::Vector3d::UnitZ() - z * z.z();
   }
+  x.normalize();
   StartPose s;
   s.worldFromStart.linear().col(0) = x;
   s.worldFromStart.linear().col(1) = z.cross(x);
@@ -222,6 +226,22 @@ InsertionResult simulateInsertion(const Airway& airway, const EndoscopeSpec& spe
   return out;
 }
 
+double faceToWall(const SdfGrid& sdf, const InstrumentShape& shape, Eigen::Vector3d* contact) {
+  GeometryFilter g;
+  g.sdf = &sdf;
+  const int last = shape.links() - 1;
+  const double length = shape.length[last], radius = shape.diameter[last] / 2;
+  Eigen::Vector3d at = shape.worldFromTip().translation();
+  const double clearance = g.endZoneClearance(shape.worldFromLink[last].translation(),
+                                              shape.worldFromLink[last].linear(), length, length,
+                                              radius, &at, false, true);
+  if (contact) {
+    const Eigen::Vector3d n = sdf.gradient(at);
+    *contact = n.norm() > 1e-9 ? Eigen::Vector3d(at + clearance * n.normalized()) : at;
+  }
+  return clearance;
+}
+
 CarinaTouch carinaTouchDepth(const Airway& airway, const EndoscopeSpec& spec,
                              const ModelParams& params, const StartPose& start, double toleranceMm,
                              double stepMm) {
@@ -241,7 +261,7 @@ CarinaTouch carinaTouchDepth(const Airway& airway, const EndoscopeSpec& spec,
     SimulationResult r = simulatePrepared(pr, params, &cache);
     if (r.stuck) {
       const double r0 = last.shape.diameter.empty() ? 0 : last.shape.diameter.back() / 2;
-      if (any && last.tipToRidgeMm <= r0 + 2 * toleranceMm) {
+      if (any && last.tipToRidgeMm <= r0 + 2 * toleranceMm + 2) {
         last.stuck = true;
         return last;
       }
@@ -249,12 +269,16 @@ CarinaTouch carinaTouchDepth(const Airway& airway, const EndoscopeSpec& spec,
     }
     const InstrumentShape& best = r.shapes.front();
     const Eigen::Vector3d tip = best.worldFromTip().translation();
-    const double radius = best.diameter.back() / 2;
-    last = {depth, false, (tip - ridge).norm(), best};
+    const double diameter = best.diameter.back();
+    last = CarinaTouch{depth, false, false, (tip - ridge).norm(), 0, tip, best};
+    last.faceToWallMm = faceToWall(airway.sdf, best, &last.contact);
     any = true;
-    if (last.tipToRidgeMm <= radius + toleranceMm ||
-        (tip - ridge).dot(axis) >= -(radius + toleranceMm))
+    if (last.faceToWallMm <= toleranceMm && (last.contact - ridge).norm() <= diameter + toleranceMm)
       return last;
+    if ((tip - ridge).dot(axis) >= 0) {
+      last.passed = true;
+      return last;
+    }
   }
   std::ostringstream s;
   s << "the tip never reaches the main carina (ridge at " << ridge.transpose() << " mm)";

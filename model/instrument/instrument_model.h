@@ -33,9 +33,12 @@ struct StartPose {
   Eigen::Isometry3d worldFromStart = Eigen::Isometry3d::Identity();
 };
 
-// At the Airway's entry point along the trachea axis; x chosen
-// perpendicular to it (the first main bronchus direction if known, else
-// any): the default of the scenario's "start" key.
+// At the Airway's entry point along the trachea axis, x fixed in the world
+// as the operator holds the scope (DESIGN.md): the patient's anterior (LPS
+// -y) projected perpendicular to the trachea axis (if the axis runs
+// antero-posteriorly: LPS +z, the head). The default of the scenario's
+// "start" key. Rotation zero is then the turn the operator really makes.
+constexpr const char* kStartXAxis = "anterior (LPS -y) projected perpendicular to the trachea axis";
 StartPose defaultStartPose(const Airway& airway);
 
 struct SimulationResult {
@@ -84,21 +87,33 @@ InsertionResult simulateInsertion(const Airway& airway, const EndoscopeSpec& spe
                                   const InsertionProgress& progress = {});
 
 // The insertion depth at which the tip touches the main carina (DESIGN.md,
-// Equation 3.1): the smallest depth on a `stepMm` grid (from the shortest
-// instrument on) whose best shape's tip centre lies within
-// (tip diameter / 2 + toleranceMm) of the carina ridge, or - if the scope
-// gets stuck first with its tip within 2 * toleranceMm of that distance - the
-// last reachable depth. No bounding tube. InfeasibleError if the tip never
+// Equation 3.1): the first depth on a `stepMm` grid (from the shortest
+// instrument on) at which the best shape's distal face (the disc of the tip
+// diameter, Def. 1.4.7) comes within `toleranceMm` of the lumen wall at a
+// wall point within one tip diameter (+ tolerance) of the carina ridge. If
+// the scope gets stuck first with its tip near the ridge: the last reachable
+// depth (stuck). If its tip passes the ridge's level without meeting it:
+// that depth (passed). No bounding tube. InfeasibleError if the tip never
 // comes near the carina before the trachea is passed.
+constexpr double kCarinaTouchToleranceMm = 1.0;  // face -> wall at the touch, mm
+constexpr double kCarinaTouchStepMm = 0.5;       // depth grid of the search, mm
 struct CarinaTouch {
-  double depthMm = 0;       // mm
-  bool stuck = false;       // found as the stuck depth rather than by distance
-  double tipToRidgeMm = 0;  // distance tip centre -> carina ridge, mm
-  InstrumentShape shape;    // the best shape at that depth
+  double depthMm = 0;       // rl, mm
+  bool stuck = false;       // found as the stuck depth rather than by contact
+  bool passed = false;      // the tip passed the ridge's level without meeting the wall
+  double tipToRidgeMm = 0;  // tip centre -> carina ridge, mm
+  double faceToWallMm = 0;  // distal face -> nearest wall point at rl, mm
+  Eigen::Vector3d contact = Eigen::Vector3d::Zero();  // that wall point, mm
+  InstrumentShape shape;                              // the best shape at that depth
 };
 CarinaTouch carinaTouchDepth(const Airway& airway, const EndoscopeSpec& spec,
                              const ModelParams& params, const StartPose& start,
-                             double toleranceMm = 2.0, double stepMm = 1.0);
+                             double toleranceMm = kCarinaTouchToleranceMm,
+                             double stepMm = kCarinaTouchStepMm);
+
+// The distal face's clearance to the wall (min -sdf over the face disc,
+// mm) and the nearest wall point (`contact`).
+double faceToWall(const SdfGrid& sdf, const InstrumentShape& shape, Eigen::Vector3d* contact);
 
 // One instrument run as a scenario describes it (read by
 // model/scenario/instrument_scenario.h): the scope, its parameters, its

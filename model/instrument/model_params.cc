@@ -12,6 +12,13 @@ EffectiveJoint effectiveJoint(const EndoscopeSpec& spec, const ModelParams& p) {
   return j;
 }
 
+int segmentSelectivity(const ModelParams& p) {
+  return p.workspace == Workspace::Beam ? p.p : 1;
+}
+int closureSelectivity(const ModelParams& p) {
+  return p.pLastSegment > 0 ? p.pLastSegment : p.p;
+}
+
 void checkModelParams(const ModelParams& p, const EndoscopeSpec& spec, const std::string& file) {
   auto bad = [&](const std::string& key, const std::string& message) {
     throw inputError(file.empty() ? (spec.file.empty() ? spec.name : spec.file) : file, 0,
@@ -28,6 +35,7 @@ void checkModelParams(const ModelParams& p, const EndoscopeSpec& spec, const std
   if (p.k < 1 || p.k > p.nPrime) bad("k", "must be an integer in [1, n_prime]");
   within("p", p.p, 1, 100000);
   if (p.pLastSegment != 0) within("p_last_segment", p.pLastSegment, 1, 100000);
+  if (p.closureLinks != 0) within("closure_links", p.closureLinks, 1, p.nPrime);
   if (p.maxRecursiveCalls < 1) bad("max_recursive_calls", "must be an integer >= 1");
   if (p.sampleSpacingMm < 0) bad("sample_spacing_mm", "must be > 0");
   within("threads", p.threads, 0, 64);
@@ -49,7 +57,10 @@ nlohmann::json modelParamsToJson(const ModelParams& p, const EndoscopeSpec& spec
           {"n_prime", p.nPrime},
           {"k", p.k},
           {"p", p.p},
-          {"p_last_segment", p.pLastSegment > 0 ? p.pLastSegment : p.p},
+          {"p_last_segment", closureSelectivity(p)},
+          {"workspace", p.workspace == Workspace::Beam ? "beam" : "last_segment"},
+          {"closure_links", p.closureLinks > 0 ? p.closureLinks : p.nPrime},
+          {"bending_joints", p.bendingJoints == BendingJoints::Same ? "same" : "flexibility"},
           {"uv_approx", p.uvApprox},
           {"active_bending", p.activeBending},
           {"max_recursive_calls", p.maxRecursiveCalls},

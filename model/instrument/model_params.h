@@ -10,6 +10,17 @@ namespace endoguide {
 
 enum class ModelMethod { Approx, Exact };  // ~FST (Alg. 1.9) or createFST (Alg. 1.3)
 
+// The candidate set P of the ~FST: Section 1.5.2 keeps p = 1 through the
+// segments and relaxes the selectivity on the last segment only
+// (LastSegment, the default); Beam keeps the p best partial instruments
+// in every segment.
+enum class Workspace { LastSegment, Beam };
+
+// The bending section's passive joints (Section 1.4.2): the same
+// maneuverability as the shaft's (Same, the default), or as many
+// increments as f~(l_b, r) allows for their shorter links (Flexibility).
+enum class BendingJoints { Same, Flexibility };
+
 struct ModelParams {
   ModelMethod method = ModelMethod::Approx;
   int u = 0;             // rotation axes per joint; 0 = the spec's
@@ -17,8 +28,11 @@ struct ModelParams {
   double thetaDeg = 0;   // increment, deg; 0 = the spec's (or f~(l, r) / v)
   int nPrime = 6;        // ~FST: sub-instrument ("tentacle") length n', links
   int k = 2;             // ~FST: segment length k < n', links
-  int p = 1;             // selectivity: shapes kept per segment (the workspace size)
+  int p = 1;             // selectivity: the workspace size |P| (shapes returned)
   int pLastSegment = 0;  // selectivity of the last (closure) segment; 0 = p. Shapes returned.
+  Workspace workspace = Workspace::LastSegment;  // where p applies (above)
+  int closureLinks = 0;  // ~FST: the closure sub-instrument's longest length; 0 = n' (Eq. 1.9)
+  BendingJoints bendingJoints = BendingJoints::Same;  // passive bending-section joints
   bool uvApprox = true;  // ~FST: the (u, v)-approximation (Alg. 1.1): v trees of u + 1 sons
   bool activeBending =
       false;  // bending-section joints get the spec's activeJointRangeDeg (Fig. 1.32)
@@ -34,6 +48,10 @@ struct EffectiveJoint {
   double thetaDeg = 0;  // increment, deg (EndoscopeSpec::jointThetaDeg)
 };
 EffectiveJoint effectiveJoint(const EndoscopeSpec& spec, const ModelParams& params);
+
+// Selectivity of the segments before the closure and of the closure.
+int segmentSelectivity(const ModelParams& params);
+int closureSelectivity(const ModelParams& params);
 
 // Checks every parameter against its range and the joint range v theta
 // against kMaxJointRangeDeg; InputError "file: field 'model.<key>': ...".

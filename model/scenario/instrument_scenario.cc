@@ -69,9 +69,9 @@ BoundingTube readRoute(const JsonFields& root, const Airway& airway) {
 }  // namespace
 
 ModelParams readModelParams(const JsonFields& f, const EndoscopeSpec& spec) {
-  f.allowOnly({"method", "u", "v", "theta_deg", "n_prime", "k", "p", "p_last_segment",
-               "max_recursive_calls", "uv_approx", "active_bending", "sample_spacing_mm",
-               "threads"});
+  f.allowOnly({"method", "u", "v", "theta_deg", "n_prime", "k", "p", "p_last_segment", "workspace",
+               "closure_links", "bending_joints", "max_recursive_calls", "uv_approx",
+               "active_bending", "sample_spacing_mm", "threads"});
   ModelParams p;
   const std::string method = f.string("method", "approx");
   if (method == "exact")
@@ -90,6 +90,19 @@ ModelParams readModelParams(const JsonFields& f, const EndoscopeSpec& spec) {
   p.pLastSegment = f.integer("p_last_segment", 0);
   if (f.has("p_last_segment") && p.pLastSegment == 0)
     f.fail("p_last_segment", "must be an integer in [1, 100000]");
+  const std::string workspace = f.string("workspace", "last_segment");
+  if (workspace == "beam")
+    p.workspace = Workspace::Beam;
+  else if (workspace != "last_segment")
+    f.fail("workspace", "expected \"last_segment\" or \"beam\"");
+  p.closureLinks = f.integer("closure_links", 0);
+  if (f.has("closure_links") && p.closureLinks == 0)
+    f.fail("closure_links", "must be an integer in [1, n_prime]");
+  const std::string joints = f.string("bending_joints", "same");
+  if (joints == "flexibility")
+    p.bendingJoints = BendingJoints::Flexibility;
+  else if (joints != "same")
+    f.fail("bending_joints", "expected \"same\" or \"flexibility\"");
   p.maxRecursiveCalls = readLong(f, "max_recursive_calls", p.maxRecursiveCalls);
   p.uvApprox = f.boolean("uv_approx", p.uvApprox);
   p.activeBending = f.boolean("active_bending", p.activeBending);

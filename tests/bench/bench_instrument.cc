@@ -170,4 +170,41 @@ BENCHMARK(BM_Experiment_1_1_1_2_RecursiveCalls)->Unit(benchmark::kMillisecond)->
 }  // namespace
 }  // namespace endoguide
 
+// Experiment 1.4 as the text ran it (n = 44, n' = 20, k = 4, p = 1, p = 7 on
+// the last segment, closure 12 links: 9 segments) in the M-path, with the
+// 8-axis joint of Experiments 1.1/1.2: u = 8, v = 1 (Arg 1) and v = 3
+// (Arg 3). Target (issue 11): <= 2 s each; not reached yet (see the note).
+void BM_MPath_Experiment_1_4(benchmark::State& state) {
+  AirwayOptions o;
+  o.sdfSpacing = 2.0;
+  o.buildSurface = false;
+  static const Airway airway = mPath(o);
+  const EndoscopeSpec spec = endoscopeSpecFromJson({{"name", "GIF-100, 20.45 mm links"},
+                                                    {"shaft",
+                                                     {{"length_mm", 1000},
+                                                      {"diameter_mm", 9.5},
+                                                      {"link_length_mm", 20.45},
+                                                      {"min_loop_radius_mm", 50}}},
+                                                    {"material", {{"alpha", 1.0}, {"beta", 0.5}}},
+                                                    {"joint", {{"u", 8}, {"v", 3}}}},
+                                                   "m-path");
+  StartPose start;
+  start.worldFromStart.linear() << 0, 1, 0, 0, 0, 1, 1, 0, 0;
+  start.worldFromStart.translation() = Eigen::Vector3d(0, 1, 0);
+  ModelParams mp;
+  mp.u = 8;
+  mp.v = int(state.range(0));
+  mp.nPrime = 20;
+  mp.k = 4;
+  mp.p = 1;
+  mp.pLastSegment = 7;
+  mp.closureLinks = 12;
+  SimulationResult r;
+  for (auto _ : state) r = simulate(airway, spec, mp, 900, start);
+  state.counters["segments"] = r.segments;
+  state.counters["calls"] = double(r.recursiveCalls);
+  state.counters["stuck"] = r.stuck;
+}
+BENCHMARK(BM_MPath_Experiment_1_4)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->Iterations(1);
+
 BENCHMARK_MAIN();

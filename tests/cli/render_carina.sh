@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # endoguide carina: the JSON fields, the two rolls agree within 2 deg, and
 # turning the anatomy by g about the trachea axis (with the start pose held
-# fixed in the world) turns rotation zero by g within 1 deg.
+# fixed in the world) turns rotation zero by g within 1 deg; with the
+# default start pose (world-fixed: anterior projected) within 1.5 deg; the
+# main bronchi are named with their image sides.
 EG=$1 SRC=$2
 source "$SRC/tests/cli/lib.sh"
 
@@ -39,6 +41,28 @@ JSON
   "$EG" carina "$TMP/$name.json" --out "$TMP/$name" >/dev/null || fail "carina $name"
   [ -s "$TMP/$name/carina.png" ] || fail "carina.png $name"
 done
+# The default start pose (no "start" key): x = anterior (LPS -y) projected.
+for name in tree turned; do
+  csv="$SRC/assets/anatomies/schmidt2004-human-bronchial-tree.csv"
+  [ $name = turned ] && csv="$TMP/turned.csv"
+  cat >"$TMP/$name-default.json" <<JSON
+{"anatomy": {"tree": "$csv", "sdf_spacing_mm": 1.0},
+ "endoscope": "$SRC/assets/endoscopes/thin-bronchoscope-5mm.json",
+ "render": {"size": [320, 320]}}
+JSON
+  "$EG" carina "$TMP/$name-default.json" --out "$TMP/$name-default" >/dev/null || fail "carina $name default"
+done
+python3 - "$TMP/tree-default/carina.json" "$TMP/turned-default/carina.json" <<'PY' || fail "default start"
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+wrap = lambda x: (x + 90) % 180 - 90
+shift = wrap(b["roll_zero_deg"] - a["roll_zero_deg"] - 30)
+assert abs(shift) < 1.5, (a["roll_zero_deg"], b["roll_zero_deg"])
+for d in (a, b):
+    sides = {m["bronchus"]: m["image_side"] for m in d["main_bronchi"]}
+    assert sorted(sides.values()) == ["left", "right"], sides
+print("default start: rotation zero %.2f -> %.2f deg (turned 30), right main bronchus on the %s" % (a["roll_zero_deg"], b["roll_zero_deg"], a["main_bronchi"][0]["image_side"]))
+PY
 python3 - "$TMP/tree/carina.json" "$TMP/turned/carina.json" <<'PY' || fail "carina.json"
 import json, sys
 a, b = (json.load(open(p)) for p in sys.argv[1:3])

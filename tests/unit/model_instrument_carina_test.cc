@@ -1,7 +1,12 @@
-// The insertion depth at which the GIF-100's tip touches the main carina of
-// the lung phantom, and the scenario reader's instrument keys.
+// The carina touch depth (Eq. 3.1's rl): the first depth at which the tip's
+// flat face meets the wall at the carina ridge, in a phantom whose ridge is
+// known analytically and for the GIF-100 in the lung phantom; the world-fixed
+// start pose; and the scenario reader's instrument keys.
 #include <gtest/gtest.h>
 
+#include <sstream>
+
+#include "model/anatomy/branch_table.h"
 #include "model/anatomy/phantoms.h"
 #include "model/base/error.h"
 #include "model/instrument/instrument_model.h"
@@ -21,32 +26,100 @@ const Airway& lung() {
   return a;
 }
 
-EndoscopeSpec gif100() {
-  return readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) +
-                           "/assets/endoscopes/olympus-gif-100.json");
+EndoscopeSpec spec(const std::string& name) {
+  return readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/endoscopes/" + name);
+}
+
+// A trachea (radius R) down -z to the carina node C, two main bronchi
+// (radius rb) leaving C at +-theta from the axis in the xz-plane. A flat
+// face of radius rho centred on the axis, coming down, first meets the
+// crease between the bronchi at x = 0, |y| = rho, s = sqrt(rb^2 - rho^2) /
+// sin(theta) below C (the crease rises away from its saddle at y = 0, so
+// the face's rim meets it first), as long as the trachea's end cap does not
+// cover that point (s^2 + rho^2 > R^2).
+struct YPhantom {
+  double R = 9, rb = 7, thetaDeg = 40, carinaZ = -100;
+  double contactBelow(double rho) const {
+    return std::sqrt(rb * rb - rho * rho) / std::sin(thetaDeg * M_PI / 180);
+  }
+  Airway build(const testing::TempDir& dir) const {
+    const double t = thetaDeg * M_PI / 180, l = 60;
+    std::ostringstream f;
+    f << "id,parent,radius_mm,x1,y1,z1,x2,y2,z2\n"
+      << "0,-1," << R << ",0,0,0,0,0," << carinaZ << "\n"
+      << "1,0," << rb << ",0,0," << carinaZ << "," << l * std::sin(t) << ",0,"
+      << carinaZ - l * std::cos(t) << "\n"
+      << "2,0," << rb << ",0,0," << carinaZ << "," << -l * std::sin(t) << ",0,"
+      << carinaZ - l * std::cos(t) << "\n";
+    const std::string path = dir.file("y.csv", f.str());
+    AirwayOptions o;
+    o.sdfSpacing = 0.5;
+    o.buildSurface = false;
+    return airwayFromCenterline(readBranchTable(path), path, o);
+  }
+};
+
+TEST(CarinaTouch, FaceMeetsAnAnalyticRidge) {
+  testing::TempDir dir;
+  const YPhantom y;
+  const Airway a = y.build(dir);
+  const EndoscopeSpec thin = spec("thin-bronchoscope-5mm.json");
+  const double rho = thin.bendingDiameter / 2, s = y.contactBelow(rho);
+  ASSERT_GT(s * s + rho * rho, y.R * y.R);  // the contact is on the crease, not the cap
+  const StartPose start = defaultStartPose(a);
+  const double top = start.worldFromStart.translation().z();
+  const double analytic = top - (y.carinaZ - s);  // straight down the axis
+  const CarinaTouch t = carinaTouchDepth(a, thin, ModelParams{}, start);
+  EXPECT_FALSE(t.stuck);
+  EXPECT_FALSE(t.passed);
+  // The first grid depth within the tolerance, the grid and the SDF's trilinear error.
+  EXPECT_GE(t.depthMm, analytic - kCarinaTouchToleranceMm - kCarinaTouchStepMm - 0.25);
+  EXPECT_LE(t.depthMm, analytic + 0.25);
+  EXPECT_LE(t.faceToWallMm, kCarinaTouchToleranceMm);
+  // The contact: on the crease at the face's rim, |y| = rho.
+  EXPECT_NEAR(std::abs(t.contact.y()), rho, 1.0);
+  EXPECT_NEAR(t.contact.x(), 0, 1.0);
+  EXPECT_NEAR(t.contact.z(), y.carinaZ - s, 1.0);
+  // A rounded tip (a sphere of d/2 at the end) would have stopped d/2 short.
+  EXPECT_GT(t.depthMm, analytic - rho);
 }
 
 TEST(CarinaTouch, Gif100InLungPhantom) {
   const Airway& a = lung();
   const StartPose start = defaultStartPose(a);
-  const CarinaTouch t = carinaTouchDepth(a, gif100(), ModelParams{}, start);
+  const EndoscopeSpec gif = spec("olympus-gif-100.json");
+  const CarinaTouch t = carinaTouchDepth(a, gif, ModelParams{}, start);
   const double straight = (a.landmarks.carinaRidge - a.landmarks.entry).norm();
-  // The trachea is straight: the tip reaches the ridge about a radius plus
-  // the tolerance short of the straight-line distance.
-  EXPECT_GT(t.depthMm, straight - 5.5 - 2.0 - 8.0);
-  EXPECT_LE(t.depthMm, straight);
-  // Touching: within radius + tolerance of the ridge, or at its level.
-  auto touches = [&](const InstrumentShape& s) {
-    const Eigen::Vector3d d = s.worldFromTip().translation() - a.landmarks.carinaRidge;
-    return d.norm() <= 7.5 + 1e-9 || d.dot(a.landmarks.tracheaAxis) >= -7.5;
-  };
-  EXPECT_TRUE(touches(t.shape));
+  EXPECT_FALSE(t.stuck);
+  EXPECT_LE(t.depthMm, straight + 1);
+  EXPECT_GT(t.depthMm, straight - 25);
   EXPECT_NEAR(t.tipToRidgeMm,
               (t.shape.worldFromTip().translation() - a.landmarks.carinaRidge).norm(), 1e-9);
-  // One millimetre less does not touch.
-  const SimulationResult before = simulate(a, gif100(), ModelParams{}, t.depthMm - 1, start);
-  ASSERT_FALSE(before.stuck);
-  EXPECT_FALSE(touches(before.shapes[0]));
+  if (!t.passed) {
+    EXPECT_LE(t.faceToWallMm, kCarinaTouchToleranceMm);
+    EXPECT_LE((t.contact - a.landmarks.carinaRidge).norm(), 11 + kCarinaTouchToleranceMm);
+    // One step less: the face is still farther than the tolerance (or not at the ridge).
+    const SimulationResult before =
+        simulate(a, gif, ModelParams{}, t.depthMm - kCarinaTouchStepMm, start);
+    ASSERT_FALSE(before.stuck);
+    Eigen::Vector3d contact;
+    const double clearance = faceToWall(a.sdf, before.shapes[0], &contact);
+    EXPECT_TRUE(clearance > kCarinaTouchToleranceMm ||
+                (contact - a.landmarks.carinaRidge).norm() > 11 + kCarinaTouchToleranceMm);
+  }
+}
+
+TEST(StartPose, WorldFixedAnteriorAxis) {
+  const Airway& a = lung();
+  const StartPose s = defaultStartPose(a);
+  const Eigen::Matrix3d R = s.worldFromStart.linear();
+  const Eigen::Vector3d z = a.landmarks.tracheaAxis.normalized();
+  EXPECT_TRUE(R.col(2).isApprox(z, 1e-12));
+  EXPECT_NEAR(R.col(0).dot(z), 0, 1e-12);
+  // x is LPS -y (anterior) with its trachea-axis part removed.
+  const Eigen::Vector3d anterior = (-Eigen::Vector3d::UnitY() + z * z.y()).normalized();
+  EXPECT_TRUE(R.col(0).isApprox(anterior, 1e-12));
+  EXPECT_NEAR(R.determinant(), 1, 1e-12);
 }
 
 TEST(InstrumentScenario, ReadsKeysAndNamesBadFields) {

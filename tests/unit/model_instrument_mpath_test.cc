@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "model/anatomy/phantoms.h"
+#include "model/instrument/fst_approx.h"
 #include "model/instrument/geometry_filter.h"
 #include "model/instrument/instrument_model.h"
 
@@ -35,9 +36,11 @@ TEST(MPath, InsideNineHundredMillimetresAndPlanar) {
   mp.k = 4;
   mp.p = 1;
   mp.pLastSegment = 7;
+  mp.closureLinks = 12;  // the text's segmentation
   const SimulationResult r = simulate(airway, spec, mp, 900, start);
   ASSERT_FALSE(r.stuck);
   EXPECT_EQ(r.links, 44);
+  EXPECT_EQ(r.segments, 9);  // "the first 8 of 4 links, the last of 12 links"
   ASSERT_EQ(r.shapes.size(), 7u);
   GeometryFilter g{&airway.sdf, 2.0};
   for (const InstrumentShape& s : r.shapes) {
@@ -45,8 +48,10 @@ TEST(MPath, InsideNineHundredMillimetresAndPlanar) {
     for (int i = 0; i < s.links(); ++i) {
       const Eigen::Isometry3d& f = s.worldFromLink[i];
       length += s.length[i];
-      EXPECT_TRUE(
-          g.insideAllSamples(f.translation(), f.linear().col(2), s.length[i], s.diameter[i] / 2));
+      const double r = s.diameter[i] / 2;
+      EXPECT_TRUE(i + 1 == s.links()
+                      ? g.insideFlatEnd(f.translation(), f.linear(), s.length[i], r)
+                      : g.insideAllSamples(f.translation(), f.linear().col(2), s.length[i], r));
       EXPECT_NEAR(f.translation().z(), 0, 1e-6);  // planar: no out-of-plane bend
       EXPECT_NEAR(f.linear().col(2).z(), 0, 1e-9);
     }
@@ -57,6 +62,15 @@ TEST(MPath, InsideNineHundredMillimetresAndPlanar) {
     EXPECT_GT(tip.translation().x(), 250);
     EXPECT_LT(tip.linear().col(2).y(), -0.5);
   }
+}
+
+// Eq. 1.9 with the closure's length: n' (7 segments for n = 44, n' = 20,
+// k = 4) or Experiment 1.4's 12 (9 segments: 8 x 4 + 12).
+TEST(MPath, SegmentCount) {
+  EXPECT_EQ(subInstrumentCount(44, 20, 4), 7);
+  EXPECT_EQ(subInstrumentCount(44, 20, 4, 20), 7);
+  EXPECT_EQ(subInstrumentCount(44, 20, 4, 12), 9);
+  EXPECT_EQ(subInstrumentCount(13, 6, 1), 8);  // Figure 1.8: sub-instruments (a)-(h)
 }
 
 }  // namespace

@@ -99,5 +99,26 @@ TEST(EndoscopeSpec, BadValuesNameTheField) {
   EXPECT_NE(errorOf(j).find("joint.u"), std::string::npos);
 }
 
+// Values the text gives (Experiments 3.6/3.7, Figure 1.32), the wheel
+// table's status and the assumptions, listed.
+TEST(EndoscopeSpec, Gif100FollowsTheText) {
+  const EndoscopeSpec s = readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) +
+                                            "/assets/endoscopes/olympus-gif-100.json");
+  EXPECT_DOUBLE_EQ(s.needleMaxLength, 30);                             // "about 3 cm" at most
+  EXPECT_DOUBLE_EQ(s.activeJointRangeDeg * (s.bendingLinks + 1), 90);  // Figure 1.32
+  EXPECT_DOUBLE_EQ(s.bendingRangeMinDeg, -90);
+  EXPECT_DOUBLE_EQ(s.bendingRangeMaxDeg, 90);
+  EXPECT_FALSE(s.wheelCalibrationMeasured);
+  EXPECT_FALSE(s.wheelCalibrationSource.empty());
+  EXPECT_GE(s.assumptions.size(), 3u);
+  nlohmann::json j = gif100Json();
+  j["wheel_calibration_measured"] = true;
+  j.erase("wheel_calibration_source");
+  EXPECT_NE(errorOf(j).find("wheel_calibration_source"), std::string::npos);
+  j = gif100Json();
+  j["assumptions"] = "alpha";
+  EXPECT_NE(errorOf(j).find("assumptions"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace endoguide
