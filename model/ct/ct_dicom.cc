@@ -145,11 +145,14 @@ std::vector<std::int16_t> readPixels(const std::string& file, int columns, int r
   std::vector<char> buffer(image.GetBufferLength());
   if (!image.GetBuffer(buffer.data())) throw inputError(file, 0, "corrupt or truncated pixel data");
   const std::size_t n = std::size_t(d[0]) * d[1] * depth;
-  // GDCM reads a file cut short without complaint: check what arrived.
+  // GDCM reads a file cut short without complaint: check what arrived
+  // (a deflated file is smaller than its pixels).
+  const bool deflated = reader.GetFile().GetHeader().GetDataSetTransferSyntax() ==
+                        gdcm::TransferSyntax::DeflatedExplicitVRLittleEndian;
   const gdcm::ByteValue* raw = image.GetDataElement().GetByteValue();
   const std::size_t expected = n * image.GetPixelFormat().GetPixelSize();
   if (buffer.size() < expected || (raw && raw->GetLength() < expected) ||
-      (raw && fs::file_size(file) < raw->GetLength()))
+      (raw && !deflated && fs::file_size(file) < raw->GetLength()))
     throw inputError(file, 0, "truncated pixel data");
   std::vector<std::int16_t> out(n);
   const double slope = image.GetSlope(), intercept = image.GetIntercept();
