@@ -20,5 +20,8 @@ Action addSyntheticCtCommand(CLI::App& cli);
 Action addRenderCommand(CLI::App& cli);
 Action addCarinaCommand(CLI::App& cli);
 Action addFlythroughCommand(CLI::App& cli);
+Action addValidateCommand(CLI::App& cli);
+Action addReachCommand(CLI::App& cli);
+Action addExperimentCommand(CLI::App& cli);
 
 }  // namespace endoguide::app

@@ -42,6 +42,9 @@ int main(int argc, char** argv) {
   add(app::addRenderCommand);
   add(app::addCarinaCommand);
   add(app::addFlythroughCommand);
+  add(app::addValidateCommand);
+  add(app::addReachCommand);
+  add(app::addExperimentCommand);
   try {
     cli.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
