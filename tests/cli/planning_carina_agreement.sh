@@ -41,10 +41,10 @@ cat >"$TMP/turned.json" <<JSON
  "model": {"method": "approx", "n_prime": 6, "k": 2, "p": 20},
  "target": {"center_mm": [0, 0, 0], "semi_axes_mm": [4, 2, 2], "points": 300},
  "biopsy_site": {"branch": 1, "offset_mm": 20},
- "needles": {"k": 2, "coverage": 0.9},
+ "needles": {"k": 2, "coverage": 0.9, "tip_model": "free"},
  "render": {"size": [160, 160]}}
 JSON
-# The target of the turned case: 6 mm outside the left main bronchus's wall, 20 mm in.
+# The target of the turned case: 3 mm outside the left main bronchus's wall, 30 mm in.
 python3 - "$TMP/turned.csv" "$TMP/turned.json" <<'PY'
 import csv, json, math, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
@@ -54,7 +54,7 @@ L = math.dist(a, c); d = [(c[i] - a[i]) / L for i in range(3)]
 r = math.sqrt(float(b["volume"]) / (math.pi * float(b["length"])))
 side = [d[1], -d[0], 0]; s = math.hypot(*side); side = [x / s for x in side]
 j = json.load(open(sys.argv[2]))
-j["target"]["center_mm"] = [a[i] + 20 * d[i] + (r + 6) * side[i] for i in range(3)]
+j["target"]["center_mm"] = [a[i] + 30 * d[i] + (r + 3) * side[i] for i in range(3)]
 json.dump(j, open(sys.argv[2], "w"))
 PY
 for name in phantom turned; do

@@ -55,6 +55,7 @@ struct YPhantom {
     AirwayOptions o;
     o.sdfSpacing = 0.5;
     o.buildSurface = false;
+    o.entry = Eigen::Vector3d(0, 0, -2);  // inside the trachea, no extension above it
     return airwayFromCenterline(readBranchTable(path), path, o);
   }
 };
