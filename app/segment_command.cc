@@ -79,7 +79,7 @@ void applyClinical(const CLI::App& sub, SyntheticCtOptions& ct) {
   if (unset("--crop-above-carina")) ct.cropAboveCarina = 60;
   if (unset("--fov")) ct.fovWidth = 170;
   if (unset("--tissue-hu")) ct.tissueHu = -100;  // mediastinal fat
-  if (unset("--lesion-radius")) ct.lesionRadius = 7;
+  if (unset("--lesion-radius")) ct.lesionRadius = 5;
   ct.vessels = true;
   ct.station7 = true;
   ct.lesionHu = 45;
@@ -222,7 +222,7 @@ Action addSyntheticCtCommand(CLI::App& cli) {
       "--clinical", o->clinical,
       "look like a clinical contrast chest CT: 0.7 mm pixels, 1.4 mm slices, cut 60 mm "
       "above the carina, 170 mm lateral field of view, contrast vessels, mediastinal fat, "
-      "a 14 mm station 7 node (options given override)");
+      "a 10 mm station 7 node (options given override)");
   sub->add_option("--crop-above-carina", o->crop, "the volume's top this far above the carina, mm");
   sub->add_option("--fov", o->ct.fovWidth, "lateral field of view around the carina, mm (0: all)");
   sub->add_flag("--vessels", o->ct.vessels, "contrast-enhanced aorta and pulmonary arteries");

@@ -28,6 +28,13 @@ Eigen::Vector3d fitAxis(const std::vector<Eigen::Vector3d>& pts) {
   return axis.normalized();
 }
 
+// Where the tube's flat end lies beyond r, mm: at least kCapBeyondReferenceMm,
+// and far enough that r is as deep in the lumen as the tube is wide (a
+// scope's first link starts at r; a link is inside when the SDF <= -d/2).
+double capBeyond(const ProximalExtension& e) {
+  return std::max(kCapBeyondReferenceMm, e.radius + 2);
+}
+
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
@@ -76,7 +83,7 @@ void extendCenterline(const ProximalExtension& e, CenterlineGraph& graph) {
 }
 
 double extensionDistance(const ProximalExtension& e, const Eigen::Vector3d& p) {
-  const double lo = -kOverlapMm, hi = e.lengthMm + kCapBeyondReferenceMm;
+  const double lo = -kOverlapMm, hi = e.lengthMm + capBeyond(e);
   const double s = (p - e.cut).dot(e.axis);
   const double radial = (p - e.cut - s * e.axis).norm() - e.radius;
   const double axial = std::max(lo - s, s - hi);
@@ -88,7 +95,7 @@ void extendSdf(const ProximalExtension& e, SdfGrid& sdf) {
   if (e.lengthMm <= 0) return;
   const double h = sdf.spacing, reach = e.radius + sdf.band + 2 * h;
   const Eigen::Vector3d a = e.cut - kOverlapMm * e.axis;
-  const Eigen::Vector3d b = e.reference + kCapBeyondReferenceMm * e.axis;
+  const Eigen::Vector3d b = e.reference + capBeyond(e) * e.axis;
   const Eigen::Vector3d boxLo = a.cwiseMin(b).array() - reach,
                         boxHi = a.cwiseMax(b).array() + reach;
   // Grow on the grid's own lattice: old values are copied, not resampled.
@@ -134,7 +141,7 @@ void extendSurface(const ProximalExtension& e, TriangleMesh& surface) {
   surface.triangles = std::move(kept);
   // The tube's wall: rings from the cut to the flat end, then the end's disc.
   const int around = 48;
-  const double end = e.lengthMm + kCapBeyondReferenceMm;
+  const double end = e.lengthMm + capBeyond(e);
   const int rings = std::max(2, int(std::ceil(end / 2.0)) + 1);
   const Eigen::Vector3d u1 = e.axis.unitOrthogonal(), u2 = e.axis.cross(u1);
   const int base = int(surface.vertices.size());

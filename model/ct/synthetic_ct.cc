@@ -82,15 +82,20 @@ std::vector<Capsule> mediastinalVessels(const Eigen::Vector3d& c) {
   };
 }
 
-// A subcarinal (IASLC station 7) node centre: on the line below the carina
-// along the trachea's axis, the first point (1 mm steps from 12 mm) with 3 mm
-// of tissue between the node and every airway wall.
+// A subcarinal (IASLC station 7) node centre: below the carina along the
+// trachea's axis, shifted posteriorly (LPS +y, off the axis) by 0-12 mm, the
+// first point (1 mm steps from 8 mm) with 2 mm of tissue between the node
+// and every airway wall: as close under the carina as the bronchi allow.
 Eigen::Vector3d station7Center(const CenterlineGraph& tree, const std::vector<Capsule>& outer,
                                double radius) {
   const Branch& trachea = tree.branches[0];
   const Eigen::Vector3d c = trachea.points.back(), down = trachea.direction();
-  for (double s = 12; s < 60; s += 1)
-    if (unionDistance(outer, c + s * down) - radius >= 3) return c + s * down;
+  const Eigen::Vector3d back =
+      (Eigen::Vector3d::UnitY() - Eigen::Vector3d::UnitY().dot(down) * down).normalized();
+  for (double s = 8; s < 60; s += 1)
+    for (double b : {0.0, 4.0, 8.0, 12.0})
+      if (unionDistance(outer, c + s * down + b * back) - radius >= 2)
+        return c + s * down + b * back;
   return c + 60 * down;
 }
 
