@@ -20,7 +20,8 @@ for k in ["source", "branches", "generations", "bbox_mm", "entry_mm", "carina_mm
     assert k in d, k
 assert d["branches"] == 3 and d["generations"] == 1, (d["branches"], d["generations"])
 assert math.dist(d["carina_mm"], [0, 0, -60]) < 3, d["carina_mm"]
-assert math.dist(d["entry_mm"], [0, 0, 0]) < 3, d["entry_mm"]
+# r: the trachea (60 mm) continued to 120 mm above the carina (issue 10, proximal_extension.h)
+assert math.dist(d["entry_mm"], [0, 0, 60]) < 3, d["entry_mm"]
 assert d["mesh"]["triangles"] > 1000 and len(d["main_bronchi"]) == 2
 assert d["carina_ridge_mm"][2] < d["carina_mm"][2]
 PY
