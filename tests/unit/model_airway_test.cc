@@ -295,10 +295,11 @@ TEST(ProximalExtension, ContinuesAShortTracheaToTheReferencePoint) {
     ASSERT_LT(a.sdf.value({0, 0, z}), -4) << z;
     ASSERT_NEAR(a.sdf.value({7.5, 0, z}), -0.5, 0.1) << z;
   }
-  EXPECT_LT(a.sdf.value(e.reference), -kCapBeyondReferenceMm + 0.1);  // r inside, below the cap
+  // r as deep as the trachea is wide: the tube ends its radius + 2 mm beyond r.
+  EXPECT_LT(a.sdf.value(e.reference), -7.5);
   // Capped just beyond r.
-  EXPECT_GT(a.sdf.value({0, 0, 120 + kCapBeyondReferenceMm + 1}), 0.5);
-  EXPECT_NEAR(a.surface.bounds().max().z(), 120 + kCapBeyondReferenceMm, 0.3);
+  EXPECT_GT(a.sdf.value({0, 0, 120 + 8 + 2 + 1}), 0.5);  // radius + 2 mm beyond r
+  EXPECT_NEAR(a.surface.bounds().max().z(), 120 + 8 + 2, 0.3);
   EXPECT_NE(a.proximalNote.find("trachea extended 60 mm above the"), std::string::npos)
       << a.proximalNote;
 }
