@@ -136,6 +136,7 @@ TEST(MeshAirway, OpenEndsAreClosedAndTheEntryIsTheCutTrachea) {
   EXPECT_NEAR(closed.loops[0].meanRadius, tree.branches[0].radii[0], 0.5);
   AirwayOptions options;
   options.sdfSpacing = 0.7;
+  options.referenceAboveCarinaMm = 0;  // the entry at the cut, not r above it (issue 10)
   const Airway airway = airwayFromMesh(open, "open", options);
   const Branch& trachea = tree.branches[0];
   const Eigen::Vector3d axis = trachea.direction();
