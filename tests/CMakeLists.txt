@@ -1,5 +1,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+# GoogleTest's EXPECT/ASSERT macros expand to an if-else: an unbraced
+# `if (c) EXPECT_...` warns -Wdangling-else (GCC 12), which -Werror would fail.
+add_compile_options(-Wno-dangling-else)
 
 # One unit-test executable per layer: tests/unit/<layer>_*.cc.
 foreach(layer model render planning)

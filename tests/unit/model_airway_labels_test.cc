@@ -161,7 +161,9 @@ TEST(AirwayLabels, MeshOfTheRealTreeIsNamedLikeTheTree) {
       if (d < best) best = d, nearest = int(s);
     }
     const std::string& want = truth.branches[nearest].name;
-    if (!got.branches[b].name.empty()) EXPECT_EQ(got.branches[b].name, want) << "branch " << b;
+    if (!got.branches[b].name.empty()) {
+      EXPECT_EQ(got.branches[b].name, want) << "branch " << b;
+    }
     if (!want.empty()) ++named, correct += got.branches[b].name == want;
   }
   EXPECT_GE(named, 10);
