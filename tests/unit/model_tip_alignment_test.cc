@@ -120,9 +120,11 @@ TEST(ModelTipAlignment, AxialOutletIsEquations124To126) {
 TEST(ModelTipAlignment, FreeModelHonoursTheBendingRangeAndNeedleLength) {
   const TipGeometry g = tipGeometry(gif100());
   const Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
+  ASSERT_GT(g.needleMaxMm, 10);  // the spec's needle (30 mm, Exp. 3.6)
   EXPECT_TRUE(alignFree(g, f, needleTip(g, f, {30, 80, 10})));
   EXPECT_FALSE(alignFree(g, f, needleTip(g, f, {30, 100, 10})));  // beyond +90 deg
-  EXPECT_FALSE(alignFree(g, f, needleTip(g, f, {30, 40, 25})));   // beyond the 20 mm needle
+  EXPECT_TRUE(alignFree(g, f, needleTip(g, f, {30, 40, g.needleMaxMm - 1})));
+  EXPECT_FALSE(alignFree(g, f, needleTip(g, f, {30, 40, g.needleMaxMm + 5})));  // beyond the needle
 }
 
 TEST(ModelTipAlignment, WheelAngleFollowsTheCalibrationTable) {
