@@ -75,7 +75,7 @@ double bruteDepth(const std::vector<Capsule>& cs, const Eigen::Vector3d& p) {
     double v = rays[k].first;
     for (double step = 0.05; step > 1e-7;) {
       bool better = false;
-      for (const Eigen::Vector2d d :
+      for (const Eigen::Vector2d& d :
            {Eigen::Vector2d(1, 0), Eigen::Vector2d(-1, 0), Eigen::Vector2d(0, 1),
             Eigen::Vector2d(0, -1), Eigen::Vector2d(1, 1), Eigen::Vector2d(-1, -1),
             Eigen::Vector2d(1, -1), Eigen::Vector2d(-1, 1)}) {
