@@ -167,9 +167,6 @@ void BM_Experiment_1_1_1_2_RecursiveCalls(benchmark::State& state) {
 }
 BENCHMARK(BM_Experiment_1_1_1_2_RecursiveCalls)->Unit(benchmark::kMillisecond)->Iterations(1);
 
-}  // namespace
-}  // namespace endoguide
-
 // Experiment 1.4 as the text ran it (n = 44, n' = 20, k = 4, p = 1, p = 7 on
 // the last segment, closure 12 links: 9 segments) in the M-path, with the
 // 8-axis joint of Experiments 1.1/1.2: u = 8, v = 1 (Arg 1) and v = 3
@@ -206,5 +203,8 @@ void BM_MPath_Experiment_1_4(benchmark::State& state) {
   state.counters["stuck"] = r.stuck;
 }
 BENCHMARK(BM_MPath_Experiment_1_4)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+}  // namespace
+}  // namespace endoguide
 
 BENCHMARK_MAIN();
