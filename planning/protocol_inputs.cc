@@ -111,8 +111,7 @@ std::vector<Eigen::Vector3d> targetPoints(const TargetInput& t, const Scenario& 
   if (t.ellipsoid) {
     points = sampleEllipsoid(*t.ellipsoid);
   } else if (t.ctSeed) {
-    points =
-        lesionTargetPoints(t.ct, *t.ctSeed, t.windowLoHu, t.windowHiHu, t.points, t.seed);
+    points = lesionTargetPoints(t.ct, *t.ctSeed, t.windowLoHu, t.windowHiHu, t.points, t.seed);
   } else {
     try {
       points = sampleInsideMesh(readSurfaceMesh(t.mesh), t.points, t.seed);
