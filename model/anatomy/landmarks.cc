@@ -2,23 +2,12 @@
 
 #include <algorithm>
 
+#include "model/anatomy/branch_direction.h"
 #include "model/base/error.h"
 
 namespace endoguide {
 
 namespace {
-
-// Direction of a main bronchus leaving the carina: its first few mm, since
-// long bronchi curve.
-Eigen::Vector3d initialDirection(const Branch& b) {
-  const double reach = std::max(10.0, 2 * b.radii.front());
-  double s = 0;
-  for (std::size_t i = 1; i < b.points.size(); ++i) {
-    s += (b.points[i] - b.points[i - 1]).norm();
-    if (s >= reach) return (b.points[i] - b.points[0]).normalized();
-  }
-  return b.direction();
-}
 
 // First point along the ray from `from` in direction `dir` where the SDF
 // turns positive (the wall), or `from` if there is none within maxDistance.
@@ -62,7 +51,7 @@ Landmarks computeLandmarks(const CenterlineGraph& graph, const SdfGrid& sdf,
   std::sort(main.begin(), main.end());  // keep the source's order
   for (int i = 0; i < 2; ++i) {
     lm.mainBronchi[i] = main[i];
-    lm.mainBronchusDirection[i] = initialDirection(graph.branches[main[i]]);
+    lm.mainBronchusDirection[i] = leavingDirection(graph.branches[main[i]]);
   }
   // The ridge lies distal of the carina node, between the two bronchi.
   const Eigen::Vector3d between =

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "model/anatomy/branch_direction.h"
 #include "model/base/parallel_tasks.h"
 
 namespace endoguide {
@@ -14,17 +15,6 @@ double medianRadius(const Branch& b) {
   std::vector<double> r = b.radii;
   std::nth_element(r.begin(), r.begin() + std::ptrdiff_t(r.size() / 2), r.end());
   return r[r.size() / 2];
-}
-
-// A main bronchus' direction leaving the carina: its first max(10 mm, 2 r).
-Eigen::Vector3d leavingDirection(const Branch& b) {
-  const double reach = std::max(10.0, 2 * b.radii.front());
-  double s = 0;
-  for (std::size_t i = 1; i < b.points.size(); ++i) {
-    s += (b.points[i] - b.points[i - 1]).norm();
-    if (s >= reach) return (b.points[i] - b.points[0]).normalized();
-  }
-  return b.direction();
 }
 
 // Parenchyma on each side of the plane x = splitX (LPS: -x is the patient's
