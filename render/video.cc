@@ -5,19 +5,23 @@
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string_view>
 #include <system_error>
+#include <vector>
 
 #include "model/base/atomic_file.h"
 #include "model/base/error.h"
+#include "model/base/resource_limits.h"
 
 namespace endoguide {
 
 namespace fs = std::filesystem;
 
 void writePng(const fs::path& path, const cv::Mat& image) {
-  writeAtomically(path, [&](const fs::path& tmp) {
-    if (!cv::imwrite(tmp.string(), image)) throw inputError(path.string(), 0, "cannot write PNG");
-  });
+  std::vector<uchar> bytes;
+  if (!cv::imencode(".png", image, bytes)) throw inputError(path.string(), 0, "cannot encode PNG");
+  writeBytesAtomically(path,
+                       std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 MovieWriter::MovieWriter(const fs::path& path, cv::Size size, double fps)
@@ -25,6 +29,7 @@ MovieWriter::MovieWriter(const fs::path& path, cv::Size size, double fps)
   const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
   if (!fs::is_directory(parent))
     throw inputError(path.string(), 0, "output directory does not exist");
+  removeStaleTemps(parent);
   tmp_ = parent / ("." + path.stem().string() + ".tmp" + std::to_string(getpid()) + ".mp4");
   padded_ = {size.width + size.width % 2, size.height + size.height % 2};
   for (const char* tag : {"avc1", "H264"}) {
@@ -48,6 +53,7 @@ MovieWriter::~MovieWriter() {
 }
 
 void MovieWriter::write(const cv::Mat& bgr) {
+  checkLimit(path_.string(), "movie frames", frames_ + 1, kMaxMovieFrames);
   CV_Assert(bgr.size() == size_ && bgr.type() == CV_8UC3);
   if (padded_ == size_) {
     writer_.write(bgr);
@@ -69,6 +75,7 @@ void MovieWriter::finish() {
 
 FrameSequence::FrameSequence(const fs::path& dir) : final_(dir / "frames") {
   if (!fs::is_directory(dir)) throw inputError(dir.string(), 0, "output directory does not exist");
+  removeStaleTemps(dir);
   tmp_ = dir / (".frames.tmp" + std::to_string(getpid()));
   fs::remove_all(tmp_);
   fs::create_directories(tmp_);
@@ -81,6 +88,7 @@ FrameSequence::~FrameSequence() {
 }
 
 void FrameSequence::write(const cv::Mat& bgr) {
+  checkLimit(final_.string(), "frames", frames_ + 1, kMaxMovieFrames);
   char name[32];
   std::snprintf(name, sizeof name, "%05d.png", ++frames_);
   if (!cv::imwrite((tmp_ / name).string(), bgr))

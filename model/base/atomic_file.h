@@ -1,10 +1,19 @@
 #pragma once
-// Results are written atomically: into a temporary file beside the target,
-// renamed over it only once complete, so a failed or killed run leaves no
-// half-written output.
+// Results are written atomically, so a failed or killed run (even SIGKILL)
+// never leaves a half-written file under the target's name:
+//  - bytes we produce ourselves (writeBytesAtomically, writeTextAtomically)
+//    go to an unnamed O_TMPFILE in the target's directory, which is linked
+//    in and renamed over the target only once complete: a killed run leaves
+//    nothing (or, in the microseconds between link and rename, a temp file
+//    named as below);
+//  - writers that need a path (PDF, video, VTK) write to a temp file beside
+//    the target, named ".<stem>.tmp<pid><ext>", renamed over the target when
+//    complete. SIGKILL leaves it behind; the next atomic write into that
+//    directory removes every such file whose process is gone.
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <string_view>
 
 namespace endoguide {
 
@@ -13,7 +22,16 @@ namespace endoguide {
 void writeAtomically(const std::filesystem::path& path,
                      const std::function<void(const std::filesystem::path& tmpPath)>& write);
 
-// Writes text to path atomically.
+// Writes bytes to path atomically (O_TMPFILE + linkat where the file system
+// has it, else a named temp file as writeAtomically).
+void writeBytesAtomically(const std::filesystem::path& path, std::string_view bytes);
 void writeTextAtomically(const std::filesystem::path& path, const std::string& text);
+
+// The temp name of `path` for this process: dir/.<stem>.tmp<pid><ext>.
+std::filesystem::path atomicTempPath(const std::filesystem::path& path);
+
+// Removes dir's temp files and folders (".<name>.tmp<pid>[.ext]") whose
+// process no longer runs: what SIGKILLed runs left. Returns how many.
+int removeStaleTemps(const std::filesystem::path& dir);
 
 }  // namespace endoguide
