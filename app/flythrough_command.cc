@@ -8,6 +8,7 @@
 #include "app/commands.h"
 #include "model/base/atomic_file.h"
 #include "model/base/error.h"
+#include "model/base/resource_limits.h"
 #include "model/instrument/instrument_model.h"
 #include "model/scenario/scenario.h"
 #include "render/progress.h"
@@ -67,7 +68,8 @@ Action addFlythroughCommand(CLI::App& cli) {
     RenderSettings settings = readRenderSettings(scenario);
     if (!o->size.empty())
       std::tie(settings.width, settings.height) = parseImageSize(o->size, "--size");
-    if (o->frames < 2 || o->frames > 100000) throw inputError("--frames", 0, "must be 2..100000");
+    if (o->frames < 2) throw inputError("--frames", 0, "must be >= 2");
+    checkLimit("--frames", "option '--frames'", o->frames, kMaxMovieFrames);
     Renderer renderer(settings.width, settings.height);
     const Airway airway = loadScenarioAnatomy(scenario);
     const Route route = routeFor(airway, o->to);

@@ -9,6 +9,11 @@
 
 namespace endoguide {
 
+// Frames of one movie or frame sequence: 10000 is 7 minutes at 24 fps, as many
+// as an insertion has depths (app/insert_command.cc). Options are checked
+// against it before rendering; write() beyond it is an InputError too.
+constexpr int kMaxMovieFrames = 10000;
+
 // Writes a PNG atomically; InputError if it cannot be written.
 void writePng(const std::filesystem::path& path, const cv::Mat& image);
 
