@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "model/base/error.h"
+#include "model/base/resource_limits.h"
 
 namespace endoguide {
 
@@ -63,7 +64,20 @@ struct FieldReader {
   }
 };
 
-Row parseRow(const FieldReader& r, bool schmidt) {
+// Limits (model/base/resource_limits.h): a human tree spans ~300 mm, its
+// trachea is ~20 mm wide, it has ~2^23 branches if segmented to the alveoli,
+// ~1000 in a CT. Beyond these the anatomy's grids would not fit anyway.
+constexpr double kMaxCoordinateMm = 10000;  // |x|, |y|, |z| after scale
+constexpr double kMaxRadiusMm = 1000;
+constexpr int kMaxBranches = 100000;
+
+// A coordinate or radius, scaled, within its limit.
+void checkScaled(const FieldReader& r, const std::string& key, double value, double scale,
+                 double limit) {
+  checkLimit(r.file, "field '" + key + "' (mm, scaled)", std::abs(value) * scale, limit, r.line);
+}
+
+Row parseRow(const FieldReader& r, bool schmidt, double scale) {
   Row row{};
   row.line = r.line;
   row.id = r.integer(0);
@@ -82,6 +96,12 @@ Row parseRow(const FieldReader& r, bool schmidt) {
     row.radius = r.number(2);
     if (row.radius <= 0) throw inputError(r.file, r.line, "field 'radius_mm': must be > 0");
   }
+  for (int k = 0; k < 3; ++k) {
+    checkScaled(r, r.names[p + k], row.a[k], scale, kMaxCoordinateMm);
+    checkScaled(r, r.names[p + 3 + k], row.b[k], scale, kMaxCoordinateMm);
+  }
+  checkScaled(r, schmidt ? "radius' from 'volume' and 'length" : "radius_mm", row.radius, scale,
+              kMaxRadiusMm);
   if ((row.b - row.a).norm() <= 0)
     throw inputError(r.file, r.line, "branch " + std::to_string(row.id) + " has zero length");
   return row;
@@ -188,7 +208,8 @@ CenterlineGraph readBranchTable(const std::string& path, double scale) {
       throw inputError(path, lineNo,
                        "expected " + std::to_string(names.size()) + " fields, found " +
                            std::to_string(fields.size()));
-    rows.push_back(parseRow(FieldReader{path, lineNo, fields, names}, schmidt));
+    checkLimit(path, "branches", double(rows.size() + 1), kMaxBranches, lineNo);
+    rows.push_back(parseRow(FieldReader{path, lineNo, fields, names}, schmidt, scale));
   }
   if (rows.empty()) throw inputError(path, 1, "branch table has a header but no branches");
   if (schmidt) resolveSchmidtParents(path, rows);

@@ -17,6 +17,7 @@
 #include <assimp/Importer.hpp>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -24,6 +25,7 @@
 
 #include "model/base/atomic_file.h"
 #include "model/base/error.h"
+#include "model/base/resource_limits.h"
 #include "model/base/text_format.h"
 
 namespace endoguide {
@@ -40,6 +42,15 @@ std::string readPrefix(const std::string& path, std::size_t n) {
   return s;
 }
 
+// Element counts a header may declare (vertices, triangles): 50 million is a
+// 2.5 GB STL, ten times a fine CT segmentation; memory is checked too.
+constexpr double kMaxMeshElements = 5e7;
+
+void checkCount(const std::string& path, const std::string& key, double count) {
+  checkLimit(path, key, count, kMaxMeshElements);
+  checkMemory(path, key, std::to_string(std::uintmax_t(count)), count * 64);  // bytes per element
+}
+
 // Empty and truncated STL files (assimp accepts some of them silently).
 void checkStl(const std::string& path, std::uintmax_t size) {
   const std::string head = readPrefix(path, 84);
@@ -49,6 +60,7 @@ void checkStl(const std::string& path, std::uintmax_t size) {
       head.size() == 84 && (head.rfind("solid", 0) != 0 || size == 84 + 50ull * facets);
   if (binary) {
     if (facets == 0) throw inputError(path, 0, "binary STL has no triangles");
+    checkCount(path, "triangles (binary STL header)", facets);
     if (size < 84 + 50ull * facets)
       throw inputError(path, 0,
                        "truncated binary STL: " + std::to_string(facets) + " triangles need " +
@@ -117,7 +129,15 @@ void checkPly(const std::string& path, std::uintmax_t size) {
     std::string word;
     ss >> word;
     if (word == "format") ss >> format;
-    if (word == "element") closeElement(), ss >> word >> count;
+    if (word == "element") {
+      closeElement();
+      std::string name, text;
+      ss >> name >> text;
+      const double declared = std::strtod(text.c_str(), nullptr);
+      if (!(declared >= 0)) throw inputError(path, number, "PLY: element " + name + ": bad count");
+      checkCount(path, "PLY element '" + name + "' count", declared);
+      count = std::uintmax_t(declared);
+    }
     if (word == "property") {
       std::string type, countType, itemType;
       ss >> type;
@@ -172,11 +192,25 @@ void checkOff(const std::string& path) {
       throw inputError(path, 2, "OFF: no vertex and face counts");
   }
   if (vertices < 0 || faces < 0) throw inputError(path, 2, "OFF: negative counts");
+  checkCount(path, "OFF vertex count", double(vertices));
+  checkCount(path, "OFF face count", double(faces));
   if (long(lines.size() - countsLine - 1) < vertices + faces)
     throw inputError(path, 0,
                      "truncated OFF: " + std::to_string(vertices) + " vertices and " +
                          std::to_string(faces) + " faces declared, " +
                          std::to_string(lines.size() - countsLine - 1) + " lines");
+}
+
+// The counts a VTP's XML header declares (VTK allocates them before reading).
+void checkVtpHeader(const std::string& path) {
+  const std::string head = readPrefix(path, 1 << 16);
+  for (const char* key : {"NumberOfPoints", "NumberOfPolys", "NumberOfCells", "NumberOfStrips"}) {
+    const std::string attribute = std::string(key) + "=\"";
+    for (std::size_t at = head.find(attribute); at != std::string::npos;
+         at = head.find(attribute, at + 1))
+      checkCount(path, std::string("VTP ") + key,
+                 std::strtod(head.c_str() + at + attribute.size(), nullptr));
+  }
 }
 
 TriangleMesh readWithAssimp(const std::string& path) {
@@ -249,11 +283,11 @@ TriangleMesh readVtp(const std::string& path) {
 }
 
 template <class T>
-void put(std::ofstream& out, const T& value) {
+void put(std::ostream& out, const T& value) {
   out.write(reinterpret_cast<const char*>(&value), sizeof value);
 }
 
-void writeStl(const TriangleMesh& m, std::ofstream& out) {
+void writeStl(const TriangleMesh& m, std::ostream& out) {
   char header[80] = "endoguide lumen surface, mm";
   out.write(header, 80);
   put(out, std::uint32_t(m.triangles.size()));
@@ -265,7 +299,7 @@ void writeStl(const TriangleMesh& m, std::ofstream& out) {
   }
 }
 
-void writePly(const TriangleMesh& m, std::ofstream& out) {
+void writePly(const TriangleMesh& m, std::ostream& out) {
   out << "ply\nformat binary_little_endian 1.0\ncomment endoguide lumen surface, mm\nelement "
          "vertex "
       << m.vertices.size()
@@ -276,7 +310,7 @@ void writePly(const TriangleMesh& m, std::ofstream& out) {
     put(out, std::uint8_t(3)), put(out, t[0]), put(out, t[1]), put(out, t[2]);
 }
 
-void writeObj(const TriangleMesh& m, std::ofstream& out) {
+void writeObj(const TriangleMesh& m, std::ostream& out) {
   out << "# endoguide lumen surface, mm\n";
   char line[128];
   for (const auto& v : m.vertices) {
@@ -287,7 +321,7 @@ void writeObj(const TriangleMesh& m, std::ofstream& out) {
     out << "f " << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << '\n';
 }
 
-void writeVtp(const TriangleMesh& m, const std::string& path, const fs::path& tmp) {
+void writeVtp(const TriangleMesh& m, const std::string& path, std::ostream& out) {
   vtkNew<vtkPoints> points;
   points->SetDataTypeToFloat();
   for (const auto& v : m.vertices) points->InsertNextPoint(v.x(), v.y(), v.z());
@@ -300,10 +334,11 @@ void writeVtp(const TriangleMesh& m, const std::string& path, const fs::path& tm
   poly->SetPoints(points);
   poly->SetPolys(polys);
   vtkNew<vtkXMLPolyDataWriter> writer;
-  writer->SetFileName(tmp.c_str());
+  writer->WriteToOutputStringOn();
   writer->SetInputData(poly);
   writer->SetDataModeToBinary();
   if (writer->Write() != 1) throw inputError(path, 0, "cannot write VTP file");
+  out << writer->GetOutputString();
 }
 
 }  // namespace
@@ -330,6 +365,7 @@ TriangleMesh readSurfaceMesh(const std::string& path, double scale) {
   if (ext == ".obj") checkObj(path);
   if (ext == ".ply") checkPly(path, size);
   if (ext == ".off") checkOff(path);
+  if (ext == ".vtp") checkVtpHeader(path);
   TriangleMesh m = ext == ".vtp" ? readVtp(path) : readWithAssimp(path);
   checkSurfaceMesh(m, path);
   if (scale != 1)
@@ -341,15 +377,12 @@ void writeSurfaceMesh(const TriangleMesh& mesh, const std::string& path) {
   const std::string ext = lowerExtension(path);
   if (ext != ".stl" && ext != ".ply" && ext != ".obj" && ext != ".vtp")
     throw inputError(path, 0, "unknown mesh format (use .stl, .ply, .obj or .vtp)");
-  writeAtomically(path, [&](const fs::path& tmp) {
-    if (ext == ".vtp") return writeVtp(mesh, path, tmp);
-    std::ofstream out(tmp, std::ios::binary);
-    if (ext == ".stl") writeStl(mesh, out);
-    if (ext == ".ply") writePly(mesh, out);
-    if (ext == ".obj") writeObj(mesh, out);
-    out.close();
-    if (!out) throw inputError(path, 0, "cannot write mesh file");
-  });
+  std::ostringstream out;  // in memory, then one atomic write (nothing left if killed)
+  if (ext == ".vtp") writeVtp(mesh, path, out);
+  if (ext == ".stl") writeStl(mesh, out);
+  if (ext == ".ply") writePly(mesh, out);
+  if (ext == ".obj") writeObj(mesh, out);
+  writeBytesAtomically(path, out.view());
 }
 
 }  // namespace endoguide

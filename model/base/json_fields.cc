@@ -1,6 +1,8 @@
 #include "model/base/json_fields.h"
 
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <sstream>
 
@@ -57,6 +59,10 @@ int JsonFields::integer(const char* key, int fallback) const {
   if (!has(key)) return fallback;
   const auto& v = raw(key);
   if (!v.is_number_integer()) fail(key, "expected an integer");
+  // get<int>() would wrap 4294967297 to 1.
+  if (v.is_number_unsigned() ? v.get<std::uint64_t>() > std::uint64_t(INT_MAX)
+                             : v.get<std::int64_t>() < INT_MIN || v.get<std::int64_t>() > INT_MAX)
+    fail(key, v.dump() + ": out of range (a 32-bit integer)");
   return v.get<int>();
 }
 

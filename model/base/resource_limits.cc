@@ -49,9 +49,10 @@ void checkMemory(const std::string& file, const std::string& key, const std::str
                        " MB (--max-memory)");
 }
 
-void checkLimit(const std::string& file, const std::string& key, double value, double limit) {
+void checkLimit(const std::string& file, const std::string& key, double value, double limit,
+                int line) {
   if (value <= limit) return;
-  throw inputError(file, 0, key + " " + number(value) + ": above the limit of " + number(limit));
+  throw inputError(file, line, key + " " + number(value) + ": above the limit of " + number(limit));
 }
 
 std::int64_t parseByteSize(const std::string& option, const std::string& text) {

@@ -21,8 +21,9 @@ void setMemoryBudget(std::int64_t bytes);  // > 0
 void checkMemory(const std::string& file, const std::string& key, const std::string& value,
                  double bytes);
 
-// InputError "<file>: <key> <value>: above the limit of <limit>" if value > limit or NaN.
-void checkLimit(const std::string& file, const std::string& key, double value, double limit);
+// InputError "<file>[:<line>]: <key> <value>: above the limit of <limit>" if value > limit or NaN.
+void checkLimit(const std::string& file, const std::string& key, double value, double limit,
+                int line = 0);
 
 // "--max-memory" values: "4G", "512M", "1.5G", "100000000" (bytes). InputError otherwise.
 std::int64_t parseByteSize(const std::string& option, const std::string& text);

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "model/base/error.h"
+#include "model/base/resource_limits.h"
 
 namespace endoguide {
 
@@ -87,6 +88,7 @@ ModelParams readModelParams(const JsonFields& f, const EndoscopeSpec& spec) {
   p.nPrime = f.integer("n_prime", p.nPrime);
   p.k = f.integer("k", std::min(p.k, std::max(1, p.nPrime)));
   p.p = f.integer("p", p.p);
+  checkLimit(f.file(), "field '" + f.pathOf("p") + "'", p.p, kMaxSelectivity);
   p.pLastSegment = f.integer("p_last_segment", 0);
   if (f.has("p_last_segment") && p.pLastSegment == 0)
     f.fail("p_last_segment", "must be an integer in [1, 100000]");

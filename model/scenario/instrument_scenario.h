@@ -10,6 +10,10 @@
 
 namespace endoguide {
 
+// Selectivity p ("model.p", simulate --p): shapes kept per segment. The
+// dissertation works with tens to hundreds; beyond this a search takes hours.
+constexpr int kMaxSelectivity = 10000;
+
 InstrumentScenario readInstrumentScenario(const Scenario& scenario, const Airway& airway);
 
 // ModelParams from a JSON object ("model" key); InputError naming the field.

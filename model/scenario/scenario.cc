@@ -6,6 +6,7 @@
 #include "model/anatomy/mesh_airway.h"
 #include "model/anatomy/phantoms.h"
 #include "model/base/error.h"
+#include "model/base/resource_limits.h"
 #include "model/base/text_format.h"
 #include "model/ct/ct_airway.h"
 #include "model/ct/ct_io.h"
@@ -37,6 +38,14 @@ Airway loadPhantom(const JsonFields& a, const AirwayOptions& options) {
   p.radius = a.positive("radius_mm", p.radius);
   p.bendRadius = a.positive("bend_radius_mm", p.bendRadius);
   p.angleDeg = a.positive("angle_deg", p.angleDeg);
+  // Phantom sizes (mm, deg), generous for a body: the M-path is 1050 mm long.
+  const auto bound = [&](const char* key, double value, double limit) {
+    checkLimit(a.file(), "field '" + a.pathOf(key) + "'", value, limit);
+  };
+  bound("length_mm", p.length, 5000);
+  bound("radius_mm", p.radius, 500);
+  bound("bend_radius_mm", p.bendRadius, 5000);
+  bound("angle_deg", p.angleDeg, 360);
   if (name == "straight") return straightTube(p, options);
   if (name == "bent") return bentTube(p, options);
   if (name == "m-path") return mPath(options);
