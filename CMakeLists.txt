@@ -16,12 +16,15 @@ option(ENDOGUIDE_FUZZ "Build the libFuzzer harnesses in tests/fuzz (clang++; ASa
 if(ENDOGUIDE_SANITIZE AND ENDOGUIDE_TSAN)
   message(FATAL_ERROR "ENDOGUIDE_SANITIZE and ENDOGUIDE_TSAN exclude each other: use two build directories")
 endif()
+# Sanitizer builds at -O1 (after the build type's -O3, so it wins): with GCC 12
+# at -O3, ASan + UBSan took over 10 min for one nlohmann-json file; -O1 is what
+# the sanitizers' documentation recommends.
 if(ENDOGUIDE_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(ENDOGUIDE_TSAN)
-  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_compile_options(-O1 -fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
 endif()
 if(ENDOGUIDE_FUZZ)
