@@ -1,0 +1,101 @@
+#!/usr/bin/env bash
+# Killed runs leave nothing half-written (README, Guarantees): plan,
+# insert --video, flythrough and segment, each SIGKILLed 20 times at random
+# moments of a run into the same folder. After each kill the folder holds
+# only complete files (the same bytes as an uninterrupted run; JSON files
+# parse; movies decode to all their frames) and at most the killed process's own temp files
+# (".<name>.tmp<pid>[.ext]"); the rerun succeeds, gives the same files and
+# removes every temp. KILLS (default 20) sets the kills per command.
+EG=$1 SRC=$2
+source "$SRC/tests/cli/lib.sh"
+KILLS=${KILLS:-20}
+RANDOM=12  # reproducible kill moments
+
+"$EG" synthetic-ct --generations 4 --spacing 1.2 --nifti "$TMP/ct.nii.gz" --json "$TMP/truth.json" \
+  >/dev/null || fail "synthetic-ct"
+cat >"$TMP/case.json" <<JSON
+{"anatomy": {"phantom": "lung", "sdf_spacing_mm": 1.5},
+ "endoscope": "$SRC/assets/endoscopes/olympus-gif-100.json",
+ "model": {"method": "approx", "n_prime": 6, "k": 2, "p": 40},
+ "target": {"center_mm": [333.8, 247.1, 349.5], "semi_axes_mm": [5, 2, 2],
+            "axes": [[0.6567, 0.3057, -0.6895], [0.0, 0.9142, 0.4053], [-0.7542, 0.2662, -0.6003]],
+            "points": 500},
+ "biopsy_site": {"branch": 1, "offset_mm": 60},
+ "needles": {"k": 3, "coverage": 0.9},
+ "render": {"size": [96, 80]}}
+JSON
+# insert along a route (render_insert_video.sh's case)
+cat >"$TMP/route.json" <<JSON
+{"anatomy": {"phantom": "lung", "sdf_spacing_mm": 1.5},
+ "endoscope": "$SRC/assets/endoscopes/olympus-gif-100.json",
+ "route": {"branch": 1715, "margin_mm": 3},
+ "model": {"method": "approx", "n_prime": 6, "k": 2, "p": 1},
+ "render": {"size": [96, 80]}}
+JSON
+declare -A CMD=(
+  [plan]="plan $TMP/case.json --out"
+  [insert]="insert $TMP/route.json --from 200 --to 221 --step 3 --video --out"
+  [flythrough]="flythrough $TMP/route.json --to 1715 --frames 16 --size 96x72 --out"
+  [segment]="segment $TMP/ct.nii.gz --out"
+)
+
+frames() {
+  ffprobe -v error -select_streams v:0 -count_frames -show_entries stream=nb_read_frames \
+    -of csv=p=0 "$1" 2>/dev/null
+}
+
+# compare REF DIR PID: DIR's files are complete (REF's bytes; JSON parses) or PID's temps.
+compare() {
+  local ref=$1 dir=$2 pid=$3 f rel
+  [ -d "$dir" ] || return 0
+  while IFS= read -r -d '' f; do
+    rel=${f#"$dir"/}
+    case $(basename "$rel") in
+    .*.tmp"$pid" | .*.tmp"$pid".*) temps=$((temps + 1)) && continue ;;  # the killed run's temp
+    esac
+    [[ $rel == .frames.tmp"$pid"/* ]] && temps=$((temps + 1)) && continue
+    if [ -d "$f" ]; then  # an empty folder of the output's
+      [ -d "$ref/$rel" ] || fail "$dir: folder $rel is not an output of a complete run"
+      continue
+    fi
+    [ -f "$ref/$rel" ] || fail "$dir: $rel is not an output of a complete run"
+    if [[ $rel == *.mp4 ]]; then  # complete: decodes to the reference's frames (the bytes of
+      # flythrough's last frames vary between runs, a renderer matter: see the closing note)
+      [ "$(frames "$f")" = "$(frames "$ref/$rel")" ] || fail "$dir: $rel is not a complete movie"
+    elif [[ $rel == *.json ]]; then
+      python3 -c "import json,sys; json.load(open(sys.argv[1]))" "$f" 2>/dev/null ||
+        fail "$dir: $rel is not complete JSON"
+    else
+      cmp -s "$ref/$rel" "$f" || fail "$dir: $rel differs from a complete run's (half-written?)"
+    fi
+    complete=$((complete + 1))
+  done < <(find "$dir" -mindepth 1 \( -type f -o -type d -empty \) -print0)
+}
+
+for name in plan insert flythrough segment; do
+  start=$(date +%s%N)
+  # shellcheck disable=SC2086
+  "$EG" ${CMD[$name]} "$TMP/ref-$name" >/dev/null 2>&1 || fail "$name: reference run"
+  ms=$((($(date +%s%N) - start) / 1000000))
+  out="$TMP/kill-$name" temps=0 complete=0
+  for ((i = 0; i < KILLS; ++i)); do
+    # shellcheck disable=SC2086
+    "$EG" ${CMD[$name]} "$out" >/dev/null 2>&1 &
+    pid=$!
+    sleep "$(awk -v r=$RANDOM -v ms=$ms 'BEGIN { printf "%.3f", r / 32768 * ms / 1000 }')"
+    kill -KILL $pid 2>/dev/null
+    wait $pid 2>/dev/null
+    compare "$TMP/ref-$name" "$out" $pid
+  done
+  # shellcheck disable=SC2086
+  "$EG" ${CMD[$name]} "$out" >/dev/null 2>&1 || fail "$name: the rerun after kills"
+  kills_temps=$temps kills_complete=$complete
+  compare "$TMP/ref-$name" "$out" none
+  left=$(cd "$out" && find . -name '.*.tmp*')
+  [ -z "$left" ] || fail "$name: the rerun left temps: $left"
+  [ "$(cd "$out" && find . -type f | sort)" = "$(cd "$TMP/ref-$name" && find . -type f | sort)" ] ||
+    fail "$name: the rerun's files differ from a complete run's"
+  echo "$name: $KILLS kills within a ${ms} ms run: $kills_complete complete files and" \
+    "$kills_temps temps of killed runs seen, nothing else; rerun ok"
+done
+echo "kill safety: ok"

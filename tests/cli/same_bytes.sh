@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# Same input, same bytes, whatever the thread count (global --threads 1, 2,
+# 8): plan (protocol.json minus timings_ms, scans.csv, protocol.pdf, every
+# PNG), segment (every output; segment.json minus its timings) and insert's
+# JSON (JSON files minus wall-clock timings). Every file of the 1-thread run must exist and match in the others.
+EG=$1 SRC=$2
+source "$SRC/tests/cli/lib.sh"
+
+"$EG" synthetic-ct --generations 4 --spacing 1.2 --nifti "$TMP/ct.nii.gz" --json "$TMP/truth.json" \
+  >/dev/null || fail "synthetic-ct"
+LESION=$(json_get "$TMP/truth.json" "','.join(map(str, d['lesion']['center_mm']))")
+cat >"$TMP/case.json" <<JSON
+{"anatomy": {"phantom": "lung", "sdf_spacing_mm": 1.5},
+ "endoscope": "$SRC/assets/endoscopes/olympus-gif-100.json",
+ "model": {"method": "approx", "n_prime": 6, "k": 2, "p": 40},
+ "target": {"center_mm": [333.8, 247.1, 349.5], "semi_axes_mm": [5, 2, 2],
+            "axes": [[0.6567, 0.3057, -0.6895], [0.0, 0.9142, 0.4053], [-0.7542, 0.2662, -0.6003]],
+            "points": 1000},
+ "biopsy_site": {"branch": 1, "offset_mm": 60},
+ "needles": {"k": 3, "coverage": 0.9},
+ "render": {"size": [128, 96]}}
+JSON
+# insert along a route (render_insert_video.sh's case)
+cat >"$TMP/route.json" <<JSON
+{"anatomy": {"phantom": "lung", "sdf_spacing_mm": 1.5},
+ "endoscope": "$SRC/assets/endoscopes/olympus-gif-100.json",
+ "route": {"branch": 1715, "margin_mm": 3},
+ "model": {"method": "approx", "n_prime": 6, "k": 2, "p": 1},
+ "render": {"size": [128, 96]}}
+JSON
+
+for t in 1 2 8; do
+  "$EG" --threads $t plan "$TMP/case.json" --out "$TMP/plan-$t" >/dev/null || fail "plan --threads $t"
+  "$EG" --threads $t segment "$TMP/ct.nii.gz" --lesion-seed "$LESION" --out "$TMP/seg-$t" \
+    >/dev/null || fail "segment --threads $t"
+  "$EG" --threads $t insert "$TMP/route.json" --from 200 --to 240 --step 4 --out "$TMP/ins-$t" \
+    >/dev/null || fail "insert --threads $t"
+done
+
+# same A B: every file under A is in B with the same bytes (JSON: minus the timing keys).
+same() {
+  local a=$1 b=$2 f rel n=0
+  while IFS= read -r -d '' f; do
+    rel=${f#"$a"/}
+    [ -f "$b/$rel" ] || fail "$b lacks $rel"
+    if [[ $rel == *.json ]]; then
+      python3 - "$f" "$b/$rel" <<'PY' || fail "$rel differs between $a and $b"
+import json, sys
+TIMINGS = {"timings_ms", "elapsed_ms", "stages_ms", "total_ms"}  # wall clock, at any depth
+def strip(d):
+    if isinstance(d, dict):
+        return {k: strip(v) for k, v in d.items() if k not in TIMINGS}
+    return [strip(v) for v in d] if isinstance(d, list) else d
+a, b = (strip(json.load(open(p))) for p in sys.argv[1:3])
+if a != b:
+    diff = [k for k in set(a) | set(b) if a.get(k) != b.get(k)]
+    sys.exit("differ in " + ", ".join(sorted(diff)))
+PY
+    else
+      cmp -s "$f" "$b/$rel" || fail "$rel differs between $a and $b"
+    fi
+    n=$((n + 1))
+  done < <(find "$a" -type f -print0)
+  [ "$n" -gt 0 ] || fail "$a is empty"
+  echo "$a = $b: $n files"
+}
+for t in 2 8; do
+  same "$TMP/plan-1" "$TMP/plan-$t"
+  same "$TMP/seg-1" "$TMP/seg-$t"
+  same "$TMP/ins-1" "$TMP/ins-$t"
+done
+for f in protocol.json protocol.pdf scans.csv; do [ -s "$TMP/plan-1/$f" ] || fail "plan wrote no $f"; done
+ls "$TMP"/plan-1/views/*.png >/dev/null || fail "plan wrote no PNG"
+echo "same bytes: ok"
