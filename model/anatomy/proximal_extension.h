@@ -30,7 +30,9 @@ struct ProximalExtension {
   double sourceTracheaMm = 0;                           // trachea length the source shows, mm
 };
 
-// Lumen beyond r before the tube's flat end: r itself lies inside, mm.
+// The least lumen beyond r before the tube's flat end, mm. The end lies
+// max(this, radius + 2) beyond r (capBeyond in the .cc), so that r is as deep
+// in the lumen as the trachea is wide and a scope's first link fits at r.
 inline constexpr double kCapBeyondReferenceMm = 2;
 // The tube starts this far below the cut, inside the source's lumen, so the
 // cut face is open lumen (the source's closed top is overridden), mm.
@@ -49,7 +51,7 @@ ProximalExtension planProximalExtension(const CenterlineGraph& graph,
 void extendCenterline(const ProximalExtension& e, CenterlineGraph& graph);
 
 // Signed distance to the extension's tube (flat ends: kOverlapMm below the
-// cut, kCapBeyondReferenceMm beyond r), mm, negative inside; exact.
+// cut, max(kCapBeyondReferenceMm, radius + 2) beyond r), mm, negative inside; exact.
 double extensionDistance(const ProximalExtension& e, const Eigen::Vector3d& p);
 
 // The grid grown (on its own lattice) to hold the tube, which joins the lumen
