@@ -54,26 +54,51 @@ void transform1d(const float* f, int n, double s2, float* d, int* v, double* z) 
 
 }  // namespace
 
-void squaredDistanceTransform(std::vector<float>& f, const Eigen::Vector3i& dims,
-                              const Eigen::Vector3d& spacing, int threads) {
+namespace {
+
+// One axis of the transform. Lines across x are done kBlock at a time (one
+// cache line of each of their voxels per read); a line without a finite
+// value is left as it is (all inf). Values >= cap become inf afterwards.
+constexpr int kBlock = 16;
+
+void transformAxis(std::vector<float>& f, const Eigen::Vector3i& dims, double s2, int axis,
+                   float cap, int threads) {
   const std::int64_t stride[3] = {1, dims.x(), std::int64_t(dims.x()) * dims.y()};
-  for (int axis = 0; axis < 3; ++axis) {
-    const int n = dims[axis];
-    const int a1 = axis == 0 ? 1 : 0, a2 = axis == 2 ? 1 : 2;
-    const std::int64_t lines = std::int64_t(dims[a1]) * dims[a2];
-    const double s2 = spacing[axis] * spacing[axis];
-    parallelFor(lines, threads, [&](std::int64_t l0, std::int64_t l1) {
-      std::vector<float> in(static_cast<std::size_t>(n)), out(static_cast<std::size_t>(n));
-      std::vector<int> v(static_cast<std::size_t>(n));
-      std::vector<double> z(static_cast<std::size_t>(n) + 1);
-      for (std::int64_t l = l0; l < l1; ++l) {
-        const std::int64_t base = (l % dims[a1]) * stride[a1] + (l / dims[a1]) * stride[a2];
-        for (int i = 0; i < n; ++i) in[std::size_t(i)] = f[std::size_t(base + i * stride[axis])];
-        transform1d(in.data(), n, s2, out.data(), v.data(), z.data());
-        for (int i = 0; i < n; ++i) f[std::size_t(base + i * stride[axis])] = out[std::size_t(i)];
+  const int n = dims[axis];
+  const int a1 = axis == 0 ? 1 : 0, a2 = axis == 2 ? 1 : 2;
+  const int width = axis == 0 ? 1 : kBlock;  // lines per block, adjacent in a1 (x)
+  const std::int64_t across = (dims[a1] + width - 1) / width;
+  parallelFor(across * dims[a2], threads, [&](std::int64_t b0, std::int64_t b1) {
+    std::vector<float> in(std::size_t(n) * width), out(static_cast<std::size_t>(n));
+    std::vector<int> v(static_cast<std::size_t>(n));
+    std::vector<double> z(static_cast<std::size_t>(n) + 1);
+    for (std::int64_t b = b0; b < b1; ++b) {
+      const int first = int(b % across) * width, lines = std::min(width, dims[a1] - first);
+      const std::int64_t base = first * stride[a1] + (b / across) * stride[a2];
+      for (int i = 0; i < n; ++i) {
+        const float* src = f.data() + base + i * stride[axis];
+        for (int l = 0; l < lines; ++l) in[std::size_t(l) * n + i] = src[l * stride[a1]];
       }
-    });
-  }
+      for (int l = 0; l < lines; ++l) {
+        const float* line = in.data() + std::size_t(l) * n;
+        if (std::all_of(line, line + n, [](float x) { return x == kInf; })) continue;
+        transform1d(line, n, s2, out.data(), v.data(), z.data());
+        float* dst = f.data() + base + l * stride[a1];
+        for (int i = 0; i < n; ++i) {
+          const float d = out[std::size_t(i)];
+          dst[i * stride[axis]] = d >= cap ? kInf : d;
+        }
+      }
+    }
+  });
+}
+
+}  // namespace
+
+void squaredDistanceTransform(std::vector<float>& f, const Eigen::Vector3i& dims,
+                              const Eigen::Vector3d& spacing, int threads, float cap) {
+  for (int axis = 0; axis < 3; ++axis)
+    transformAxis(f, dims, spacing[axis] * spacing[axis], axis, cap, threads);
 }
 
 VoxelSdf maskDistance(const std::vector<std::uint8_t>& mask, const CtVolume& ct,
@@ -86,25 +111,41 @@ VoxelSdf maskDistance(const std::vector<std::uint8_t>& mask, const CtVolume& ct,
   sdf.lo = lo - margin;
   sdf.dims = hi - lo + 2 * margin + Eigen::Vector3i::Ones();
   const std::int64_t n = sdf.dims.cast<std::int64_t>().prod();
+  const std::int64_t sy = sdf.dims.x(), sz = std::int64_t(sdf.dims.x()) * sdf.dims.y();
+  std::vector<std::uint8_t> in(static_cast<std::size_t>(n), 0);
+  for (int k = 0; k < sdf.dims.z(); ++k)
+    for (int j = 0; j < sdf.dims.y(); ++j) {
+      const Eigen::Vector3i v = sdf.lo + Eigen::Vector3i(0, j, k);
+      if (v.y() < 0 || v.z() < 0 || v.y() >= ct.dims.y() || v.z() >= ct.dims.z()) continue;
+      for (int i = std::max(0, -v.x()); i < sdf.dims.x() && v.x() + i < ct.dims.x(); ++i)
+        in[std::size_t(i + sy * j + sz * k)] = mask[std::size_t(ct.index(v.x() + i, v.y(), v.z()))];
+    }
+  // Distances to the mask for the voxels outside; to the background for the
+  // voxels inside, from the background voxels next to the mask only (the
+  // nearest background voxel of an inside voxel is always one of them). Both
+  // only up to where the band clamps them (a margin of two voxels beyond).
+  const float half = float(0.5 * ct.spacing.minCoeff());
+  const float cap = float(std::pow(double(band) + half + 2 * ct.spacing.maxCoeff(), 2));
   std::vector<float> toInside(static_cast<std::size_t>(n)), toOutside(static_cast<std::size_t>(n));
   for (int k = 0; k < sdf.dims.z(); ++k)
     for (int j = 0; j < sdf.dims.y(); ++j)
       for (int i = 0; i < sdf.dims.x(); ++i) {
-        const Eigen::Vector3i v = sdf.lo + Eigen::Vector3i(i, j, k);
-        const bool inVolume = (v.array() >= 0).all() && (v.array() < ct.dims.array()).all();
-        const bool in = inVolume && mask[std::size_t(ct.index(v.x(), v.y(), v.z()))];
-        const std::size_t at =
-            std::size_t(i + std::int64_t(sdf.dims.x()) * (j + std::int64_t(sdf.dims.y()) * k));
-        toInside[at] = in ? 0.0f : kInf;
-        toOutside[at] = in ? kInf : 0.0f;
+        const std::int64_t at = i + sy * j + sz * k;
+        const bool inside = in[std::size_t(at)];
+        toInside[std::size_t(at)] = inside ? 0.0f : kInf;
+        const bool shell = !inside && ((i > 0 && in[std::size_t(at - 1)]) ||
+                                       (i + 1 < sdf.dims.x() && in[std::size_t(at + 1)]) ||
+                                       (j > 0 && in[std::size_t(at - sy)]) ||
+                                       (j + 1 < sdf.dims.y() && in[std::size_t(at + sy)]) ||
+                                       (k > 0 && in[std::size_t(at - sz)]) ||
+                                       (k + 1 < sdf.dims.z() && in[std::size_t(at + sz)]));
+        toOutside[std::size_t(at)] = shell ? 0.0f : kInf;
       }
-  squaredDistanceTransform(toInside, sdf.dims, ct.spacing);
-  squaredDistanceTransform(toOutside, sdf.dims, ct.spacing);
-  const float half = float(0.5 * ct.spacing.minCoeff());
+  squaredDistanceTransform(toInside, sdf.dims, ct.spacing, 0, cap);
+  squaredDistanceTransform(toOutside, sdf.dims, ct.spacing, 0, cap);
   sdf.values.resize(static_cast<std::size_t>(n));
   for (std::size_t i = 0; i < sdf.values.size(); ++i) {
-    const float d =
-        toInside[i] == 0 ? -(std::sqrt(toOutside[i]) - half) : std::sqrt(toInside[i]) - half;
+    const float d = in[i] ? -(std::sqrt(toOutside[i]) - half) : std::sqrt(toInside[i]) - half;
     sdf.values[i] = std::clamp(d, -band, band);
   }
   if (smooth) {
@@ -147,13 +188,62 @@ SdfGrid resampleToWorld(const VoxelSdf& sdf, const CtVolume& ct, double spacing)
   const Eigen::Matrix3d indexFromWorld = (ct.direction * ct.spacing.asDiagonal()).inverse();
   const Eigen::Vector3d lo = sdf.lo.cast<double>();
   const std::int64_t sx = 1, sy = sdf.dims.x(), sz = std::int64_t(sdf.dims.x()) * sdf.dims.y();
+  // Blocks of kCell^3 interpolation cells with a corner inside the band: a
+  // cell whose eight corners are all +band interpolates to +band exactly,
+  // which the grid already holds.
+  constexpr int kCell = 8;
+  const Eigen::Vector3i blocks = (sdf.dims.array() + kCell - 1) / kCell;
+  std::vector<std::uint8_t> near(std::size_t(blocks.cast<std::int64_t>().prod()), 0);
+  auto blockOf = [&](const Eigen::Vector3i& c) {
+    return std::size_t(c.x() / kCell +
+                       blocks.x() * (std::int64_t(c.y() / kCell) + blocks.y() * (c.z() / kCell)));
+  };
+  for (int k = 0; k < sdf.dims.z(); ++k)
+    for (int j = 0; j < sdf.dims.y(); ++j)
+      for (int i = 0; i < sdf.dims.x(); ++i) {
+        if (sdf.values[std::size_t(i + sy * j + sz * k)] == sdf.band) continue;
+        for (int e = 0; e < 8; ++e) {  // the cells with this voxel as a corner
+          const Eigen::Vector3i c(i - (e & 1), j - (e >> 1 & 1), k - (e >> 2 & 1));
+          if ((c.array() >= 0).all()) near[blockOf(c)] = 1;
+        }
+      }
+  // The grid's blocks (kCell^3 grid voxels) that can map into a near block,
+  // from the world box of each near block (one voxel of margin for rounding).
+  const Eigen::Vector3i gridBlocks = (grid.dims.array() + kCell - 1) / kCell;
+  std::vector<std::uint8_t> gridNear(std::size_t(gridBlocks.cast<std::int64_t>().prod()), 0);
+  const Eigen::Matrix3d worldFromIndex = ct.direction * ct.spacing.asDiagonal();
+  for (int bk = 0; bk < blocks.z(); ++bk)
+    for (int bj = 0; bj < blocks.y(); ++bj)
+      for (int bi = 0; bi < blocks.x(); ++bi) {
+        if (!near[blockOf(Eigen::Vector3i(bi, bj, bk) * kCell)]) continue;
+        Eigen::AlignedBox3d w;
+        for (int c = 0; c < 8; ++c) {
+          const Eigen::Vector3d v =
+              lo + kCell * Eigen::Vector3d(bi + (c & 1), bj + (c >> 1 & 1), bk + (c >> 2 & 1));
+          w.extend(ct.origin + worldFromIndex * v);
+        }
+        const Eigen::Vector3i
+            g0 = (((w.min() - grid.origin) / spacing).array().floor() - 1).cast<int>().max(0),
+            g1 = (((w.max() - grid.origin) / spacing).array().ceil() + 1)
+                     .cast<int>()
+                     .min(grid.dims.array() - 1);
+        for (int k = g0.z() / kCell; k <= g1.z() / kCell; ++k)
+          for (int j = g0.y() / kCell; j <= g1.y() / kCell; ++j)
+            for (int i = g0.x() / kCell; i <= g1.x() / kCell; ++i)
+              gridNear[std::size_t(i + gridBlocks.x() * (std::int64_t(j) + gridBlocks.y() * k))] =
+                  1;
+      }
   parallelFor(grid.dims.z(), 0, [&](std::int64_t k0, std::int64_t k1) {
     for (int k = int(k0); k < int(k1); ++k)
       for (int j = 0; j < grid.dims.y(); ++j)
         for (int i = 0; i < grid.dims.x(); ++i) {
+          if (!gridNear[std::size_t(i / kCell + gridBlocks.x() * (std::int64_t(j / kCell) +
+                                                                  gridBlocks.y() * (k / kCell)))])
+            continue;
           const Eigen::Vector3d g = indexFromWorld * (grid.voxelCenter(i, j, k) - ct.origin) - lo;
           const Eigen::Vector3i c = g.array().floor().cast<int>();
           if ((c.array() < 0).any() || (c.array() + 1 >= sdf.dims.array()).any()) continue;
+          if (!near[blockOf(c)]) continue;
           const Eigen::Vector3f t = (g - c.cast<double>()).cast<float>();
           const float* p = sdf.values.data() + c.x() + sy * c.y() + sz * c.z();
           const float c00 = p[0] + t.x() * (p[sx] - p[0]),

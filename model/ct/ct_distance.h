@@ -5,6 +5,7 @@
 // and the resampling of a voxel-space SDF onto the world-aligned SdfGrid.
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "model/ct/ct_volume.h"
@@ -15,8 +16,11 @@ namespace endoguide {
 // In place: f = 0 at feature voxels, +inf elsewhere -> squared distance to
 // the nearest feature voxel centre, mm^2 (inf if there is none). Lines are
 // split over `threads` (0 = all cores); the result does not depend on it.
+// Values >= `cap` (mm^2) may come out as inf (dropped after each axis: a
+// caller that clamps them anyway skips the lines far from every feature).
 void squaredDistanceTransform(std::vector<float>& f, const Eigen::Vector3i& dims,
-                              const Eigen::Vector3d& spacing, int threads = 0);
+                              const Eigen::Vector3d& spacing, int threads = 0,
+                              float cap = std::numeric_limits<float>::infinity());
 
 // A signed distance in the voxel frame of a CT, on a box of its voxels.
 struct VoxelSdf {

@@ -20,6 +20,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <type_traits>
 
 #include "model/base/atomic_file.h"
 #include "model/base/error.h"
@@ -68,6 +69,16 @@ template <typename T>
 void toHu(const T* data, std::int64_t n, double slope, double intercept,
           std::vector<std::int16_t>& hu) {
   hu.resize(std::size_t(n));
+  // Integer voxels, slope 1 and a whole intercept (as scanners write them):
+  // the same sum in integers, without rounding.
+  if constexpr (std::is_integral_v<T> && sizeof(T) <= 4) {
+    if (slope == 1 && intercept == std::round(intercept) && std::abs(intercept) < 1e9) {
+      const std::int64_t b = std::int64_t(intercept);
+      for (std::int64_t i = 0; i < n; ++i)
+        hu[std::size_t(i)] = std::int16_t(std::clamp<std::int64_t>(data[i] + b, -32768, 32767));
+      return;
+    }
+  }
   for (std::int64_t i = 0; i < n; ++i) {
     const double v = std::round(slope * double(data[i]) + intercept);
     hu[std::size_t(i)] =

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
 
 #include "model/base/error.h"
 #include "model/base/text_format.h"
@@ -25,19 +26,32 @@ std::vector<Disc> darkDiscs(const CtVolume& ct, int axis, int s) {
   const int ua = axis == 0 ? 1 : 0, va = axis == 2 ? 1 : 2;
   const int nu = ct.dims[ua], nv = ct.dims[va];
   const double du = ct.spacing[ua], dv = ct.spacing[va];
-  auto at = [&](int u, int v) {
-    Eigen::Vector3i p;
-    p[axis] = s, p[ua] = std::clamp(u, 0, nu - 1), p[va] = std::clamp(v, 0, nv - 1);
-    return ct.hu[std::size_t(ct.index(p.x(), p.y(), p.z()))];
-  };
-  std::vector<std::uint8_t> dark(std::size_t(nu) * nv);
-  for (int v = 0; v < nv; ++v)
+  // The 3x3 sum (border clamped) as two 3-sums: rows, then columns.
+  std::vector<int> rows(std::size_t(nu) * nv);
+  Eigen::Vector3i p;
+  p[axis] = s;
+  for (int v = 0; v < nv; ++v) {
+    p[va] = v;
+    auto hu = [&](int u) {
+      p[ua] = u;
+      return int(ct.hu[std::size_t(ct.index(p.x(), p.y(), p.z()))]);
+    };
+    int* row = rows.data() + std::size_t(v) * nu;
+    int left = hu(0), mid = left;
     for (int u = 0; u < nu; ++u) {
-      int sum = 0;
-      for (int b = -1; b <= 1; ++b)
-        for (int a = -1; a <= 1; ++a) sum += at(u + a, v + b);
-      dark[std::size_t(v) * nu + u] = sum < -900 * 9;
+      const int right = u + 1 < nu ? hu(u + 1) : mid;
+      row[u] = left + mid + right;
+      left = mid, mid = right;
     }
+  }
+  std::vector<std::uint8_t> dark(std::size_t(nu) * nv);
+  for (int v = 0; v < nv; ++v) {
+    const int* up = rows.data() + std::size_t(std::max(v - 1, 0)) * nu;
+    const int* row = rows.data() + std::size_t(v) * nu;
+    const int* down = rows.data() + std::size_t(std::min(v + 1, nv - 1)) * nu;
+    for (int u = 0; u < nu; ++u)
+      dark[std::size_t(v) * nu + u] = up[u] + row[u] + down[u] < -900 * 9;
+  }
   std::vector<Disc> out;
   std::vector<int> stack;
   for (int start = 0; start < nu * nv; ++start) {
@@ -137,41 +151,85 @@ Eigen::Vector3d findTracheaSeed(const CtVolume& ct) {
 std::int64_t fillCavities(std::vector<std::uint8_t>& mask, const Eigen::Vector3i& dims,
                           const Eigen::Vector3i& lo0, const Eigen::Vector3i& hi0) {
   const Eigen::Vector3i lo = (lo0.array() - 1).max(0), hi = (hi0.array() + 1).min(dims.array() - 1);
-  const Eigen::Vector3i n = hi - lo + Eigen::Vector3i::Ones();
-  auto local = [&](int i, int j, int k) {
-    return (i - lo.x()) + std::int64_t(n.x()) * ((j - lo.y()) + std::int64_t(n.y()) * (k - lo.z()));
-  };
+  // The box with a one-voxel frame around it, so that no step needs a bounds
+  // check: 0 background not (yet) reached, 1 mask, 2 reached, 3 frame.
+  const Eigen::Vector3i n = hi - lo + Eigen::Vector3i::Constant(3);
+  const std::int64_t sy = n.x(), sz = std::int64_t(n.x()) * n.y();
+  std::vector<std::uint8_t> cell(std::size_t(sz * n.z()), 3);
   auto global = [&](int i, int j, int k) {
     return i + std::int64_t(dims.x()) * (j + std::int64_t(dims.y()) * k);
   };
-  std::vector<std::uint8_t> reached(std::size_t(n.cast<std::int64_t>().prod()), 0);
-  std::vector<Eigen::Vector3i> stack;
-  auto visit = [&](int i, int j, int k) {
-    if (i < lo.x() || j < lo.y() || k < lo.z() || i > hi.x() || j > hi.y() || k > hi.z()) return;
-    std::uint8_t& r = reached[std::size_t(local(i, j, k))];
-    if (r || mask[std::size_t(global(i, j, k))]) return;
-    r = 1;
-    stack.emplace_back(i, j, k);
+  auto local = [&](int i, int j, int k) {
+    return (i - lo.x() + 1) + sy * (j - lo.y() + 1) + sz * (k - lo.z() + 1);
   };
   for (int k = lo.z(); k <= hi.z(); ++k)
-    for (int j = lo.y(); j <= hi.y(); ++j)
-      for (int i = lo.x(); i <= hi.x(); ++i)
-        if (i == lo.x() || j == lo.y() || k == lo.z() || i == hi.x() || j == hi.y() || k == hi.z())
-          visit(i, j, k);
+    for (int j = lo.y(); j <= hi.y(); ++j) {
+      const std::uint8_t* m = mask.data() + global(lo.x(), j, k);
+      std::uint8_t* c = cell.data() + local(lo.x(), j, k);
+      for (int i = 0; i <= hi.x() - lo.x(); ++i) c[i] = m[i] ? 1 : 0;
+    }
+  // A background voxel with no mask voxel before or after it along x, y or z
+  // has a straight free path to the box's face: outside (2). Only the voxels
+  // enclosed along all three axes can lie in a cavity; the flood from the
+  // outside runs among them alone.
+  const int nx = n.x() - 2, ny = n.y() - 2, nz = n.z() - 2;
+  constexpr int kNone = std::numeric_limits<int>::max();
+  std::vector<int> x0(std::size_t(ny) * nz, kNone), x1(std::size_t(ny) * nz, -1);
+  std::vector<int> y0(std::size_t(nx) * nz, kNone), y1(std::size_t(nx) * nz, -1);
+  std::vector<int> z0(std::size_t(nx) * ny, kNone), z1(std::size_t(nx) * ny, -1);
+  auto at = [&](int i, int j, int k) { return (i + 1) + sy * (j + 1) + sz * (k + 1); };
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        if (cell[std::size_t(at(i, j, k))] != 1) continue;
+        const std::size_t r = std::size_t(j) + std::size_t(ny) * k,
+                          c = std::size_t(i) + std::size_t(nx) * k,
+                          l = std::size_t(i) + std::size_t(nx) * j;
+        x0[r] = std::min(x0[r], i), x1[r] = std::max(x1[r], i);
+        y0[c] = std::min(y0[c], j), y1[c] = std::max(y1[c], j);
+        z0[l] = std::min(z0[l], k), z1[l] = std::max(z1[l], k);
+      }
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        std::uint8_t& v = cell[std::size_t(at(i, j, k))];
+        if (v != 0) continue;
+        const std::size_t r = std::size_t(j) + std::size_t(ny) * k,
+                          c = std::size_t(i) + std::size_t(nx) * k,
+                          l = std::size_t(i) + std::size_t(nx) * j;
+        const bool enclosed =
+            x0[r] < i && i < x1[r] && y0[c] < j && j < y1[c] && z0[l] < k && k < z1[l];
+        if (!enclosed) v = 2;
+      }
+  std::vector<std::int64_t> stack;
+  auto visit = [&](std::int64_t q) {
+    if (cell[std::size_t(q)] == 0) cell[std::size_t(q)] = 2, stack.push_back(q);
+  };
+  const std::int64_t steps[6] = {-1, 1, -sy, sy, -sz, sz};
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        const std::int64_t q = at(i, j, k);
+        if (cell[std::size_t(q)] != 0) continue;
+        for (std::int64_t d : steps)
+          if (cell[std::size_t(q + d)] == 2) {
+            visit(q);
+            break;
+          }
+      }
   while (!stack.empty()) {
-    const Eigen::Vector3i p = stack.back();
+    const std::int64_t q = stack.back();
     stack.pop_back();
-    visit(p.x() - 1, p.y(), p.z()), visit(p.x() + 1, p.y(), p.z());
-    visit(p.x(), p.y() - 1, p.z()), visit(p.x(), p.y() + 1, p.z());
-    visit(p.x(), p.y(), p.z() - 1), visit(p.x(), p.y(), p.z() + 1);
+    for (std::int64_t d : steps) visit(q + d);
   }
   std::int64_t filled = 0;
   for (int k = lo.z(); k <= hi.z(); ++k)
-    for (int j = lo.y(); j <= hi.y(); ++j)
-      for (int i = lo.x(); i <= hi.x(); ++i) {
-        std::uint8_t& m = mask[std::size_t(global(i, j, k))];
-        if (!m && !reached[std::size_t(local(i, j, k))]) m = 1, ++filled;
-      }
+    for (int j = lo.y(); j <= hi.y(); ++j) {
+      std::uint8_t* m = mask.data() + global(lo.x(), j, k);
+      const std::uint8_t* c = cell.data() + local(lo.x(), j, k);
+      for (int i = 0; i <= hi.x() - lo.x(); ++i)
+        if (c[i] == 0) m[i] = 1, ++filled;
+    }
   return filled;
 }
 

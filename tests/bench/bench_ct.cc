@@ -2,12 +2,18 @@
 // chest CT (the real tree voxelized at 0.78 mm, all 17 generations) read
 // from NIfTI and turned into a full Airway (segmentation, SDF, surface,
 // centerline, checks, landmarks) in <= 5 s with <= 2 GB peak RSS. The CT is made in a child
-// process, so the parent's peak RSS (getrusage) is the pipeline's alone.
+// process, so the parent's peak RSS (getrusage) is the pipeline's alone (ENDOGUIDE_BENCH_CT=FILE
+// keeps it: made there once, reused after). The machine is shared: cpu_s is the process's CPU
+// time, and `fingerprint` (a hash of the SDF, surface and centerline) shows that an
+// optimisation left the result bit for bit the same.
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
+#include <cstdlib>
+#include <ctime>
 #include <filesystem>
 
 #include "model/anatomy/branch_table.h"
@@ -27,12 +33,39 @@ double peakRssMb() {
   return usage.ru_maxrss / 1024.0;
 }
 
-// The benchmark CT, written once per run by a child process.
+double processCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+// FNV-1a over the bytes of `v`, continued from `h`.
+template <typename T>
+std::uint64_t fnv(const std::vector<T>& v, std::uint64_t h) {
+  const auto* b = reinterpret_cast<const unsigned char*>(v.data());
+  for (std::size_t i = 0; i < v.size() * sizeof(T); ++i) h = (h ^ b[i]) * 1099511628211ull;
+  return h;
+}
+
+// The result bit for bit, folded to 52 bits (a benchmark counter is a double).
+double fingerprint(const Airway& a) {
+  std::uint64_t h = fnv(a.sdf.values, 1469598103934665603ull);
+  h = fnv(a.surface.vertices, h);
+  h = fnv(a.surface.triangles, h);
+  for (const Branch& b : a.centerline.branches) h = fnv(b.radii, fnv(b.points, h));
+  return double(h & ((std::uint64_t(1) << 52) - 1));
+}
+
+// The benchmark CT, written once per run by a child process (or kept in
+// ENDOGUIDE_BENCH_CT).
 const std::string& benchmarkCt() {
   static const std::string path = [] {
-    const std::string p = (std::filesystem::temp_directory_path() /
-                           ("endoguide-bench-ct-" + std::to_string(getpid()) + ".nii"))
-                              .string();
+    const char* keep = std::getenv("ENDOGUIDE_BENCH_CT");
+    if (keep && std::filesystem::exists(keep)) return std::string(keep);
+    const std::string p = keep ? std::string(keep)
+                               : (std::filesystem::temp_directory_path() /
+                                  ("endoguide-bench-ct-" + std::to_string(getpid()) + ".nii"))
+                                     .string();
     const pid_t child = fork();
     if (child == 0) {
       SyntheticCtOptions o;
@@ -44,7 +77,7 @@ const std::string& benchmarkCt() {
     int status = 0;
     waitpid(child, &status, 0);
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) std::abort();
-    std::atexit([] { std::filesystem::remove(benchmarkCt()); });
+    if (!keep) std::atexit([] { std::filesystem::remove(benchmarkCt()); });
     return p;
   }();
   return path;
@@ -53,11 +86,21 @@ const std::string& benchmarkCt() {
 void BM_CtToAirway(benchmark::State& state) {
   const std::string& path = benchmarkCt();
   CtAirway result;
+  double readMs = 0, cpu = 0;
   for (auto _ : state) {
-    result = airwayFromCt(readCtVolume(path));
+    const double cpu0 = processCpuSeconds();
+    const auto t0 = std::chrono::steady_clock::now();
+    const CtVolume ct = readCtVolume(path);
+    readMs =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    result = airwayFromCt(ct);
+    cpu = processCpuSeconds() - cpu0;
     benchmark::DoNotOptimize(result.airway.sdf.values.data());
   }
   const Airway& a = result.airway;
+  state.counters["cpu_s"] = cpu;
+  state.counters["read_ms"] = readMs;
+  state.counters["fingerprint"] = fingerprint(a);
   state.counters["peak_rss_MB"] = peakRssMb();
   state.counters["threshold_HU"] = result.thresholdHu;
   state.counters["voxels"] = double(result.voxels);
@@ -88,10 +131,14 @@ void BM_DicomRead20(benchmark::State& state) {
     w.codec = codec;
     writeDicomSeries(makeSyntheticCt(readBranchTable(builtinTreePath()), o).ct, dir.string(), w);
   }
+  double cpu = 0;
   for (auto _ : state) {
+    const double cpu0 = processCpuSeconds();
     const CtVolume ct = readDicomSeries(dir.string());
+    cpu += processCpuSeconds() - cpu0;
     benchmark::DoNotOptimize(ct.hu.data());
   }
+  state.counters["cpu_s"] = cpu / double(state.iterations());  // all threads (codecs use their own)
   std::filesystem::remove_all(dir);
 }
 BENCHMARK(BM_DicomRead20)
