@@ -22,6 +22,8 @@
 
 #include "model/base/error.h"
 #include "model/base/parallel_tasks.h"
+#include "model/base/resource_limits.h"
+#include "model/ct/ct_header_limits.h"
 
 namespace endoguide {
 
@@ -32,7 +34,7 @@ namespace {
 const gdcm::Tag kSopClass(0x0008, 0x0016), kImageType(0x0008, 0x0008), kStudyUid(0x0020, 0x000d),
     kSeriesUid(0x0020, 0x000e), kFrameUid(0x0020, 0x0052), kOrientation(0x0020, 0x0037),
     kPosition(0x0020, 0x0032), kPixelSpacing(0x0028, 0x0030), kRows(0x0028, 0x0010),
-    kColumns(0x0028, 0x0011), kFrames(0x0028, 0x0008);
+    kColumns(0x0028, 0x0011), kFrames(0x0028, 0x0008), kBitsAllocated(0x0028, 0x0100);
 constexpr int kMinSlices = 8;  // a stack with fewer is not a CT volume (checkCtVolume)
 
 // GDCM reports problems on std::cerr unless told not to.
@@ -85,14 +87,32 @@ std::string skipReason(const gdcm::Scanner& s, const std::string& f) {
   return "";
 }
 
+// A header number in [lo, hi], checked before it sizes anything; InputError
+// naming the file, the field and the value otherwise.
+int boundedField(const gdcm::Scanner& s, const std::string& f, const gdcm::Tag& tag,
+                 const char* field, double lo, double hi, double absent) {
+  const std::vector<double> v = numbers(s.GetValue(f.c_str(), tag));
+  const double x = v.empty() ? absent : v[0];
+  char text[200];
+  if (v.size() > 1 || !(x >= lo && x <= hi)) {
+    std::snprintf(text, sizeof text, "%s (%04x,%04x) %s: not in [%g, %g]", field, tag.GetGroup(),
+                  tag.GetElement(), trimmed(s.GetValue(f.c_str(), tag)).c_str(), lo, hi);
+    throw inputError(f, 0, text);
+  }
+  return int(x);
+}
+
 DicomImage describe(const gdcm::Scanner& s, const std::string& f) {
   const char* name = f.c_str();
   DicomImage im;
   im.file = f;
-  im.rows = int(numbers(s.GetValue(name, kRows)).at(0));
-  im.columns = int(numbers(s.GetValue(name, kColumns)).at(0));
-  const auto fr = numbers(s.GetValue(name, kFrames));
-  im.frames = fr.empty() ? 1 : std::max(1, int(fr[0]));
+  im.rows = boundedField(s, f, kRows, "Rows", 1, kMaxDicomMatrix, 0);
+  im.columns = boundedField(s, f, kColumns, "Columns", 1, kMaxDicomMatrix, 0);
+  im.frames = boundedField(s, f, kFrames, "NumberOfFrames", 1, kMaxDicomFrames, 1);
+  const int bits = boundedField(s, f, kBitsAllocated, "BitsAllocated", 8, 32, 0);
+  if (bits != 8 && bits != 16 && bits != 32)
+    throw inputError(f, 0,
+                     "BitsAllocated (0028,0100) " + std::to_string(bits) + ": not 8, 16 or 32");
   std::vector<double> o = numbers(s.GetValue(name, kOrientation));
   const auto p = numbers(s.GetValue(name, kPosition));
   if (p.size() == 3) im.position = Eigen::Vector3d(p[0], p[1], p[2]);
@@ -332,6 +352,18 @@ CtVolume stackToVolume(Stack s, const std::string& directory) {
   return ct;
 }
 
+// The stack's voxels against kMaxCtVoxels and the memory budget, before any
+// pixel is read: its slices as read, plus the volume they are copied into.
+void checkStackSize(const std::vector<DicomImage>& images, const std::string& directory) {
+  double voxels = 0;
+  for (const DicomImage& im : images) voxels += double(im.rows) * im.columns * im.frames;
+  const DicomImage& first = images.front();
+  const std::string value = std::to_string(first.columns) + " x " + std::to_string(first.rows) +
+                            " x " + std::to_string(int(voxels / first.rows / first.columns));
+  checkLimit(directory, "DICOM stack (" + value + "): voxels", voxels, double(kMaxCtVoxels));
+  checkMemory(directory, "DICOM stack", value, voxels * 2 * sizeof(std::int16_t));
+}
+
 std::string plural(int n, const char* what) {
   return std::to_string(n) + " " + what + (n == 1 ? "" : "s");
 }
@@ -343,8 +375,13 @@ CtVolume readDicomSeries(const std::string& directory) {
   gdcm::Directory dir;
   dir.Load(directory, true);  // nested directories too
   gdcm::Scanner scanner;
+  const std::size_t files = dir.GetFilenames().size();
+  if (files > std::size_t(kMaxDicomFiles))
+    throw inputError(directory, 0,
+                     "number of files " + std::to_string(files) + ": above the limit of " +
+                         std::to_string(kMaxDicomFiles));
   for (const gdcm::Tag& t : {kSopClass, kImageType, kStudyUid, kSeriesUid, kFrameUid, kOrientation,
-                             kPosition, kPixelSpacing, kRows, kColumns, kFrames})
+                             kPosition, kPixelSpacing, kRows, kColumns, kFrames, kBitsAllocated})
     scanner.AddTag(t);
   if (!scanner.Scan(dir.GetFilenames()))
     throw inputError(directory, 0, "cannot scan the DICOM directory");
@@ -394,6 +431,7 @@ CtVolume readDicomSeries(const std::string& directory) {
                          "; give a directory with one series");
   }
   const std::vector<DicomImage>& images = *volumes.front();
+  checkStackSize(images, directory);
   Stack s;
   s.row = images.front().row, s.col = images.front().col;
   s.normal = s.row.cross(s.col).normalized();

@@ -1,5 +1,7 @@
 #include "model/ct/ct_dicom_write.h"
 
+#include <gdcmDICOMDIRGenerator.h>
+#include <gdcmDirectory.h>
 #include <gdcmImageChangeTransferSyntax.h>
 #include <gdcmImageWriter.h>
 #include <gdcmReader.h>
@@ -134,7 +136,10 @@ void writePlanes(const CtVolume& ct, int k0, int planes, const SeriesUids& uids,
   std::snprintf(thickness, sizeof thickness, "%.6g", ct.spacing.z());
   put(ds, 0x0018, 0x0050, thickness, gdcm::VR::DS);
   char name[40];
-  std::snprintf(name, sizeof name, "slice_%04d.dcm", index);
+  if (o.namesFileId)
+    std::snprintf(name, sizeof name, "IM%06d", index + 1);
+  else
+    std::snprintf(name, sizeof name, "slice_%04d.dcm", index);
   writeImage(writer, o.codec, dir / (o.namesByUid ? instance : std::string(name)));
 }
 
@@ -226,6 +231,45 @@ void writeDicomDoseReport(const std::string& file) {
 
 void writeDicomDir(const std::string& file) {
   writeObject(file, "1.2.840.10008.1.3.10", "");  // Media Storage Directory
+}
+
+void writeDicomDirOf(const std::string& root) {
+  QuietGdcm quiet;
+  gdcm::Directory files;
+  files.Load(root, true);
+  gdcm::DICOMDIRGenerator generator;
+  generator.SetFilenames(files.GetFilenames());
+  generator.SetRootDirectory(root);
+  generator.SetDescriptor("ENDOGUIDE");
+  if (!generator.Generate()) throw inputError(root, 0, "cannot make a DICOMDIR of these files");
+  gdcm::Writer writer;
+  writer.SetFile(generator.GetFile());
+  const std::string file = (fs::path(root) / "DICOMDIR").string();
+  writer.SetFileName(file.c_str());
+  if (!writer.Write()) throw inputError(file, 0, "cannot write DICOM file");
+}
+
+void setDicomHeaderField(const std::string& file, std::uint16_t group, std::uint16_t element,
+                         int value) {
+  QuietGdcm quiet;
+  gdcm::Reader reader;
+  reader.SetFileName(file.c_str());
+  if (!reader.Read()) throw inputError(file, 0, "cannot read DICOM file");
+  gdcm::DataSet& ds = reader.GetFile().GetDataSet();
+  const gdcm::Tag tag(group, element);
+  if (!ds.FindDataElement(tag)) throw inputError(file, 0, "no such DICOM field");
+  gdcm::DataElement de = ds.GetDataElement(tag);
+  if (de.GetVR() == gdcm::VR::US) {
+    const std::uint16_t v = std::uint16_t(value);
+    de.SetByteValue(reinterpret_cast<const char*>(&v), 2);
+    ds.Replace(de);
+  } else {
+    put(ds, group, element, std::to_string(value), de.GetVR());
+  }
+  gdcm::Writer writer;
+  writer.SetFile(reader.GetFile());
+  writer.SetFileName(file.c_str());
+  if (!writer.Write()) throw inputError(file, 0, "cannot write DICOM file");
 }
 
 }  // namespace endoguide

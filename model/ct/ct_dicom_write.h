@@ -2,6 +2,7 @@
 // Writing DICOM the way scanners and PACS do (GDCM): the test data of the
 // DICOM reader (compressed, UID blanked, named by UID, multi-frame, with a
 // localizer, a dose report and a DICOMDIR beside the slices).
+#include <cstdint>
 #include <string>
 
 #include "model/ct/ct_volume.h"
@@ -14,6 +15,7 @@ struct DicomWriteOptions {
   DicomCodec codec = DicomCodec::Raw;  // transfer syntax (Raw: explicit VR little endian)
   bool blankSeriesUid = false;         // Series Instance UID present but empty (anonymizers)
   bool namesByUid = false;             // files named by their SOP Instance UID, no extension
+  bool namesFileId = false;            // IM000001, ...: DICOM file IDs, as a DICOMDIR names them
   bool multiFrame = false;             // one Enhanced CT Image object holding every slice
 };
 
@@ -33,5 +35,18 @@ void writeDicomLocalizer(const CtVolume& ct, const std::string& sliceFile, const
 // directory object: files a PACS export puts beside the slices.
 void writeDicomDoseReport(const std::string& file);
 void writeDicomDir(const std::string& file);
+
+// A real DICOMDIR (gdcm::DICOMDIRGenerator): patient, study, series and
+// image records of every DICOM file under `root`, written as root/DICOMDIR.
+// The files need DICOM file IDs as names (DicomWriteOptions::namesFileId)
+// and no compression (GDCM writes the General Purpose CD-R profile: explicit
+// VR little endian only).
+void writeDicomDirOf(const std::string& root);
+
+// A header that lies: the file rewritten with one numeric field set to
+// `value` (US fields such as Rows (0028,0010) as 16 bits, IS fields such as
+// NumberOfFrames (0028,0008) as text); the pixels are left as they were.
+void setDicomHeaderField(const std::string& file, std::uint16_t group, std::uint16_t element,
+                         int value);
 
 }  // namespace endoguide

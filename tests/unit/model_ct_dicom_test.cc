@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "model/base/error.h"
+#include "model/base/resource_limits.h"
 #include "model/ct/ct_dicom.h"
 #include "model/ct/ct_dicom_write.h"
 #include "model/ct/ct_io.h"
@@ -78,6 +79,25 @@ TEST(CtDicom, AnonymizedNestedExportWithScoutDoseReportAndDicomdir) {
   ASSERT_FALSE(back.notes.empty());
   EXPECT_NE(back.notes[0].find("localizer"), std::string::npos) << back.notes[0];
   EXPECT_NE(back.notes[0].find("not an image"), std::string::npos) << back.notes[0];
+}
+
+// A PACS export on CD (General Purpose CD-R: uncompressed):
+// DICOM/ST000001/SE000001/IM000001..., with the DICOMDIR GDCM's generator
+// makes of them at the top; the DICOMDIR is skipped.
+TEST(CtDicom, ExportWithARealDicomdir) {
+  TempDir dir;
+  const CtVolume ct = smallVolume({16, 12, 10}, oblique());
+  DicomWriteOptions o;
+  o.namesFileId = true;
+  const fs::path root = dir.path / "CDROM";
+  fs::create_directories(root / "DICOM" / "ST000001");
+  writeDicomSeries(ct, (root / "DICOM" / "ST000001" / "SE000001").string(), o);
+  writeDicomDirOf(root.string());
+  ASSERT_TRUE(fs::is_regular_file(root / "DICOMDIR"));
+  const CtVolume back = readCtVolume(root.string());
+  expectSameVolume(ct, back);
+  ASSERT_FALSE(back.notes.empty());
+  EXPECT_NE(back.notes[0].find("1 file (not an image)"), std::string::npos) << back.notes[0];
 }
 
 TEST(CtDicom, EnhancedMultiFrame) {
@@ -161,6 +181,45 @@ TEST(CtDicom, TwoBlankUidSeriesOfOneGeometryAreRefused) {
     fs::copy_file(f.path(), dir.path / "both" / ("2" + f.path().filename().string()));
   }
   expectInputError((dir.path / "both").string(), "same position");
+}
+
+// Issue 12: what a header claims (matrix, frames, bits, the stack's voxels
+// against the memory budget) is bounded before GDCM is asked for pixels; the
+// error names the file and the field.
+TEST(CtDicom, HeaderFieldsAreBoundedBeforeAnyPixelIsRead) {
+  const CtVolume ct = smallVolume({16, 12, 9}, Eigen::Matrix3d::Identity());
+  auto series = [&](const TempDir& dir, bool multiFrame) {
+    DicomWriteOptions o;
+    o.multiFrame = multiFrame;
+    writeDicomSeries(ct, (dir.path / "s").string(), o);
+    return fs::directory_iterator(dir.path / "s")->path().string();
+  };
+  struct Lie {
+    std::uint16_t group, element;
+    int value;
+    bool multiFrame;
+    std::string message;
+  };
+  for (const Lie& lie :
+       {Lie{0x0028, 0x0010, 65535, false, "Rows (0028,0010) 65535"},
+        Lie{0x0028, 0x0011, 0, false, "Columns (0028,0011) 0"},
+        Lie{0x0028, 0x0100, 12, false, "BitsAllocated (0028,0100) 12"},
+        Lie{0x0028, 0x0008, 1000000, true, "NumberOfFrames (0028,0008) 1000000"}}) {
+    TempDir dir;
+    const std::string file = series(dir, lie.multiFrame);
+    setDicomHeaderField(file, lie.group, lie.element, lie.value);
+    SCOPED_TRACE(lie.message);
+    expectInputError((dir.path / "s").string(), lie.message);
+    expectInputError((dir.path / "s").string(), fs::path(file).filename().string());
+  }
+  // The stack as a whole against the memory budget: refused, then read.
+  TempDir dir;
+  series(dir, false);
+  const std::int64_t budget = memoryBudget();
+  setMemoryBudget(1000);
+  expectInputError((dir.path / "s").string(), "memory budget");
+  setMemoryBudget(budget);
+  expectSameVolume(ct, readCtVolume((dir.path / "s").string()));
 }
 
 }  // namespace
