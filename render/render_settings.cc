@@ -4,6 +4,8 @@
 #include <cstdio>
 
 #include "model/base/error.h"
+#include "model/ct/ct_io.h"
+#include "model/ct/ct_lesion.h"
 #include "render/renderer.h"
 
 namespace endoguide {
@@ -61,12 +63,42 @@ std::pair<int, int> parseImageSize(const std::string& text, const std::string& o
   return {w, h};
 }
 
+namespace {
+
+// "ct_seed_mm": the lesion grown in the anatomy's own CT, as `plan` grows it
+// (planning/target.h), drawn as the sphere about its centroid that holds
+// every voxel of it.
+Lesion ctSeedLesion(const Scenario& scenario, const JsonFields& f) {
+  const JsonFields anatomy = scenario.fields().object("anatomy");
+  if (!anatomy.has("ct")) f.fail("ct_seed_mm", "needs a CT anatomy ('anatomy.ct')");
+  LesionOptions o;
+  if (f.has("window_hu")) {
+    const nlohmann::json& w = f.raw("window_hu");
+    if (!w.is_array() || w.size() != 2 || !w[0].is_number() || !w[1].is_number() ||
+        !(w[0].get<double>() < w[1].get<double>()))
+      f.fail("window_hu", "must be [lo, hi] with lo < hi (HU)");
+    o.loHu = w[0].get<double>(), o.hiHu = w[1].get<double>();
+  }
+  const CtVolume ct = readCtVolume(scenario.resolve(anatomy.string("ct")));
+  const SegmentedLesion grown = segmentLesion(ct, f.vector3("ct_seed_mm"), o);
+  Lesion l;
+  l.center = grown.center;
+  l.radius = 0;
+  for (const Eigen::Vector3d& p : grown.points)
+    l.radius = std::max(l.radius, (p - l.center).norm());
+  l.radius += 0.5 * ct.spacing.norm();  // to the voxels' far corners
+  return l;
+}
+
+}  // namespace
+
 std::optional<Lesion> scenarioLesion(const Scenario& scenario) {
   if (!scenario.json.contains("target") || !scenario.json["target"].is_object())
     return std::nullopt;
   const nlohmann::json& t = scenario.json["target"];
-  if (!t.contains("center_mm")) return std::nullopt;
   const JsonFields f(t, scenario.path, "target");
+  if (t.contains("ct_seed_mm")) return ctSeedLesion(scenario, f);
+  if (!t.contains("center_mm")) return std::nullopt;
   Lesion l;
   l.center = f.vector3("center_mm");
   if (t.contains("radius_mm"))

@@ -29,8 +29,10 @@ RenderSettings readRenderSettings(const Scenario& scenario);
 std::pair<int, int> parseImageSize(const std::string& text, const std::string& option);
 
 // The target lesion drawn in pictures, if the scenario has one:
-// "target": {"center_mm": [x, y, z], and "radius_mm" or "semi_axes_mm"}.
-// Only these keys are read here; planning/ validates the rest.
+// "target": {"center_mm": [x, y, z], and "radius_mm" or "semi_axes_mm"}, or
+// {"ct_seed_mm": [x, y, z], "window_hu": [lo, hi]}: the lesion grown in the
+// anatomy's CT (its centroid, the radius holding all its voxels). Only these
+// keys are read here; planning/ validates the rest.
 std::optional<Lesion> scenarioLesion(const Scenario& scenario);
 
 // Frontal external view direction of an airway (perpendicular to the

@@ -2,7 +2,9 @@
 # A real patient's path (issue 10) on the clinical test CT: cut 60 mm above
 # the carina, lateral FOV cut, contrast vessels, 1.4 mm slices, a station 7
 # node. segment passes the plausibility checks and extends the trachea to r;
-# the shipped station 7 scenario plans end to end (exit 0, sheet with views).
+# the shipped station 7 scenario plans end to end with f_coll from the right
+# main bronchus just below the carina (exit 0, sheet with views), and
+# `render` draws the lesion grown from its ct_seed_mm.
 # A CT without airways (gas in soft tissue) is refused with exit 2.
 EG=$1 SRC=$2
 source "$SRC/tests/cli/lib.sh"
@@ -22,6 +24,16 @@ assert math.dist(s["carina_mm"], t["carina_mm"]) < 2, (s["carina_mm"], t["carina
 assert 50 < s["proximal_extension_mm"] < 66, s["proximal_extension_mm"]
 assert s["entry_mm"][2] > t["top_mm"] + 40, (s["entry_mm"], t["top_mm"])
 assert s["generations"] >= 4, s["generations"]
+PY
+
+# The scenario's biopsy site is branch 1 of the CT's centerline: it must be
+# the right main bronchus (a child of the trachea heading to the patient's
+# right, -x in LPS).
+python3 - "$TMP/seg/centerline.csv" <<'PY' || fail "branch 1 is not the right main bronchus"
+import csv, sys
+b = {r["id"]: r for r in csv.DictReader(open(sys.argv[1]))}
+assert b["1"]["parent"] == "0", b["1"]
+assert float(b["1"]["x2"]) < float(b["1"]["x1"]) - 5, b["1"]
 PY
 
 # The shipped scenario, its endoscope path made absolute, a smaller workspace.
@@ -45,10 +57,26 @@ import json, sys
 p, s = (json.load(open(a)) for a in sys.argv[1:3])
 assert abs(p["proximal_extension_mm"] - s["proximal_extension_mm"]) < 1e-6
 assert len(p["needles"]) >= 1 and p["needles"][0]["probability"] > 0, p["needles"]
+assert p["tip_model"] == "collision", p["tip_model"]  # f_coll, the default
 assert p["insertion_depth_mm"] > 0
 PY
 pdftotext -layout "$TMP/plan/protocol.pdf" "$TMP/plan.txt" || fail "pdftotext"
 grep -q "trachea extended" "$TMP/plan.txt" || fail "the sheet does not name the extension"
+
+# render draws the lesion grown from ct_seed_mm: at the biopsy depth the
+# external view differs from the same scenario's without a target.
+python3 - "$TMP/case.json" "$TMP/notarget.json" <<'PY'
+import json, sys
+c = json.load(open(sys.argv[1]))
+del c["target"]
+json.dump(c, open(sys.argv[2], "w"))
+PY
+depth=$(json_get "$TMP/plan/protocol.json" 'd["biopsy_depth_mm"]')
+"$EG" render "$TMP/case.json" --depth "$depth" --view external --out "$TMP/lesion.png" >/dev/null \
+  || fail "render with the ct_seed_mm target"
+"$EG" render "$TMP/notarget.json" --depth "$depth" --view external --out "$TMP/nolesion.png" \
+  >/dev/null || fail "render without a target"
+cmp -s "$TMP/lesion.png" "$TMP/nolesion.png" && fail "render draws no lesion for ct_seed_mm"
 
 # Not a chest CT: a tube of gas in soft tissue (bowel), no lungs.
 python3 - "$TMP/abdomen.nii" <<'PY'
