@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "app/commands.h"
+#include "model/base/error.h"
 #include "planning/protocol.h"
 #include "planning/protocol_output.h"
 #include "render/progress.h"
@@ -27,11 +28,33 @@ std::vector<std::filesystem::path> runPlan(const std::string& scenario, const st
   return written;
 }
 
+namespace {
+
+// A record printed on the sheet: valid UTF-8, no control characters, at most
+// 200 bytes; InputError naming the option otherwise.
+std::string sheetRecord(const std::string& option, const std::string& value) {
+  if (value.size() > 200)
+    throw InputError(option + ": " + std::to_string(value.size()) + " bytes (limit 200)");
+  for (std::size_t i = 0; i < value.size();) {
+    const unsigned char c = value[i];
+    const int n = c < 0x80 ? 1 : (c >> 5) == 6 ? 2 : (c >> 4) == 14 ? 3 : (c >> 3) == 30 ? 4 : 0;
+    bool ok = n > 0 && i + n <= value.size() && (n == 1 ? c >= 0x20 && c != 0x7f : c >= 0xc2);
+    for (int k = 1; ok && k < n; ++k) ok = (static_cast<unsigned char>(value[i + k]) >> 6) == 2;
+    if (!ok)
+      throw InputError(option + ": not printable UTF-8 text (byte " + std::to_string(i) + ")");
+    i += n;
+  }
+  return value;
+}
+
+}  // namespace
+
 Action addPlanCommand(CLI::App& cli) {
   struct Options {
     std::string scenario, out;
     std::optional<int> k;
     std::optional<double> coverage;
+    std::string patient, author;
   };
   auto o = std::make_shared<Options>();
   CLI::App* sub = cli.add_subcommand(
@@ -45,10 +68,15 @@ Action addPlanCommand(CLI::App& cli) {
   sub->add_option("--k", o->k, "most needles on the protocol (overrides needles.k; default 5)");
   sub->add_option("--coverage", o->coverage,
                   "stop once the cumulative probability reaches this, in (0, 1] (default 0.99)");
+  sub->add_option("--patient", o->patient,
+                  "patient / study identifier printed on the sheet (else a blank to fill in)");
+  sub->add_option("--author", o->author, "who made the plan, printed on the sheet");
   return [o] {
     PlanOptions options;
     options.k = o->k;
     options.coverage = o->coverage;
+    options.patient = sheetRecord("--patient", o->patient);
+    options.author = sheetRecord("--author", o->author);
     for (const auto& path : runPlan(o->scenario, o->out, options))
       std::cout << "wrote " << path.string() << "\n";
   };

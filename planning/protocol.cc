@@ -159,6 +159,13 @@ Inputs readInputs(const std::string& path, const PlanOptions& options, Protocol&
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
   for (const auto& t : p.targetPoints) center += t / double(p.targetPoints.size());
   p.site = readBiopsySite(in.scenario, in.airway, center);
+  p.patient = options.patient, p.author = options.author;
+  p.labels = labelAirway(in.airway.centerline);
+  if (p.site.branch >= 0 && !p.labels.branches[p.site.branch].within.empty())
+    p.site.description = "in the " + p.labels.branches[p.site.branch].within + ": " +
+                         p.site.description;
+  p.station = lymphStation(in.airway.centerline, in.airway.landmarks, p.labels, center);
+  p.targetMetrics = targetMetrics(p.targetPoints);
   const nlohmann::json& j = in.scenario.json;
   if (!(j.contains("model") && j["model"].contains("p")))
     in.instrument.params.p = options.defaultWorkspace;
@@ -213,6 +220,17 @@ void scanWorkspace(const Inputs& in, const TipGeometry& tip, Protocol& p) {
                           "): the target is out of the needle's reach from this biopsy site");
 }
 
+// Each needle's puncture, in clinical words, from its representative shape.
+void describeNeedleSites(const Inputs& in, const TipGeometry& tip, Protocol& p) {
+  for (const ProtocolNeedle& n : p.needles) {
+    const InstrumentShape& shape = p.workspace[n.representative];
+    const Eigen::Isometry3d f = shape.worldFromLink[shape.firstLink(LinkPart::Sleeve1)];
+    p.needleSites.push_back(needleSite(in.airway, p.labels, tip, f,
+                                       {n.alphaDeg + p.rollZeroDeg, n.betaDeg, n.dMm},
+                                       p.rollZeroDeg, p.targetPoints, p.station));
+  }
+}
+
 }  // namespace
 
 Protocol planProtocol(const std::string& path, const PlanOptions& options,
@@ -255,6 +273,7 @@ Protocol planProtocol(const std::string& path, const PlanOptions& options,
   p.cells = problem.cells();
   watch.lap("binning");
   chooseNeedles(problem, p, watch);
+  describeNeedleSites(in, tip, p);
   writeInstructions(p);
 
   stage(6, "views");

@@ -12,10 +12,14 @@
 #include <utility>
 #include <vector>
 
+#include "model/anatomy/airway_labels.h"
+#include "model/anatomy/lymph_stations.h"
 #include "model/instrument/instrument_model.h"
 #include "planning/k_coverage.h"
+#include "planning/needle_site.h"
 #include "planning/protocol_inputs.h"
 #include "planning/scans.h"
+#include "planning/target.h"
 #include "render/render_settings.h"
 
 namespace endoguide {
@@ -50,6 +54,12 @@ struct Protocol {
   BiopsySiteInput site;
   NeedleSettings settings;
   std::vector<Eigen::Vector3d> targetPoints;  // T^Delta, world mm
+  std::string patient, author;  // the sheet's records (--patient, --author; "" = not given)
+
+  // The target in clinical terms (model/anatomy/lymph_stations.h).
+  AirwayLabels labels;          // bronchial names of the anatomy's branches
+  LymphStation station;         // IASLC station of the target's centre
+  TargetMetrics targetMetrics;  // diameters, short axis, volume
 
   // Registration (Section 3.2.3).
   double carinaTouchDepthMm = 0;   // rl: reference point r -> carina touch, mm
@@ -74,7 +84,8 @@ struct Protocol {
   int cells = 0;      // non-empty cells of N^Delta
   int coverable = 0;  // viewpoints any cell covers
   std::vector<ProtocolNeedle> needles;
-  int exactK = 0;  // the greedy-vs-exact comparison at this k
+  std::vector<NeedleSite> needleSites;  // (needles) where each goes, in clinical words
+  int exactK = 0;                       // the greedy-vs-exact comparison at this k
   int greedyCovered = 0, exactCovered = 0;
   bool exactOptimal = true;
   std::optional<int>
@@ -98,6 +109,7 @@ struct PlanOptions {
   std::optional<double> coverage;  // --coverage overrides needles.coverage
   bool render = true;              // false: no views (and no PDF pictures)
   int defaultWorkspace = 150;      // p when the scenario's "model" has none (Figure 1.28)
+  std::string patient, author;     // --patient, --author: printed on the sheet as given
 };
 
 // Algorithm 3.1 on a scenario file. InputError for bad input (file and

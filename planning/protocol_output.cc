@@ -30,6 +30,105 @@ std::string pct(double v) {
   return b;
 }
 
+nlohmann::json stationJson(const LymphStation& st) {
+  return {{"iaslc", st.station},
+          {"name", st.name},
+          {"rule", st.rule},
+          {"nearest_airway", st.airway},
+          {"height_above_carina_mm", st.heightMm},
+          {"wall_distance_mm", st.wallDistanceMm}};
+}
+
+nlohmann::json metricsJson(const TargetMetrics& m) {
+  return {{"centre_mm", toJson(m.centre)},
+          {"diameters_mm", toJson(m.diametersMm)},
+          {"short_axis_mm", m.shortAxisMm},
+          {"volume_ml", m.volumeMl},
+          {"method", "ellipsoid of the target points' second moments"}};
+}
+
+nlohmann::json orNull(const std::optional<int>& v) {
+  return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+}
+
+nlohmann::json siteJson(const NeedleSite& s) {
+  if (!s.reachesWall) return {{"reaches_wall", false}};
+  return {{"reaches_wall", true},
+          {"puncture_mm", toJson(s.puncture)},
+          {"airway", s.airway},
+          {"branch_id", s.branchId},
+          {"wall", s.wall},
+          {"carina", s.carina},
+          {"from_carina_mm", s.fromCarinaMm},
+          {"relation", s.distalOfCarina ? "distal" : "proximal"},
+          {"cartilage_interspaces", orNull(s.interspaces)},
+          {"clock_hour", orNull(s.clockHour)},
+          {"clock", clockText(s.clockHour)},
+          {"wall_angle_deg", s.wallAngleDeg},
+          {"outlet_to_wall_mm", s.outletToWallMm},
+          {"needle_beyond_wall_mm", s.needleBeyondWallMm},
+          {"max_beyond_wall_mm", s.maxBeyondWallMm},
+          {"target_near_mm", orNull(s.nearMm)},
+          {"target_centre_mm", s.centreMm},
+          {"target_far_mm", orNull(s.farMm)},
+          {"line_to_target_mm", s.lineToTargetMm},
+          {"wang", s.wang}};
+}
+
+std::string fmt0(const char* f, double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+// One line under the needle's row on the sheet.
+std::string siteLine(const NeedleSite& s) {
+  if (!s.reachesWall)
+    return "<span foreground='#b81414'>the needle does not reach the wall within its "
+           "length</span>";
+  std::string line = "<b>" + escapeMarkup(s.airway.empty() ? "unnamed bronchus" : s.airway) +
+                     "</b>, " + s.wall + " wall, <b>" + clockText(s.clockHour) +
+                     "</b> at rotation zero · " + fmt0("%.0f mm ", s.fromCarinaMm) +
+                     (s.distalOfCarina ? "distal" : "proximal") + " of the " +
+                     escapeMarkup(s.carina);
+  if (s.interspaces) line += " (≈ " + std::to_string(*s.interspaces) + " cartilage interspaces)";
+  line += " · " + fmt0("%.0f° to the wall", s.wallAngleDeg) + " · target ";
+  if (s.nearMm && s.farMm)
+    line += fmt0("%.0f", std::max(0.0, *s.nearMm)) + "–" + fmt0("%.0f mm", *s.farMm) +
+            fmt0(" (centre %.0f mm) beyond the wall, ", s.centreMm);
+  else
+    line += fmt0("centre %.0f mm beyond the wall, ", s.centreMm) +
+            fmt0("the needle's line %.1f mm beside it, ", s.lineToTargetMm);
+  line += fmt0("needle tip at %.0f mm", s.needleBeyondWallMm);
+  if (s.maxBeyondWallMm > 0) line += fmt0(" (reach %.0f mm)", s.maxBeyondWallMm);
+  if (!s.wang.empty()) line += " · Wang " + s.wang;
+  return line;
+}
+
+std::string targetLine(const Protocol& p) {
+  const TargetMetrics& m = p.targetMetrics;
+  std::string line = "<b>Target</b>: ";
+  if (!p.station.station.empty())
+    line +=
+        "IASLC station <b>" + p.station.station + "</b> (" + escapeMarkup(p.station.name) + ") · ";
+  line += fmt0("%.0f", m.diametersMm.x()) + " × " + fmt0("%.0f", m.diametersMm.y()) + " × " +
+          fmt0("%.0f mm", m.diametersMm.z()) + fmt0(", short axis %.0f mm", m.shortAxisMm) +
+          fmt0(", %.1f mL", m.volumeMl) + " · biopsy site " + escapeMarkup(p.site.description);
+  if (!p.station.rule.empty())
+    line +=
+        "<span foreground='#737379' size='smaller'> · station by: " + escapeMarkup(p.station.rule) +
+        "</span>";
+  return line;
+}
+
+std::string recordsLine(const Protocol& p) {
+  const std::string blank = "________________";
+  return "<b>Patient</b> " + (p.patient.empty() ? blank : escapeMarkup(p.patient)) +
+         " · <b>Plan by</b> " + (p.author.empty() ? blank : escapeMarkup(p.author)) +
+         " · <b>Date</b> __________ · passes per needle: 3 boxes (three passes per station "
+         "without rapid on-site evaluation), ROSE: one box";
+}
+
 }  // namespace
 
 std::vector<std::string> protocolAssumptions(const Protocol& p) {
@@ -89,10 +188,20 @@ nlohmann::json protocolJson(const Protocol& p) {
   j["cells"] = p.cells;
   j["tip_model"] = p.settings.tipModel == TipModel::Free ? "free" : "collision";
   j["wall_margin_mm"] = p.settings.wallMarginMm;
-  j["target"] = {{"description", p.target.description}, {"points", int(p.targetPoints.size())}};
+  j["target"] = {{"description", p.target.description},
+                 {"points", int(p.targetPoints.size())},
+                 {"station", stationJson(p.station)},
+                 {"metrics", metricsJson(p.targetMetrics)}};
+  j["records"] = {{"patient", p.patient},
+                  {"author", p.author},
+                  {"software", std::string("endoguide ") + kVersion},
+                  {"anatomy", p.anatomySource},
+                  {"passes_per_needle", 3},
+                  {"rose", "a box per needle, filled in by hand"}};
   j["scan_rows"] = p.scans.rows();
   nlohmann::json needles = nlohmann::json::array();
-  for (const ProtocolNeedle& n : p.needles)
+  for (std::size_t i = 0; i < p.needles.size(); ++i) {
+    const ProtocolNeedle& n = p.needles[i];
     needles.push_back({{"index", n.index},
                        {"alpha_deg", n.alphaDeg},
                        {"beta_deg", n.betaDeg},
@@ -100,7 +209,10 @@ nlohmann::json protocolJson(const Protocol& p) {
                        {"needle_mm", n.dMm},
                        {"probability", n.probability},
                        {"cumulative", n.cumulative},
-                       {"viewpoints", n.viewpoints}});
+                       {"viewpoints", n.viewpoints},
+                       {"site", i < p.needleSites.size() ? siteJson(p.needleSites[i])
+                                                         : nlohmann::json(nullptr)}});
+  }
   j["needles"] = needles;
   j["k"] = p.settings.k;
   j["coverage_requested"] = p.settings.coverage;
@@ -131,11 +243,15 @@ nlohmann::json protocolJson(const Protocol& p) {
 ProtocolSheet protocolSheet(const Protocol& p) {
   ProtocolSheet s;
   s.subtitle = p.name + " · " + p.spec.name;
+  s.records = recordsLine(p);
+  s.target = targetLine(p);
   s.instructions = p.instructionMarkup;
   s.conventions = escapeMarkup(p.conventions);
-  for (const ProtocolNeedle& n : p.needles)
-    s.needles.push_back(
-        {n.index, n.alphaDeg, n.betaDeg, n.wheelDeg, n.dMm, n.probability, n.cumulative});
+  for (std::size_t i = 0; i < p.needles.size(); ++i) {
+    const ProtocolNeedle& n = p.needles[i];
+    s.needles.push_back({n.index, n.alphaDeg, n.betaDeg, n.wheelDeg, n.dMm, n.probability,
+                         n.cumulative, i < p.needleSites.size() ? siteLine(p.needleSites[i]) : ""});
+  }
   const double P = double(p.workspace.size());
   char b[400];
   std::snprintf(b, sizeof b,

@@ -161,11 +161,11 @@ class Writer {
     text(left, bottom + 9, right - left, "needle", 6.5, kGrey, PANGO_ALIGN_CENTER);
   }
 
-  // The needle table; returns its height.
+  // The needle table, each needle with its site line below; returns its height.
   double table(double x, double y) {
     const char* heads[] = {"Needle",          "Shaft rotation α", "Bending wheel", "(tip angle β)",
-                           "Needle length d", "Probability",      "Cumulative",    "Done"};
-    const double widths[] = {42, 92, 74, 64, 84, 64, 64, 43};
+                           "Needle length d", "Probability",      "Cumulative",    "Passes · ROSE"};
+    const double widths[] = {40, 84, 70, 58, 76, 60, 60, 79};
     const double rowH = 14.5;
     double cx = x;
     cairo_set_source_rgb(cr_, 0.90, 0.93, 0.97);
@@ -186,7 +186,7 @@ class Writer {
                                    fmt("%.0f mm", n.dMm),
                                    fmt("%.1f %%", 100 * n.probability),
                                    fmt("%.1f %%", 100 * n.cumulative),
-                                   "☐"};
+                                   "☐ ☐ ☐ · ☐"};
       cx = x;
       for (int c = 0; c < 8; ++c) {
         text(cx, yy + 2.5, widths[c] - 4, c == 0 ? "<b>" + cells[c] + "</b>" : cells[c], 9,
@@ -194,6 +194,7 @@ class Writer {
         cx += widths[c];
       }
       yy += rowH;
+      if (!n.site.empty()) yy += text(x + widths[0], yy, kContentW - widths[0], n.site, 7.2) + 2;
       setColor({0.8, 0.8, 0.8});
       cairo_set_line_width(cr_, 0.4);
       cairo_move_to(cr_, x, yy);
@@ -309,6 +310,10 @@ class Layout {
     cairo_rectangle(cr_, kMargin, y_, kContentW, nh + 6);
     cairo_stroke(cr_);
     y_ += nh + 12;
+    if (!first) return;
+    for (const std::string* line : {&s_.records, &s_.target})
+      if (!line->empty()) y_ += w_.text(kMargin, y_, kContentW, *line, 8.6) + 3;
+    y_ += 4;
   }
 
   void instructionsAndRegistration() {
@@ -335,7 +340,7 @@ class Layout {
   }
 
   void needleTable() {
-    const double h = 16.5 + 14.5 * s_.needles.size() + 30;
+    const double h = 16.5 + 25 * s_.needles.size() + 30;
     ensure(h);
     y_ +=
         w_.text(kMargin, y_, kContentW, "<b>Needles</b> (steps 8-10, in this order)", 10, kAccent) +

@@ -4,7 +4,9 @@
 // registration view with its vertical line, one tip view per needle with
 // the needle's aim point, an external overview, the cumulative probability
 // chart, the inputs and the software version in the footer, and the
-// research-use notice. cairo + pango: vector text, embedded images, no
+// research-use notice; the target's station and size, each needle's puncture
+// in clinical words (airway, wall, clock hour, carina distance) and boxes
+// for the passes and ROSE. cairo + pango: vector text, embedded images, no
 // timestamp (the same bytes for the same inputs).
 #include <Eigen/Core>
 #include <filesystem>
@@ -24,6 +26,7 @@ struct SheetNeedle {
   double dMm = 0;          // needle beyond the outlet, mm
   double probability = 0;  // in [0, 1]
   double cumulative = 0;   // in [0, 1]
+  std::string site;        // where it goes, clinical words (pango markup; "" = no line)
 };
 
 struct SheetImage {
@@ -36,6 +39,8 @@ struct SheetImage {
 struct ProtocolSheet {
   std::string title = "TBNA protocol";
   std::string subtitle;                   // case / scenario name
+  std::string records;                    // patient, author, CT (markup; "" = none)
+  std::string target;                     // the target in clinical words (markup)
   std::vector<std::string> instructions;  // numbered lines, values filled in (pango markup allowed)
   std::string conventions;                // sign conventions for the operator
   std::vector<SheetNeedle> needles;

@@ -1,5 +1,7 @@
 #include "planning/target.h"
 
+#include <Eigen/Eigenvalues>
+#include <cmath>
 #include <random>
 #include <stdexcept>
 
@@ -89,6 +91,31 @@ std::vector<Eigen::Vector3d> lesionTargetPoints(const std::string& ctPath,
   o.loHu = loHu, o.hiHu = hiHu;
   const SegmentedLesion lesion = segmentLesion(ct, seedMm, o);
   return sampleInsideVoxels(lesion.points, ct.direction * ct.spacing.asDiagonal(), points, seed);
+}
+
+}  // namespace endoguide
+
+namespace endoguide {
+
+TargetMetrics targetMetrics(const std::vector<Eigen::Vector3d>& points) {
+  TargetMetrics m;
+  if (points.size() < 4) return m;
+  for (const auto& p : points) m.centre += p / double(points.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : points) cov += (p - m.centre) * (p - m.centre).transpose();
+  cov /= double(points.size());
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  const Eigen::Vector3d semi = (5 * eig.eigenvalues().cwiseMax(0)).cwiseSqrt();  // ascending
+  m.diametersMm = 2 * Eigen::Vector3d(semi[2], semi[1], semi[0]);
+  m.volumeMl = 4.0 / 3.0 * M_PI * semi.prod() / 1000;
+  // The solid ellipsoid is x^T Q x <= 1 with Q = (5 cov)^-1; its z = 0 section
+  // is the top-left 2 x 2 block, whose largest eigenvalue gives the short axis.
+  if (semi.minCoeff() > 0) {
+    const Eigen::Matrix3d q = (5 * cov).inverse();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> axial(q.topLeftCorner<2, 2>());
+    m.shortAxisMm = 2 / std::sqrt(axial.eigenvalues()[1]);
+  }
+  return m;
 }
 
 }  // namespace endoguide

@@ -42,6 +42,19 @@ std::vector<Eigen::Vector3d> lesionTargetPoints(const std::string& ctPath,
                                                 const Eigen::Vector3d& seedMm, double loHu,
                                                 double hiHu, int points, std::uint64_t seed = 1);
 
+// The target's size as a radiologist reports it, from its points (uniform
+// inside it): the ellipsoid with the same second moments (exact for an
+// ellipsoid: semi-axis a = sqrt(5 lambda)).
+struct TargetMetrics {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();       // world, mm
+  Eigen::Vector3d diametersMm = Eigen::Vector3d::Zero();  // the three diameters, longest first, mm
+  double shortAxisMm = 0;  // shortest diameter of the central axial (LPS z) cross-section, mm
+  double volumeMl = 0;     // of that ellipsoid, mL
+};
+
+// Metrics of a point cloud of at least 4 points (else zeros).
+TargetMetrics targetMetrics(const std::vector<Eigen::Vector3d>& points);
+
 // Uniform [0, 1) from a 64-bit generator word, platform-independent.
 inline double unitFromBits(std::uint64_t bits) {
   return double(bits >> 11) * 0x1.0p-53;

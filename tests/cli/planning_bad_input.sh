@@ -26,6 +26,8 @@ scenario "$TMP/ok.json" "$GOOD" "$SITE" '{}'
 expect_input_error "--k 0" "--k" "$TMP/o2" -- plan "$TMP/ok.json" --out "$TMP/o2" --k 0
 expect_input_error "--coverage 0" "--coverage" "$TMP/o3" -- plan "$TMP/ok.json" --out "$TMP/o3" --coverage 0
 expect_input_error "--coverage 1.5" "--coverage" "$TMP/o3" -- plan "$TMP/ok.json" --out "$TMP/o3" --coverage 1.5
+expect_input_error "--patient not UTF-8" "--patient" "$TMP/o3" -- plan "$TMP/ok.json" --out "$TMP/o3" --patient $'Doe\xff'
+expect_input_error "--author too long" "--author" "$TMP/o3" -- plan "$TMP/ok.json" --out "$TMP/o3" --author "$(printf 'a%.0s' {1..300})"
 scenario "$TMP/cell.json" "$GOOD" "$SITE" '{"cell": [5, 0, 2]}'
 expect_input_error "cell 0" "needles.cell" "$TMP/o4" -- plan "$TMP/cell.json" --out "$TMP/o4"
 scenario "$TMP/cov.json" "$GOOD" "$SITE" '{"coverage": 1.01}'

@@ -20,7 +20,8 @@ cat >"$TMP/case.json" <<JSON
   "render": {"size": [160, 160]}
 }
 JSON
-"$EG" plan "$TMP/case.json" --out "$TMP/a" >"$TMP/stdout" || fail "plan"
+"$EG" plan "$TMP/case.json" --out "$TMP/a" --patient "Doe^Jane 0012345" --author "Dr. Ä. Lead" \
+  >"$TMP/stdout" || fail "plan"
 grep -q "greedy vs exact" "$TMP/stdout" || fail "plan printed no table"
 for f in protocol.json protocol.pdf scans.csv views/carina.png views/overview.png views/needle-1.png; do
   [ -s "$TMP/a/$f" ] || fail "plan wrote no $f"
@@ -57,6 +58,22 @@ l = j["insertion_depth_mm"]
 assert "l = %.0f" % l in text and "l = %.0f" % l in " ".join(j["instructions"])
 assert "%.0f mm" % (j["carina_touch_depth_mm"]) in text
 assert "For research use only" in text and "endoguide" in text
+# The target and each needle in clinical words (issue 14), on the sheet and in the JSON.
+st = j["target"]["station"]
+assert st["iaslc"] == "10L" and st["nearest_airway"] == "LMB", st  # beside the left main bronchus
+assert "station 10L" in text and "left hilar" in text
+m = j["target"]["metrics"]
+assert abs(m["diameters_mm"][0] - 10) < 0.5 and abs(m["diameters_mm"][1] - 4) < 0.3, m
+assert j["records"]["patient"] == "Doe^Jane 0012345" and "Doe^Jane 0012345" in text
+assert "Dr. Ä. Lead" in text and j["records"]["passes_per_needle"] == 3
+for x in n:
+    s = x["site"]
+    assert s["reaches_wall"] and s["airway"] == "LMB" and s["carina"] == "main carina", s
+    assert s["relation"] == "distal" and s["cartilage_interspaces"] == round(s["from_carina_mm"] / 4)
+    assert 0 < s["wall_angle_deg"] <= 90 and s["clock"].endswith("o'clock"), s
+    assert s["wang"] == "W11 left hilar", s
+    assert (s["target_near_mm"] is None) == (s["line_to_target_mm"] > 1.5), s
+    assert "%s at rotation zero" % s["clock"] in text, s["clock"]
 # scans.csv: Eq. 2.12 rows, viewpoints 1..|P|, the needles are its grid points.
 rows = list(csv.reader(open(sys.argv[3])))
 assert rows[0] == ["alpha_deg", "beta_deg", "d_mm", "viewpoint"]
@@ -100,7 +117,7 @@ IMAGES=$(pdfimages -list "$TMP/a/protocol.pdf" | tail -n +3 | grep -c image)
 [ "$IMAGES" -eq $((NEEDLES + 2)) ] || fail "pdfimages lists $IMAGES images, expected $((NEEDLES + 2))"
 grep -q CreationDate "$TMP/a/protocol.pdf" && fail "the PDF has a timestamp"
 # Same input, same bytes.
-"$EG" plan "$TMP/case.json" --out "$TMP/b" >/dev/null || fail "second plan"
+"$EG" plan "$TMP/case.json" --out "$TMP/b" --patient "Doe^Jane 0012345" --author "Dr. Ä. Lead" >/dev/null || fail "second plan"
 for f in protocol.pdf scans.csv views/needle-1.png; do
   cmp -s "$TMP/a/$f" "$TMP/b/$f" || fail "$f differs between two runs"
 done
