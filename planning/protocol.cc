@@ -162,8 +162,8 @@ Inputs readInputs(const std::string& path, const PlanOptions& options, Protocol&
   p.patient = options.patient, p.author = options.author;
   p.labels = labelAirway(in.airway.centerline);
   if (p.site.branch >= 0 && !p.labels.branches[p.site.branch].within.empty())
-    p.site.description = "in the " + p.labels.branches[p.site.branch].within + ": " +
-                         p.site.description;
+    p.site.description =
+        "in the " + p.labels.branches[p.site.branch].within + ": " + p.site.description;
   p.station = lymphStation(in.airway.centerline, in.airway.landmarks, p.labels, center);
   p.targetMetrics = targetMetrics(p.targetPoints);
   const nlohmann::json& j = in.scenario.json;
