@@ -1,6 +1,7 @@
 #include "model/geometry/capsule_sdf.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "model/base/parallel_tasks.h"
 
@@ -15,6 +16,61 @@ double capsuleDistance(const Capsule& c, const Eigen::Vector3d& p) {
 
 namespace {
 
+// The interval of s where |w0 + s ex|^2 < R^2 (a ball of radius R around the
+// origin of w0), widened by `slack`; false if empty.
+bool ballInterval(const Eigen::Vector3d& w0, double R2, double slack, double& lo, double& hi) {
+  const double disc = R2 - (w0.y() * w0.y() + w0.z() * w0.z());
+  if (disc <= 0) return false;
+  const double root = std::sqrt(disc);
+  lo = -w0.x() - root - slack, hi = -w0.x() + root + slack;
+  return true;
+}
+
+// The interval of s (mm along +x from the row's first voxel) where the row
+// may come within R of the segment a + t (b - a): the union of the two end
+// balls and the slab-clipped infinite cylinder (a convex set: one interval).
+// Widened by `slack` so rounding cannot drop a voxel; false if empty.
+bool rowInterval(const Eigen::Vector3d& q, const Capsule& c, double R, double slack, double& lo,
+                 double& hi) {
+  lo = INFINITY, hi = -INFINITY;
+  const double R2 = R * R;
+  double l, h;
+  if (ballInterval(q - c.a, R2, slack, l, h)) lo = std::min(lo, l), hi = std::max(hi, h);
+  if (ballInterval(q - c.b, R2, slack, l, h)) lo = std::min(lo, l), hi = std::max(hi, h);
+  const Eigen::Vector3d ab = c.b - c.a;
+  const double len = ab.norm();
+  if (len > 1e-12) {
+    const Eigen::Vector3d e = ab / len, w0 = q - c.a;
+    // Slab 0 <= (w0 + s ex) . e <= len.
+    const double we = w0.dot(e);
+    double sLo = -INFINITY, sHi = INFINITY;
+    if (std::abs(e.x()) > 1e-12) {
+      const double s0 = -we / e.x(), s1 = (len - we) / e.x();
+      sLo = std::min(s0, s1), sHi = std::max(s0, s1);
+    } else if (we < 0 || we > len) {
+      sLo = INFINITY;
+    }
+    // Infinite cylinder: A s^2 + 2 B s + C < 0.
+    const double A = 1 - e.x() * e.x(), B = w0.x() - we * e.x(),
+                 C = w0.squaredNorm() - we * we - R2;
+    double cLo = -INFINITY, cHi = INFINITY;
+    if (A > 1e-12) {
+      const double disc = B * B - A * C;
+      if (disc > 0) {
+        const double root = std::sqrt(disc);
+        cLo = (-B - root) / A, cHi = (-B + root) / A;
+      } else {
+        cLo = INFINITY;
+      }
+    } else if (C >= 0) {
+      cLo = INFINITY;
+    }
+    const double iLo = std::max(sLo, cLo), iHi = std::min(sHi, cHi);
+    if (iLo <= iHi) lo = std::min(lo, iLo - slack), hi = std::max(hi, iHi + slack);
+  }
+  return lo <= hi;
+}
+
 void rasterizeSlab(const std::vector<Capsule>& capsules, SdfGrid& grid, int k0, int k1) {
   const double reach = grid.band + grid.spacing, h = grid.spacing;
   for (const Capsule& c : capsules) {
@@ -26,14 +82,27 @@ void rasterizeSlab(const std::vector<Capsule>& capsules, SdfGrid& grid, int k0, 
         ((hi - grid.origin) / grid.spacing).array().ceil().cast<int>().min(grid.dims.array() - 1);
     const Eigen::Vector3d ab = c.b - c.a;
     const double len2 = std::max(ab.squaredNorm(), 1e-300), inv = 1 / len2;
-    const double far2 = (c.radius + grid.band) * (c.radius + grid.band);
+    const double far = c.radius + grid.band, far2 = far * far;
     for (int k = std::max(ilo.z(), k0); k <= std::min(ihi.z(), k1 - 1); ++k)
       for (int j = ilo.y(); j <= ihi.y(); ++j) {
+        // Only the voxels of the row that can lie within the band (the
+        // test below decides each one, so this changes no value).
+        const Eigen::Vector3d q = grid.voxelCenter(0, j, k);
+        double sLo, sHi;
+        if (!rowInterval(q, c, far, 2 * h, sLo, sHi)) continue;
+        const int i0 = std::max(ilo.x(), int(std::floor(sLo / h)));
+        const int i1 = std::min(ihi.x(), int(std::ceil(sHi / h)));
+        if (i0 > i1) continue;
         float* row = grid.values.data() + grid.index(0, j, k);
         // Along the row, |ap|^2 and ap . ab change by fixed steps: no division per voxel.
         const Eigen::Vector3d ap = grid.voxelCenter(ilo.x(), j, k) - c.a;
         double dot = ap.dot(ab), n2 = ap.squaredNorm(), x = ap.x();
-        for (int i = ilo.x(); i <= ihi.x(); ++i) {
+        for (int i = ilo.x(); i < i0; ++i) {  // the same steps as from the box's edge: same bits
+          dot += h * ab.x();
+          n2 += h * (2 * x + h);
+          x += h;
+        }
+        for (int i = i0; i <= i1; ++i) {
           const double t = std::clamp(dot * inv, 0.0, 1.0);
           const double d2 = n2 - t * (2 * dot - t * len2);
           if (d2 < far2) {  // beyond the band: stays clamped

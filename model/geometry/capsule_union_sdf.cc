@@ -220,7 +220,7 @@ struct Wall {
   }
   double sMin() const { return -M_PI_2 * c.radius; }
   double sMax() const { return length + M_PI_2 * c.radius; }
-  Eigen::Vector3d at(double s, double phi) const { return at(s, std::cos(phi), std::sin(phi)); }
+  Eigen::Vector3d at(double s, const Eigen::Vector2d& dir) const { return at(s, dir.x(), dir.y()); }
   Eigen::Vector3d at(double s, double cosPhi, double sinPhi) const {
     const Eigen::Vector3d n = cosPhi * u + sinPhi * w;
     if (s < 0) {
@@ -241,10 +241,13 @@ struct Wall {
 // Points of the curve where A's wall meets B's, on A's wall: zero crossings
 // of B's distance along the edges of an (s, r phi) grid of step `fine`,
 // searched only in coarse cells where a crossing is possible (the distance
-// is 1-Lipschitz in arc length).
+// is 1-Lipschitz in arc length). The angle is carried as the unit vector
+// (cos phi, sin phi): a cell's middle angle is the normalized sum of its
+// corners' (no sine or cosine in the refinement).
 template <class Wanted>
 void creaseOnWall(const Capsule& A, const Capsule& B, double fine, const Wanted& wanted,
                   std::vector<Eigen::Vector3d>& out) {
+  using Dir = Eigen::Vector2d;
   const Wall wall(A);
   const double r = A.radius, coarse = std::max(4 * fine, std::min(1.0, r / 4));
   // Only the part of A's wall within reach of B: its axial range.
@@ -263,15 +266,18 @@ void creaseOnWall(const Capsule& A, const Capsule& B, double fine, const Wanted&
   const int ns = std::max(1, int(std::ceil((sHi - sLo) / coarse)));
   const int nphi = std::max(8, int(std::ceil(2 * M_PI * r / coarse)));
   const double ds = (sHi - sLo) / ns, dphi = 2 * M_PI / nphi;
-  auto g = [&](double s, double phi) { return capsuleDistance(B, wall.at(s, phi)); };
+  std::vector<Dir> dirs(nphi);
+  for (int j = 0; j < nphi; ++j) dirs[j] = Dir(std::cos(j * dphi), std::sin(j * dphi));
+  auto g = [&](double s, const Dir& d) { return capsuleDistance(B, wall.at(s, d)); };
   std::vector<double> grid(std::size_t(ns + 1) * nphi);
   for (int i = 0; i <= ns; ++i)
-    for (int j = 0; j < nphi; ++j) grid[i * nphi + j] = g(sLo + i * ds, j * dphi);
+    for (int j = 0; j < nphi; ++j) grid[i * nphi + j] = g(sLo + i * ds, dirs[j]);
   // Quadtree refinement of the cells that may hold a crossing, down to `fine`;
   // crossings on the leaves' edges by regula falsi (g is smooth at this scale).
-  auto root = [&](double sa, double pa, double ga, double sb, double pb, double gb) {
+  auto root = [&](double sa, Dir pa, double ga, double sb, Dir pb, double gb) {
     for (int it = 0; it < 3; ++it) {
-      const double w = ga / (ga - gb), sm = sa + w * (sb - sa), pm = pa + w * (pb - pa);
+      const double w = ga / (ga - gb), sm = sa + w * (sb - sa);
+      const Dir pm = (pa + w * (pb - pa)).normalized();
       const double gm = g(sm, pm);
       if ((gm < 0) == (ga < 0))
         sa = sm, pa = pm, ga = gm;
@@ -279,34 +285,36 @@ void creaseOnWall(const Capsule& A, const Capsule& B, double fine, const Wanted&
         sb = sm, pb = pm, gb = gm;
     }
     const double w = ga / (ga - gb);
-    out.push_back(wall.at(sa + w * (sb - sa), pa + w * (pb - pa)));
+    out.push_back(wall.at(sa + w * (sb - sa), (pa + w * (pb - pa)).normalized()));
   };
-  auto refine = [&](auto& self, double s0, double p0, double hs, double hp, double g00, double g10,
-                    double g01, double g11) -> void {
-    if (std::min({std::abs(g00), std::abs(g10), std::abs(g01), std::abs(g11)}) >
-        std::hypot(hs, r * hp))
-      return;
+  // A cell: s in [s0, s0 + hs], angles from p0 to p1 (hp radians apart).
+  auto refine = [&](auto& self, double s0, const Dir& p0, const Dir& p1, double hs, double hp,
+                    double g00, double g10, double g01, double g11) -> void {
+    const double size2 = hs * hs + r * r * hp * hp;
+    const double least = std::min({std::abs(g00), std::abs(g10), std::abs(g01), std::abs(g11)});
+    if (least * least > size2) return;
     if (std::max(hs, r * hp) <= fine) {
       if ((g00 < 0) != (g10 < 0)) root(s0, p0, g00, s0 + hs, p0, g10);
-      if ((g00 < 0) != (g01 < 0)) root(s0, p0, g00, s0, p0 + hp, g01);
-      if ((g10 < 0) != (g11 < 0)) root(s0 + hs, p0, g10, s0 + hs, p0 + hp, g11);
-      if ((g01 < 0) != (g11 < 0)) root(s0, p0 + hp, g01, s0 + hs, p0 + hp, g11);
+      if ((g00 < 0) != (g01 < 0)) root(s0, p0, g00, s0, p1, g01);
+      if ((g10 < 0) != (g11 < 0)) root(s0 + hs, p0, g10, s0 + hs, p1, g11);
+      if ((g01 < 0) != (g11 < 0)) root(s0, p1, g01, s0 + hs, p1, g11);
       return;
     }
     const double ms = 0.5 * hs, mp = 0.5 * hp;
-    const double gm0 = g(s0 + ms, p0), g0m = g(s0, p0 + mp), gmm = g(s0 + ms, p0 + mp),
-                 g1m = g(s0 + hs, p0 + mp), gm1 = g(s0 + ms, p0 + hp);
-    self(self, s0, p0, ms, mp, g00, gm0, g0m, gmm);
-    self(self, s0 + ms, p0, ms, mp, gm0, g10, gmm, g1m);
-    self(self, s0, p0 + mp, ms, mp, g0m, gmm, g01, gm1);
-    self(self, s0 + ms, p0 + mp, ms, mp, gmm, g1m, gm1, g11);
+    const Dir pm = (p0 + p1).normalized();
+    const double gm0 = g(s0 + ms, p0), g0m = g(s0, pm), gmm = g(s0 + ms, pm), g1m = g(s0 + hs, pm),
+                 gm1 = g(s0 + ms, p1);
+    self(self, s0, p0, pm, ms, mp, g00, gm0, g0m, gmm);
+    self(self, s0 + ms, p0, pm, ms, mp, gm0, g10, gmm, g1m);
+    self(self, s0, pm, p1, ms, mp, g0m, gmm, g01, gm1);
+    self(self, s0 + ms, pm, p1, ms, mp, gmm, g1m, gm1, g11);
   };
   for (int i = 0; i < ns; ++i)
     for (int j = 0; j < nphi; ++j) {
       const int j1 = (j + 1) % nphi;
-      const double s0 = sLo + i * ds, p0 = j * dphi;
-      if (!wanted(wall.at(s0, p0))) continue;
-      refine(refine, s0, p0, ds, dphi, grid[i * nphi + j], grid[(i + 1) * nphi + j],
+      const double s0 = sLo + i * ds;
+      if (!wanted(wall.at(s0, dirs[j]))) continue;
+      refine(refine, s0, dirs[j], dirs[j1], ds, dphi, grid[i * nphi + j], grid[(i + 1) * nphi + j],
              grid[i * nphi + j1], grid[(i + 1) * nphi + j1]);
     }
 }
