@@ -33,6 +33,13 @@ void FstSearch::run(const FstProblem& problem, const ChainFrame& start) {
   if (count_ <= 0) return;
   frames_[0] = start;
   limit_ = INFINITY;
+  leastBend_ = INFINITY;
+  for (int t = 0; t < 2; ++t)
+    if (problem.joints->table[t])
+      for (const JointChoice c : problem.joints->choices[t])
+        if (c != 0)
+          leastBend_ = std::min(leastBend_, problem.alpha * problem.joints->table[t]->kappa2[c]);
+  if (!problem.bendBound || !(leastBend_ > 0) || leastBend_ == INFINITY) leastBend_ = 0;
   cap_ = problem.budget;
   recurse(0);
 }
@@ -57,6 +64,28 @@ void FstSearch::offer(double energy) {
   order_[i] = slot;
 }
 
+bool FstSearch::straightFails(int r) const {
+  const FstProblem& pr = *problem_;
+  const LinkLayout& L = *pr.layout;
+  Eigen::Matrix3d rotation = frames_[r].rotation, next;
+  Eigen::Vector3d top = frames_[r].top;
+  for (int q = r; q < count_; ++q) {
+    const int link = pr.first + q;
+    if (q > r && pr.tube && !pr.tube->contains(top)) return true;
+    const JointTable& t = *pr.joints->table[L.table[link]];
+    next.noalias() = rotation * t.rotation[0];
+    const Eigen::Vector3d z = next.col(2);
+    const double length = L.length[link], radius = L.radius[link];
+    const bool tip = link + 1 == L.links();
+    if (!(tip ? pr.geometry.insideFlatEnd(top, next, length, radius)
+              : pr.geometry.inside(top, z, length, radius)))
+      return true;
+    top = top + length * z;
+    rotation = next;
+  }
+  return pr.tubeAtLastTop && pr.tube && !pr.tube->contains(top);
+}
+
 bool FstSearch::recurse(int r) {
   if (++calls_ > cap_) {
     exceeded_ = true;
@@ -67,6 +96,10 @@ bool FstSearch::recurse(int r) {
   const ChainFrame& f = frames_[r];
   // Bounding tube filter on the link's origin (Alg. 1.7): the same for all sons.
   if (pr.tube && !pr.tube->contains(f.top)) return false;
+  // Every leaf below bends once more if going straight fails: then its energy
+  // is at least f.energy + leastBend_ (sums of non-negative terms round
+  // monotonically, so the float comparison is safe).
+  if (leastBend_ > 0 && closed(f.energy + leastBend_) && straightFails(r)) return false;
   const LinkLayout& L = *pr.layout;
   const int tableIndex = L.table[link];
   const JointTable& t = *pr.joints->table[tableIndex];

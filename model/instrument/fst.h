@@ -43,6 +43,10 @@ struct FstProblem {
   double alpha = 1, beta = 1;          // material constants
   int selectivity = 1;                 // p
   long budget = 0;                     // max recursive calls of this run
+  // Bound a branch by its energy plus the least bend still needed: when the
+  // all-straight continuation fails a filter, every completion bends at
+  // least once more. Exact (the same p shapes as without it).
+  bool bendBound = true;
 };
 
 // Attaches link `link` of the layout to `from` through joint choice c, with
@@ -68,6 +72,9 @@ class FstSearch {
  private:
   bool recurse(int r);
   void offer(double energy);
+  // Does the all-straight continuation of frames_[r] fail a filter? Replays
+  // recurse()'s arithmetic for choice 0, so it decides as recurse() would.
+  bool straightFails(int r) const;
   // A branch whose energy reaches the p-th best leaf's cannot produce a
   // better leaf (energies only grow): closed. Until p leaves are known the
   // iteration's limit applies.
@@ -80,6 +87,7 @@ class FstSearch {
   long calls_ = 0;
   bool exceeded_ = false;
   double limit_ = INFINITY;            // energy limit of the current iteration
+  double leastBend_ = 0;               // least alpha kappa^2 of a bent choice offered (0: none)
   long cap_ = 0;                       // calls allowed (the budget, or the first pass's)
   std::vector<ChainFrame> frames_;     // (count + 1) frames_[r]: chain after r links
   std::vector<JointChoice> path_;      // (count) choices of the current path

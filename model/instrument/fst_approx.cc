@@ -42,6 +42,7 @@ FstProblem problemFor(const FstSetup& setup, const FstJoints& joints, int first,
   pr.beta = setup.beta;
   pr.selectivity = selectivity;
   pr.budget = budget;
+  pr.bendBound = setup.bendBound;
   return pr;
 }
 

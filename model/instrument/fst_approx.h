@@ -32,6 +32,7 @@ struct FstSetup {
   const BoundingTube* tube = nullptr;
   double alpha = 1, beta = 1;
   int threads = 0;
+  bool bendBound = true;  // FstProblem::bendBound
 };
 
 // Segments of a previous, shorter insertion that lie in the fixed shaft

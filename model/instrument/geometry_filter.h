@@ -33,7 +33,9 @@ struct GeometryFilter {
               double radius) const {
     const int n = samples(length, spacing);
     const double dt = length / n, skip = 1.0 / (kLipschitz * dt);
-    for (int i = 0; i <= n;) {
+    // The far end first: a link that leaves the lumen mostly leaves it there.
+    if (-double(sdf->value(base + (n * dt) * z)) - radius < 0) return false;
+    for (int i = 0; i < n;) {
       const double margin = -double(sdf->value(base + (i * dt) * z)) - radius;
       if (margin < 0) return false;
       i += 1 + int(margin * skip);

@@ -97,6 +97,7 @@ void prepare(const Airway& airway, const EndoscopeSpec& spec, const ModelParams&
   out.setup.alpha = spec.alpha;
   out.setup.beta = spec.beta;
   out.setup.threads = p.threads;
+  out.setup.bendBound = p.bendBound;
   out.start.rotation = start.worldFromStart.linear();
   out.start.top = start.worldFromStart.translation();
 }

@@ -139,6 +139,7 @@ void BM_Experiment_1_1_1_2_RecursiveCalls(benchmark::State& state) {
   const EndoscopeSpec approxSpec = testCatheter(2.4, 1.5, 5, 8, 20, 2);
   ModelParams exact, approx;
   exact.method = ModelMethod::Exact;
+  exact.bendBound = approx.bendBound = false;  // the text's createFST: its call counts
   approx.nPrime = 10;
   approx.k = 5;
   std::vector<double> n, fst, tilde;
@@ -170,7 +171,8 @@ BENCHMARK(BM_Experiment_1_1_1_2_RecursiveCalls)->Unit(benchmark::kMillisecond)->
 // Experiment 1.4 as the text ran it (n = 44, n' = 20, k = 4, p = 1, p = 7 on
 // the last segment, closure 12 links: 9 segments) in the M-path, with the
 // 8-axis joint of Experiments 1.1/1.2: u = 8, v = 1 (Arg 1) and v = 3
-// (Arg 3). Target (issue 11): <= 2 s each; not reached yet (see the note).
+// (Arg 3). Target (issue 11): <= 2 s each. Arg 2 of the name: 1 = with the
+// bend bound (FstProblem::bendBound, exact), 0 = without.
 void BM_MPath_Experiment_1_4(benchmark::State& state) {
   AirwayOptions o;
   o.sdfSpacing = 2.0;
@@ -196,13 +198,18 @@ void BM_MPath_Experiment_1_4(benchmark::State& state) {
   mp.p = 1;
   mp.pLastSegment = 7;
   mp.closureLinks = 12;
+  mp.bendBound = state.range(1) != 0;
+  mp.maxRecursiveCalls = 2'000'000'000;
   SimulationResult r;
   for (auto _ : state) r = simulate(airway, spec, mp, 900, start);
   state.counters["segments"] = r.segments;
   state.counters["calls"] = double(r.recursiveCalls);
   state.counters["stuck"] = r.stuck;
 }
-BENCHMARK(BM_MPath_Experiment_1_4)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_MPath_Experiment_1_4)
+    ->ArgsProduct({{1, 3}, {1, 0}})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 }  // namespace
 }  // namespace endoguide

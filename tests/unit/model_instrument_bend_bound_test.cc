@@ -1,0 +1,105 @@
+// The FST's bend bound (FstProblem::bendBound, issue 11): pruning a branch by
+// its energy plus the least bend its completion still needs gives the same
+// shapes, bit for bit, as the unpruned search (exact FST and ~FST, p = 1 and
+// p > 1, the M-path with Experiment 1.4's parameters), with no more calls.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include "model/anatomy/phantoms.h"
+#include "model/instrument/bounding_tube.h"
+#include "model/instrument/instrument_model.h"
+
+namespace endoguide {
+namespace {
+
+AirwayOptions coarse(double spacing) {
+  AirwayOptions o;
+  o.sdfSpacing = spacing;
+  o.buildSurface = false;
+  return o;
+}
+
+EndoscopeSpec catheter(double link, double diameter, double loop, int u, int v) {
+  return endoscopeSpecFromJson({{"name", "bend bound test"},
+                                {"shaft",
+                                 {{"length_mm", 1000},
+                                  {"diameter_mm", diameter},
+                                  {"link_length_mm", link},
+                                  {"min_loop_radius_mm", loop}}},
+                                {"material", {{"alpha", 1.0}, {"beta", 0.5}}},
+                                {"joint", {{"u", u}, {"v", v}}}},
+                               "test.json");
+}
+
+StartPose startAt(const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
+  StartPose s;
+  s.worldFromStart.linear() = R;
+  s.worldFromStart.translation() = p;
+  return s;
+}
+
+// Same shapes, bit for bit; the bound never costs calls.
+void expectSame(const Airway& a, const EndoscopeSpec& spec, ModelParams mp, double depth,
+                const StartPose& s, const BoundingTube* tube, const char* name) {
+  mp.bendBound = false;
+  const SimulationResult off = simulate(a, spec, mp, depth, s, tube);
+  mp.bendBound = true;
+  const SimulationResult on = simulate(a, spec, mp, depth, s, tube);
+  ASSERT_FALSE(off.stuck) << name;
+  ASSERT_EQ(on.shapes.size(), off.shapes.size()) << name;
+  for (std::size_t i = 0; i < on.shapes.size(); ++i) {
+    EXPECT_EQ(on.shapes[i].energy, off.shapes[i].energy) << name << " shape " << i;
+    ASSERT_EQ(on.shapes[i].links(), off.shapes[i].links()) << name;
+    for (int l = 0; l < on.shapes[i].links(); ++l)
+      EXPECT_EQ(on.shapes[i].worldFromLink[l].matrix(), off.shapes[i].worldFromLink[l].matrix())
+          << name << " shape " << i << " link " << l;
+  }
+  EXPECT_LE(on.recursiveCalls, off.recursiveCalls) << name;
+  std::printf("%s: %ld calls unpruned, %ld with the bend bound\n", name, off.recursiveCalls,
+              on.recursiveCalls);
+}
+
+TEST(BendBound, ExactFstInABentTube) {
+  const Airway bent = bentTube({100, 10, 60, 90}, coarse(1.0));
+  const StartPose s = startAt({0, 0, -70}, Eigen::Vector3d(1, -1, -1).asDiagonal());
+  ModelParams mp;
+  mp.method = ModelMethod::Exact;
+  for (int p : {1, 5}) {
+    mp.p = p;
+    expectSame(bent, catheter(12, 6, 40, 8, 2), mp, 9 * 12.0, s, nullptr,
+               p == 1 ? "exact, p = 1" : "exact, p = 5");
+  }
+}
+
+TEST(BendBound, ApproxFstGif100InTheLungPhantom) {
+  const Airway lung = lungPhantom(coarse(1.5));
+  const EndoscopeSpec spec = readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) +
+                                               "/assets/endoscopes/olympus-gif-100.json");
+  const BoundingTube tube(routeToBranch(lung.centerline, lung.centerline.indexOfId(736)), 3.0);
+  ModelParams mp;
+  mp.nPrime = 6;
+  mp.k = 2;
+  mp.p = 20;
+  expectSame(lung, spec, mp, 300, defaultStartPose(lung), &tube, "GIF-100, 300 mm, p = 20");
+}
+
+// Experiment 1.4 as the text ran it (9 segments), u = 4 (the scenario's).
+TEST(BendBound, MPathExperiment14) {
+  const Airway m = mPath(coarse(2.0));
+  Eigen::Matrix3d R;
+  R << 0, 1, 0, 0, 0, 1, 1, 0, 0;
+  ModelParams mp;
+  mp.u = 4;
+  mp.v = 1;
+  mp.nPrime = 20;
+  mp.k = 4;
+  mp.p = 1;
+  mp.pLastSegment = 7;
+  mp.closureLinks = 12;
+  expectSame(m, catheter(20.45, 9.5, 50, 8, 3), mp, 900, startAt({0, 1, 0}, R), nullptr,
+             "M-path, u = 4, v = 1");
+}
+
+}  // namespace
+}  // namespace endoguide
