@@ -3,9 +3,10 @@
 # insert --video, flythrough and segment, each SIGKILLed 20 times at random
 # moments of a run into the same folder. After each kill the folder holds
 # only complete files (the same bytes as an uninterrupted run; JSON files
-# parse; movies decode to all their frames) and at most the killed process's own temp files
-# (".<name>.tmp<pid>[.ext]"); the rerun succeeds, gives the same files and
-# removes every temp. KILLS (default 20) sets the kills per command.
+# parse; movies decode to all their frames) and at most temp files of killed
+# runs (".<name>.tmp<pid>[.ext]", kept until a later run writes there); the
+# rerun succeeds, gives the same files and removes every temp. KILLS
+# (default 20) sets the kills per command, COMMANDS (default all) which.
 EG=$1 SRC=$2
 source "$SRC/tests/cli/lib.sh"
 KILLS=${KILLS:-20}
@@ -44,16 +45,18 @@ frames() {
     -of csv=p=0 "$1" 2>/dev/null
 }
 
-# compare REF DIR PID: DIR's files are complete (REF's bytes; JSON parses) or PID's temps.
+# compare REF DIR PIDS: DIR's files are complete (REF's bytes; JSON parses) or temps of PIDS.
 compare() {
-  local ref=$1 dir=$2 pid=$3 f rel
+  local ref=$1 dir=$2 pids=$3 f rel
   [ -d "$dir" ] || return 0
   while IFS= read -r -d '' f; do
     rel=${f#"$dir"/}
-    case $(basename "$rel") in
-    .*.tmp"$pid" | .*.tmp"$pid".*) temps=$((temps + 1)) && continue ;;  # the killed run's temp
-    esac
-    [[ $rel == .frames.tmp"$pid"/* ]] && temps=$((temps + 1)) && continue
+    # A killed run's temp (a folder's too); it stays until a later run writes here.
+    if [[ $rel =~ (^|/)\.[^/]+\.tmp([0-9]+)(\.[^/.]*)?(/|$) ]] &&
+      [[ " $pids " == *" ${BASH_REMATCH[2]} "* ]]; then
+      temps=$((temps + 1))
+      continue
+    fi
     if [ -d "$f" ]; then  # an empty folder of the output's
       [ -d "$ref/$rel" ] || fail "$dir: folder $rel is not an output of a complete run"
       continue
@@ -72,12 +75,12 @@ compare() {
   done < <(find "$dir" -mindepth 1 \( -type f -o -type d -empty \) -print0)
 }
 
-for name in plan insert flythrough segment; do
+for name in ${COMMANDS:-plan insert flythrough segment}; do
   start=$(date +%s%N)
   # shellcheck disable=SC2086
   "$EG" ${CMD[$name]} "$TMP/ref-$name" >/dev/null 2>&1 || fail "$name: reference run"
   ms=$((($(date +%s%N) - start) / 1000000))
-  out="$TMP/kill-$name" temps=0 complete=0
+  out="$TMP/kill-$name" temps=0 complete=0 killed=""
   for ((i = 0; i < KILLS; ++i)); do
     # shellcheck disable=SC2086
     "$EG" ${CMD[$name]} "$out" >/dev/null 2>&1 &
@@ -85,7 +88,8 @@ for name in plan insert flythrough segment; do
     sleep "$(awk -v r=$RANDOM -v ms=$ms 'BEGIN { printf "%.3f", r / 32768 * ms / 1000 }')"
     kill -KILL $pid 2>/dev/null
     wait $pid 2>/dev/null
-    compare "$TMP/ref-$name" "$out" $pid
+    killed="$killed $pid"
+    compare "$TMP/ref-$name" "$out" "$killed"
   done
   # shellcheck disable=SC2086
   "$EG" ${CMD[$name]} "$out" >/dev/null 2>&1 || fail "$name: the rerun after kills"
