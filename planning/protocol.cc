@@ -258,6 +258,9 @@ Protocol planProtocol(const std::string& path, const PlanOptions& options,
   stage(2, "insertion to the biopsy site");
   InstrumentScenario along = in.instrument;
   along.tube = insertToSite(in, p);
+  p.route = routeSteps(
+      in.airway.centerline, p.labels, along.tube->route(),
+      tipCamera(reg.rotationSiteShape, tipFovDeg(in.render, p.spec), 0).rolled(p.rollZeroDeg));
   watch.lap("biopsy_depth");
 
   stage(3, "workspace");

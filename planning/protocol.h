@@ -18,6 +18,7 @@
 #include "planning/k_coverage.h"
 #include "planning/needle_site.h"
 #include "planning/protocol_inputs.h"
+#include "planning/route_steps.h"
 #include "planning/scans.h"
 #include "planning/target.h"
 #include "render/render_settings.h"
@@ -73,10 +74,11 @@ struct Protocol {
   std::string carinaTouchBy;      // "contact", "stuck" or "passed" (instrument_model.h)
 
   // Insertion (Eq. 3.1).
-  double biopsyDepthMm = 0;     // rb: r -> biopsy site, mm
-  double insertionDepthMm = 0;  // l = |rb - rl|, mm
-  bool distal = true;           // b distal of the rotation site (Figure 3.7, left column)
-  double tipToSiteMm = 0;       // best shape's tip -> b at rb, mm
+  double biopsyDepthMm = 0;      // rb: r -> biopsy site, mm
+  double insertionDepthMm = 0;   // l = |rb - rl|, mm
+  bool distal = true;            // b distal of the rotation site (Figure 3.7, left column)
+  double tipToSiteMm = 0;        // best shape's tip -> b at rb, mm
+  std::vector<RouteStep> route;  // turn by turn from the rotation site to b
 
   // The needle strategy (Chapter 2).
   std::vector<InstrumentShape> workspace;  // P: candidate shapes at rb, lowest energy first
@@ -94,10 +96,11 @@ struct Protocol {
   bool setCoverOptimal = true;
 
   // Presentation.
-  std::vector<std::string> instructions;                  // plain text, values filled in
-  std::vector<std::string> instructionMarkup;             // the same for the sheet (pango markup)
-  std::string conventions;                                // sign conventions in words
-  std::vector<ProtocolView> views;                        // carina, overview, needle-1 ...
+  std::vector<std::string> instructions;       // plain text, values filled in
+  std::vector<std::string> instructionMarkup;  // the same for the sheet (pango markup)
+  std::string conventions;                     // sign conventions in words
+  std::vector<ProtocolView> views;             // carina, overview, needle-1 ...
+  std::vector<ProtocolView> routeViews;        // (2 x route) arriving / after the roll, per step
   std::vector<std::pair<std::string, double>> timingsMs;  // in the order run
 };
 

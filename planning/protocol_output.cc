@@ -121,6 +121,32 @@ std::string targetLine(const Protocol& p) {
   return line;
 }
 
+const char* const kRouteAssumption =
+    "image orientation carried from rotation zero along the route's centerline by parallel "
+    "transport, each roll kept: the shaft transmits torque without twisting (model "
+    "assumption); roll + = clockwise as the operator sees it; flexion = the branching angle "
+    "(tip up after the roll), clipped by the scope's bending range in practice";
+
+void fillRoute(const Protocol& p, ProtocolSheet& s) {
+  if (p.route.empty()) return;
+  s.routeHeads = {"#", "take", "opening at", "roll", "tip up", "at"};
+  for (std::size_t i = 0; i < p.route.size(); ++i) {
+    const RouteStep& r = p.route[i];
+    s.routeRows.push_back(
+        {std::to_string(i + 1) + fmt0(" (gen. %.0f)", r.generation),
+         "<b>" + escapeMarkup(r.take) + "</b>" +
+             (r.other.empty() ? ""
+                              : "<span size='smaller'> (not " + escapeMarkup(r.other) + ")</span>"),
+         clockText(r.clockBefore), "<b>" + fmt0("%+.0f°", r.rollDeg) + "</b>",
+         fmt0("%.0f°", r.flexDeg), fmt0("%.0f mm past the main carina", r.pastCarinaMm)});
+  }
+  if (p.routeViews.size() == 2 * p.route.size())
+    for (std::size_t i = 0; i < p.route.size(); ++i)
+      s.routeImages.push_back({SheetImage{p.routeViews[2 * i].image, "", std::nullopt, true},
+                               SheetImage{p.routeViews[2 * i + 1].image, "", std::nullopt, true}});
+  s.routeNote = escapeMarkup(std::string("Route: ") + kRouteAssumption + ".");
+}
+
 std::string recordsLine(const Protocol& p) {
   const std::string blank = "________________";
   return "<b>Patient</b> " + (p.patient.empty() ? blank : escapeMarkup(p.patient)) +
@@ -199,6 +225,20 @@ nlohmann::json protocolJson(const Protocol& p) {
                   {"passes_per_needle", 3},
                   {"rose", "a box per needle, filled in by hand"}};
   j["scan_rows"] = p.scans.rows();
+  nlohmann::json route = nlohmann::json::array();
+  for (std::size_t i = 0; i < p.route.size(); ++i) {
+    const RouteStep& r = p.route[i];
+    route.push_back({{"step", int(i) + 1},
+                     {"generation", r.generation},
+                     {"take", r.take},
+                     {"branch_id", r.branchId},
+                     {"other", r.other},
+                     {"past_main_carina_mm", r.pastCarinaMm},
+                     {"opening_clock_hour", r.clockBefore},
+                     {"roll_deg", r.rollDeg},
+                     {"flex_deg", r.flexDeg}});
+  }
+  j["route"] = {{"steps", route}, {"assumption", kRouteAssumption}};
   nlohmann::json needles = nlohmann::json::array();
   for (std::size_t i = 0; i < p.needles.size(); ++i) {
     const ProtocolNeedle& n = p.needles[i];
@@ -245,6 +285,7 @@ ProtocolSheet protocolSheet(const Protocol& p) {
   s.subtitle = p.name + " · " + p.spec.name;
   s.records = recordsLine(p);
   s.target = targetLine(p);
+  fillRoute(p, s);
   s.instructions = p.instructionMarkup;
   s.conventions = escapeMarkup(p.conventions);
   for (std::size_t i = 0; i < p.needles.size(); ++i) {
@@ -310,6 +351,10 @@ std::vector<std::filesystem::path> writeProtocolOutputs(const Protocol& p,
   std::vector<std::filesystem::path> written;
   for (const ProtocolView& v : p.views) {
     writePng(dir / "views" / v.name, withAimMark(v));
+    written.push_back(dir / "views" / v.name);
+  }
+  for (const ProtocolView& v : p.routeViews) {
+    writePng(dir / "views" / v.name, v.image);
     written.push_back(dir / "views" / v.name);
   }
   writeScansCsv(p.scans, dir / "scans.csv");

@@ -280,6 +280,7 @@ class Layout {
     instructionsAndRegistration();
     needleTable();
     tipViewsAndOverview();
+    routeTable();
     w_.footer(page_);
     cairo_show_page(cr_);
   }
@@ -298,7 +299,8 @@ class Layout {
     y_ = kMargin;
     const std::string title = "<b>" + escapeMarkup(s_.title) + "</b>";
     const double h =
-        w_.text(kMargin, y_, kContentW * 0.6, title + (first ? "" : " (continued)"), 16, kAccent);
+        w_.text(kMargin, y_, kContentW * 0.6,
+                title + (first ? "" : "<span size='x-small'> (continued)</span>"), 16, kAccent);
     w_.text(kMargin + kContentW * 0.3, y_ + 5, kContentW * 0.7, escapeMarkup(s_.subtitle), 8.5,
             kInk, PANGO_ALIGN_RIGHT, false, true);
     y_ += h + 3;
@@ -374,6 +376,39 @@ class Layout {
             std::max(rowH, w_.image(kMargin + (j - i) * (cw + gap), y_, cw, cw, *images[j], 6.8));
       y_ += rowH + 6;
     }
+  }
+
+  // Turn by turn: a row per bifurcation, its two thumbnails at the right.
+  void routeTable() {
+    if (s_.routeRows.empty()) return;
+    const bool thumbs = s_.routeImages.size() == s_.routeRows.size();
+    const double thumb = thumbs ? 58 : 0, gap = 4;
+    const double tableW = kContentW - 2 * (thumb + gap);
+    const int cols = int(s_.routeHeads.size());
+    const double colW = tableW / cols;
+    ensure(40 + thumb);
+    y_ += w_.text(kMargin, y_, kContentW,
+                  "<b>Route to the biopsy site</b>, turn by turn (steps 6-7)", 10, kAccent) +
+          3;
+    for (int c = 0; c < cols; ++c)
+      w_.text(kMargin + c * colW, y_, colW - 4, "<b>" + s_.routeHeads[c] + "</b>", 7.2, kInk);
+    if (thumbs)
+      w_.text(kMargin + tableW, y_, 2 * (thumb + gap), "<b>arriving · after the roll</b>", 7.2,
+              kInk, PANGO_ALIGN_CENTER);
+    y_ += 12;
+    for (std::size_t r = 0; r < s_.routeRows.size(); ++r) {
+      ensure(std::max(16.0, thumb + 4));
+      double h = 0;
+      for (int c = 0; c < cols && c < int(s_.routeRows[r].size()); ++c)
+        h = std::max(h, w_.text(kMargin + c * colW, y_ + 2, colW - 4, s_.routeRows[r][c], 8));
+      if (thumbs) {
+        w_.image(kMargin + tableW + gap, y_, thumb, thumb, s_.routeImages[r].first);
+        w_.image(kMargin + tableW + 2 * gap + thumb, y_, thumb, thumb, s_.routeImages[r].second);
+      }
+      y_ += std::max(h + 4, thumb + 4);
+      w_.rule(y_ - 2, 0.3);
+    }
+    if (!s_.routeNote.empty()) y_ += w_.text(kMargin, y_, kContentW, s_.routeNote, 7, kGrey) + 4;
   }
 
   cairo_t* cr_;

@@ -49,6 +49,12 @@ struct ProtocolSheet {
   SheetImage carinaView;             // registration view, carina vertical
   SheetImage overview;               // external view of workspace and target
   std::vector<SheetImage> tipViews;  // (needles) tip view per needle
+  // Turn by turn: one row of cells per bifurcation (markup), with its
+  // thumbnails arriving and after the roll; the assumption under the table.
+  std::vector<std::string> routeHeads;
+  std::vector<std::vector<std::string>> routeRows;
+  std::vector<std::pair<SheetImage, SheetImage>> routeImages;  // (routeRows or empty)
+  std::string routeNote;
   std::vector<std::pair<std::string, std::string>> inputs;  // footer: what went in
   std::string version;                                      // endoguide version
   std::string notice =

@@ -77,6 +77,16 @@ void renderProtocolViews(const Airway& airway, const RenderAirway& renderAirway,
     p.views.push_back({"needle-" + std::to_string(n.index) + ".png",
                        renderer.render(inside, cam, style).color, text, px});
   }
+  const ViewStyle plain = tipStyle(settings);
+  for (std::size_t i = 0; i < p.route.size(); ++i) {
+    const RouteStep& s = p.route[i];
+    const std::string stem = "route-" + std::to_string(i + 1);
+    p.routeViews.push_back({stem + "-arriving.png",
+                            renderer.render(inside, s.arriving, plain).color, "arriving",
+                            std::nullopt});
+    p.routeViews.push_back({stem + "-rolled.png", renderer.render(inside, s.rolled, plain).color,
+                            "after the roll: " + s.take + " up", std::nullopt});
+  }
 }
 
 cv::Mat withAimMark(const ProtocolView& v) {

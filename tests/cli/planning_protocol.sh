@@ -74,6 +74,11 @@ for x in n:
     assert s["wang"] == "W11 left hilar", s
     assert (s["target_near_mm"] is None) == (s["line_to_target_mm"] > 1.5), s
     assert "%s at rotation zero" % s["clock"] in text, s["clock"]
+# Turn by turn: the site is in the LMB, one bifurcation (the main carina) on the way.
+r = j["route"]["steps"]
+assert [x["take"] for x in r] == ["LMB"] and r[0]["other"] == "RMB", r
+assert abs(r[0]["past_main_carina_mm"]) < 1 and -180 < r[0]["roll_deg"] <= 180, r
+assert 0 < r[0]["flex_deg"] < 90 and "Route to the biopsy site" in text
 # scans.csv: Eq. 2.12 rows, viewpoints 1..|P|, the needles are its grid points.
 rows = list(csv.reader(open(sys.argv[3])))
 assert rows[0] == ["alpha_deg", "beta_deg", "d_mm", "viewpoint"]
@@ -113,8 +118,10 @@ for n in j["needles"]:
 PY
 # One image per view: the registration view, the tip view per needle, the overview.
 NEEDLES=$(json_get "$TMP/a/protocol.json" "len(d['needles'])")
+ROUTE=$(json_get "$TMP/a/protocol.json" "len(d['route']['steps'])")
 IMAGES=$(pdfimages -list "$TMP/a/protocol.pdf" | tail -n +3 | grep -c image)
-[ "$IMAGES" -eq $((NEEDLES + 2)) ] || fail "pdfimages lists $IMAGES images, expected $((NEEDLES + 2))"
+[ "$IMAGES" -eq $((NEEDLES + 2 + 2 * ROUTE)) ] ||
+  fail "pdfimages lists $IMAGES images, expected $((NEEDLES + 2 + 2 * ROUTE))"
 grep -q CreationDate "$TMP/a/protocol.pdf" && fail "the PDF has a timestamp"
 # Same input, same bytes.
 "$EG" plan "$TMP/case.json" --out "$TMP/b" --patient "Doe^Jane 0012345" --author "Dr. Ä. Lead" >/dev/null || fail "second plan"
