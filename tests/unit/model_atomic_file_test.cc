@@ -9,6 +9,7 @@
 #include <chrono>
 #include <fstream>
 #include <random>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -90,15 +91,15 @@ TEST(AtomicFile, SigkilledWritersLeaveCompleteFilesAndTempsTheNextWriteRemoves) 
   for (const bool viaPath : {false, true}) {
     TempDir dir;
     const fs::path target = dir.path / "result.png";
+    std::set<std::string> killedTemps;  // a writer killed before its first write cleans nothing
     for (int round = 0; round < 20; ++round) {
       const pid_t pid =
           killedWriter(target, viaPath, std::chrono::microseconds(rng() % 20000 + 100));
+      killedTemps.insert(".result.tmp" + std::to_string(pid) + ".png");
       expectCompleteOrAbsent(target);
-      for (const auto& e : fs::directory_iterator(dir.path)) {
-        if (e.path() == target) continue;
-        // Only the dead writer's temp: .result.tmp<pid>.png
-        EXPECT_EQ(e.path().filename(), ".result.tmp" + std::to_string(pid) + ".png");
-      }
+      for (const auto& e : fs::directory_iterator(dir.path))
+        if (e.path() != target)  // only the dead writers' temps: .result.tmp<pid>.png
+          EXPECT_TRUE(killedTemps.count(e.path().filename().string())) << e.path();
     }
     writeBytesAtomically(target, "done");  // the next run's write cleans up
     EXPECT_EQ(slurp(target), "done");
