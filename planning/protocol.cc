@@ -101,7 +101,10 @@ void chooseNeedles(const CoverageProblem& pr, Protocol& p, Stopwatch& watch) {
     ProtocolNeedle n;
     n.index = int(i) + 1;
     const Eigen::Vector3d c = pr.center(greedy.cells[i]);
-    n.alphaDeg = c.x(), n.betaDeg = c.y(), n.dMm = c.z();
+    // The cell's centre, alpha wrapped into (-180, 180] (cells near the
+    // seam can be centred beyond it).
+    n.alphaDeg = std::remainder(c.x(), 360.0), n.betaDeg = c.y(), n.dMm = c.z();
+    if (n.alphaDeg <= -180) n.alphaDeg += 360;
     n.wheelDeg = wheelAngleForTip(p.spec, n.betaDeg);
     n.viewpoints = greedy.gained[i];
     n.probability = double(greedy.gained[i]) / P;

@@ -111,7 +111,9 @@ for n in j["needles"]:
     best = max(order, key=lambda c: (len(cells[c] & left), -order.index(c)))
     gain = len(cells[best] & left)
     centre = [lo[i] + best[i] * cell[i] for i in range(3)]
-    assert abs(centre[0] - n["alpha_deg"]) < 1e-9 and abs(centre[1] - n["beta_deg"]) < 1e-9, (centre, n)
+    assert -180 < n["alpha_deg"] <= 180, n  # the cell's alpha, wrapped into (-180, 180]
+    assert abs((centre[0] - n["alpha_deg"] + 180) % 360 - 180) < 1e-9, (centre, n)
+    assert abs(centre[1] - n["beta_deg"]) < 1e-9, (centre, n)
     assert abs(centre[2] - n["needle_mm"]) < 1e-9, (centre, n)
     assert abs(gain / P - n["probability"]) < 1e-12, (gain, n)
     left -= cells[best]
