@@ -21,6 +21,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "model/base/atomic_file.h"
@@ -120,6 +121,7 @@ void checkPly(const std::string& path, std::uintmax_t size) {
   std::string line, format;
   std::uintmax_t minimum = 0, elements = 0, perElement = 0, count = 0;
   bool ended = false;
+  std::set<std::string> elementNames;
   auto closeElement = [&] {
     minimum += count * perElement, elements += count, perElement = 0, count = 0;
   };
@@ -128,11 +130,21 @@ void checkPly(const std::string& path, std::uintmax_t size) {
     std::istringstream ss(line);
     std::string word;
     ss >> word;
+    // Only the PLY keywords, each element once (assimp 5.2 aborts on a
+    // header that declares "face" twice around an unknown line).
+    static const std::set<std::string> kKeywords = {"ply",     "format",   "comment",   "obj_info",
+                                                    "element", "property", "end_header"};
+    if (!word.empty() && !kKeywords.count(word))
+      throw inputError(path, number, "PLY header: not a PLY keyword at the start of the line");
+    if (word == "property" && elementNames.empty())
+      throw inputError(path, number, "PLY header: a property before any element");
     if (word == "format") ss >> format;
     if (word == "element") {
       closeElement();
       std::string name, text;
       ss >> name >> text;
+      if (!elementNames.insert(name).second)
+        throw inputError(path, number, "PLY header: element '" + name + "' declared twice");
       const double declared = std::strtod(text.c_str(), nullptr);
       if (!(declared >= 0)) throw inputError(path, number, "PLY: element " + name + ": bad count");
       checkCount(path, "PLY element '" + name + "' count", declared);
