@@ -147,8 +147,13 @@ TextHeader readTextHeader(const std::string& path, bool nrrd) {
     if (line.size() > 65536) throw inputError(path, number, "header line longer than 64 KiB");
     header.bytes = std::uintmax_t(in.tellg());
     const std::string t = trim(line);
+    // Text only, a valid magic: VTK's NRRD reader hung (> 30 s, fuzz) on a magic
+    // line "NRRD0" followed by binary bytes.
+    if (line.find('\0') != std::string::npos)
+      throw inputError(path, number, "header: a NUL byte (not a text header)");
     if (nrrd && number == 1) {
-      if (t.rfind("NRRD", 0) != 0) throw inputError(path, 1, "not a NRRD file (no NRRD magic)");
+      if (t.size() != 8 || t.rfind("NRRD000", 0) != 0 || t[7] < '1' || t[7] > '5')
+        throw inputError(path, 1, "not a NRRD file (magic NRRD0001 .. NRRD0005 expected)");
       continue;
     }
     if (nrrd && t.empty()) return header;  // attached data follow
