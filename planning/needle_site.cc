@@ -41,17 +41,22 @@ struct OnBranch {
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  // local centerline direction, unit
 };
 
-OnBranch onCenterline(const CenterlineGraph& g, const Eigen::Vector3d& p) {
-  std::size_t segment = 0;
+// p projected onto branch `b`'s centerline.
+OnBranch onBranch(const CenterlineGraph& g, int b, const Eigen::Vector3d& p) {
   OnBranch o;
-  o.branch = g.nearestBranch(p, nullptr, &segment);
-  const auto& pts = g.branches[o.branch].points;
-  const Eigen::Vector3d a = pts[segment], e = pts[segment + 1] - a;
-  const double t = std::clamp((p - a).dot(e) / std::max(1e-12, e.squaredNorm()), 0.0, 1.0);
-  for (std::size_t i = 0; i < segment; ++i) o.arcMm += (pts[i + 1] - pts[i]).norm();
-  o.arcMm += t * e.norm();
-  o.point = a + t * e;
-  o.axis = e.normalized();
+  o.branch = b;
+  const auto& pts = g.branches[b].points;
+  double best = std::numeric_limits<double>::infinity(), arc = 0;
+  for (std::size_t i = 0; i + 1 < pts.size(); ++i) {
+    const Eigen::Vector3d a = pts[i], e = pts[i + 1] - a;
+    const double t = std::clamp((p - a).dot(e) / std::max(1e-12, e.squaredNorm()), 0.0, 1.0);
+    const Eigen::Vector3d q = a + t * e;
+    if ((q - p).norm() < best) {
+      best = (q - p).norm();
+      o.arcMm = arc + t * e.norm(), o.point = q, o.axis = e.normalized();
+    }
+    arc += e.norm();
+  }
   return o;
 }
 
@@ -126,7 +131,7 @@ void describeTargetAlong(const std::vector<Eigen::Vector3d>& targetPoints,
 NeedleSite needleSite(const Airway& airway, const AirwayLabels& labels, const TipGeometry& tip,
                       const Eigen::Isometry3d& worldFromSleeve1, const NeedleParameters& needle,
                       double rollZeroDeg, const std::vector<Eigen::Vector3d>& targetPoints,
-                      const LymphStation& station) {
+                      const LymphStation& station, int scopeBranch) {
   NeedleSite s;
   const Eigen::Vector3d outlet =
       needleTip(tip, worldFromSleeve1, {needle.alphaDeg, needle.betaDeg, 0});
@@ -144,7 +149,10 @@ NeedleSite needleSite(const Airway& airway, const AirwayLabels& labels, const Ti
   s.maxBeyondWallMm = tip.needleMaxMm > 0 ? tip.needleMaxMm - *wall : 0;
 
   const CenterlineGraph& g = airway.centerline;
-  const OnBranch on = onCenterline(g, s.puncture);
+  // The airway punctured is the one the scope is in (near a carina the
+  // puncture itself may lie nearer the neighbour's centerline).
+  const OnBranch on =
+      onBranch(g, scopeBranch >= 0 ? scopeBranch : g.nearestBranch(outlet), s.puncture);
   const Branch& b = g.branches[on.branch];
   s.airway = labels.branches[on.branch].within;
   s.branchId = b.id;

@@ -52,10 +52,12 @@ struct NeedleSite {
 // The site of needle (alphaModelDeg, betaDeg, dMm) of sleeve-1 frame F
 // (`worldFromSleeve1`) in `airway`; alpha in the model's frame (rotation
 // zero + the sheet's alpha). `targetPoints` world mm; `station` the target's.
+// The airway punctured is `scopeBranch` (the biopsy site's branch index, the
+// one the scope is in), or, if -1, the branch nearest the needle's outlet.
 NeedleSite needleSite(const Airway& airway, const AirwayLabels& labels, const TipGeometry& tip,
                       const Eigen::Isometry3d& worldFromSleeve1, const NeedleParameters& needle,
                       double rollZeroDeg, const std::vector<Eigen::Vector3d>& targetPoints,
-                      const LymphStation& station);
+                      const LymphStation& station, int scopeBranch = -1);
 
 // "3 o'clock" for 3.2; "ahead" if none.
 std::string clockText(const std::optional<double>& hour);

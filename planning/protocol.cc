@@ -230,7 +230,7 @@ void describeNeedleSites(const Inputs& in, const TipGeometry& tip, Protocol& p) 
     const Eigen::Isometry3d f = shape.worldFromLink[shape.firstLink(LinkPart::Sleeve1)];
     p.needleSites.push_back(needleSite(in.airway, p.labels, tip, f,
                                        {n.alphaDeg + p.rollZeroDeg, n.betaDeg, n.dMm},
-                                       p.rollZeroDeg, p.targetPoints, p.station));
+                                       p.rollZeroDeg, p.targetPoints, p.station, p.site.branch));
   }
 }
 
