@@ -48,7 +48,9 @@ Wave geodesicWave(const SdfGrid& sdf, const Eigen::Vector3i& start) {
   w.distance.push_back(0);
   heap.push({0.0f, 0});
   while (!heap.empty()) {
-    const auto [d, v] = heap.top();
+    // Not a structured binding: clang 14 (the fuzz build) cannot capture one in a lambda.
+    const float d = heap.top().first;
+    const int v = heap.top().second;
     heap.pop();
     if (d > w.distance[v]) continue;
     const Eigen::Vector3i c = w.cell[v];

@@ -160,10 +160,15 @@ TextHeader readTextHeader(const std::string& path, bool nrrd) {
     if (t.empty() || t[0] == '#') continue;
     const std::size_t at = nrrd ? t.find(':') : t.find('=');
     if (at == std::string::npos) continue;
-    std::string key = lower(trim(t.substr(0, at)));
+    // NRRD field names are case-sensitive for VTK: "dimenSion" is no dimension to it
+    // (fuzz: a SEGV in VTK's NRRD reader), so no lower-casing here.
+    std::string key = nrrd ? trim(t.substr(0, at)) : lower(trim(t.substr(0, at)));
     std::string value = trim(t.substr(at + 1));
     if (nrrd && !value.empty() && value[0] == '=') value = trim(value.substr(1));  // "key:=value"
-    header.keys[key] = value;
+    // Once each (fuzz: a header giving dimension, sizes, endian, encoding and data
+    // file twice made VTK's NRRD reader SEGV).
+    if (!header.keys.emplace(key, value).second)
+      throw inputError(path, number, "header: field '" + key + "' given twice");
     if (!nrrd && key == "elementdatafile") return header;
   }
   if (!in.eof()) throw inputError(path, 0, "unreadable header");
