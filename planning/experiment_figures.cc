@@ -76,6 +76,8 @@ std::vector<std::filesystem::path> complexity(const ExperimentOptions& o,
   ModelParams exact, approx;
   exact.method = ModelMethod::Exact;
   exact.threads = approx.threads = o.threads;
+  // The text's createFST counts calls without the bend bound (issue 11's pruning).
+  exact.bendBound = approx.bendBound = false;
   approx.nPrime = 10;
   approx.k = 5;
   StartPose start;  // at the tube's top, down -z, bending toward +x
