@@ -52,17 +52,7 @@ nlohmann::json coefficients(const Eigen::VectorXd& c) {
   return std::vector<double>(c.data(), c.data() + c.size());
 }
 
-EndoscopeSpec catheter(double link, double diameter, double loop, int u, int v, double thetaDeg) {
-  nlohmann::json j = {{"name", "catheter 1.5 mm, 2.4 mm links (Experiments 1.1/1.2)"},
-                      {"shaft",
-                       {{"length_mm", 1000},
-                        {"diameter_mm", diameter},
-                        {"link_length_mm", link},
-                        {"min_loop_radius_mm", loop}}},
-                      {"material", {{"alpha", 1.0}, {"beta", 0.5}}},
-                      {"joint", {{"u", u}, {"v", v}, {"theta_deg", thetaDeg}}}};
-  return endoscopeSpecFromJson(j, "experiment complexity");
-}
+const char* const kCatheterName = "catheter 1.5 mm, 2.4 mm links (Experiments 1.1/1.2)";
 
 std::vector<std::filesystem::path> complexity(const ExperimentOptions& o,
                                               const std::filesystem::path& dir,
@@ -71,8 +61,8 @@ std::vector<std::filesystem::path> complexity(const ExperimentOptions& o,
   ao.sdfSpacing = 0.3;
   ao.buildSurface = false;
   const Airway vessel = bentTube({30, 2, 15, 90}, ao);
-  const EndoscopeSpec fstSpec = catheter(2.4, 1.5, 5, 8, 1, 10);
-  const EndoscopeSpec approxSpec = catheter(2.4, 1.5, 5, 8, 20, 2);
+  const EndoscopeSpec fstSpec = uniformShaftSpec(kCatheterName, 2.4, 1.5, 5, 8, 1, 10);
+  const EndoscopeSpec approxSpec = uniformShaftSpec(kCatheterName, 2.4, 1.5, 5, 8, 20, 2);
   ModelParams exact, approx;
   exact.method = ModelMethod::Exact;
   exact.threads = approx.threads = o.threads;

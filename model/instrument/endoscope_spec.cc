@@ -224,4 +224,18 @@ nlohmann::json endoscopeSpecToJson(const EndoscopeSpec& s) {
   return j;
 }
 
+EndoscopeSpec uniformShaftSpec(const std::string& name, double linkMm, double diameterMm,
+                               double loopRadiusMm, int u, int v, double thetaDeg) {
+  nlohmann::json j = {{"name", name},
+                      {"shaft",
+                       {{"length_mm", 1000},
+                        {"diameter_mm", diameterMm},
+                        {"link_length_mm", linkMm},
+                        {"min_loop_radius_mm", loopRadiusMm}}},
+                      {"material", {{"alpha", 1.0}, {"beta", 0.5}}},
+                      {"joint", {{"u", u}, {"v", v}}}};
+  if (thetaDeg > 0) j["joint"]["theta_deg"] = thetaDeg;
+  return endoscopeSpecFromJson(j, name);
+}
+
 }  // namespace endoguide

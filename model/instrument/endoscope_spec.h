@@ -89,6 +89,13 @@ struct EndoscopeSpec {
 
 // Reads and validates a spec; InputError naming the file and the field.
 EndoscopeSpec readEndoscopeSpec(const std::string& path);
+
+// A scope that is only a shaft of equal links, 1000 mm long, material
+// alpha 1, beta 0.5 (the calibration instruments of Experiments 1.1, 1.2 and
+// 1.4, and catheters for tests): link length, diameter and least loop radius
+// in mm, joint u x v; thetaDeg 0 leaves the joint's default increment.
+EndoscopeSpec uniformShaftSpec(const std::string& name, double linkMm, double diameterMm,
+                               double loopRadiusMm, int u, int v, double thetaDeg = 0);
 // From a JSON object (`file` and `fieldPath` only name it in errors).
 EndoscopeSpec endoscopeSpecFromJson(const nlohmann::json& object, const std::string& file,
                                     const std::string& fieldPath = "");

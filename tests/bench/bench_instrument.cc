@@ -80,20 +80,6 @@ BENCHMARK(BM_ContinuousInsertion_Gif100_140_380)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
 
-EndoscopeSpec testCatheter(double link, double diameter, double loop, int u, int v,
-                           double thetaDeg = 0) {
-  nlohmann::json j = {{"name", "bench"},
-                      {"shaft",
-                       {{"length_mm", 1000},
-                        {"diameter_mm", diameter},
-                        {"link_length_mm", link},
-                        {"min_loop_radius_mm", loop}}},
-                      {"material", {{"alpha", 1.0}, {"beta", 0.5}}},
-                      {"joint", {{"u", u}, {"v", v}}}};
-  if (thetaDeg > 0) j["joint"]["theta_deg"] = thetaDeg;
-  return endoscopeSpecFromJson(j, "bench");
-}
-
 StartPose downZ(double z) {
   StartPose s;
   s.worldFromStart.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
@@ -106,7 +92,7 @@ void BM_ExactFst_BentTube_n17(benchmark::State& state) {
   o.sdfSpacing = 1.0;
   o.buildSurface = false;
   static const Airway bent = bentTube({100, 10, 60, 90}, o);
-  const EndoscopeSpec spec = testCatheter(15, 6, 40, 8, int(state.range(0)));
+  const EndoscopeSpec spec = uniformShaftSpec("bench", 15, 6, 40, 8, int(state.range(0)));
   ModelParams p;
   p.method = ModelMethod::Exact;
   SimulationResult r;
@@ -135,8 +121,8 @@ void BM_Experiment_1_1_1_2_RecursiveCalls(benchmark::State& state) {
   o.sdfSpacing = 0.3;
   o.buildSurface = false;
   static const Airway vessel = bentTube({30, 2, 15, 90}, o);
-  const EndoscopeSpec fstSpec = testCatheter(2.4, 1.5, 5, 8, 1, 10);
-  const EndoscopeSpec approxSpec = testCatheter(2.4, 1.5, 5, 8, 20, 2);
+  const EndoscopeSpec fstSpec = uniformShaftSpec("bench", 2.4, 1.5, 5, 8, 1, 10);
+  const EndoscopeSpec approxSpec = uniformShaftSpec("bench", 2.4, 1.5, 5, 8, 20, 2);
   ModelParams exact, approx;
   exact.method = ModelMethod::Exact;
   exact.bendBound = approx.bendBound = false;  // the text's createFST: its call counts
@@ -178,15 +164,7 @@ void BM_MPath_Experiment_1_4(benchmark::State& state) {
   o.sdfSpacing = 2.0;
   o.buildSurface = false;
   static const Airway airway = mPath(o);
-  const EndoscopeSpec spec = endoscopeSpecFromJson({{"name", "GIF-100, 20.45 mm links"},
-                                                    {"shaft",
-                                                     {{"length_mm", 1000},
-                                                      {"diameter_mm", 9.5},
-                                                      {"link_length_mm", 20.45},
-                                                      {"min_loop_radius_mm", 50}}},
-                                                    {"material", {{"alpha", 1.0}, {"beta", 0.5}}},
-                                                    {"joint", {{"u", 8}, {"v", 3}}}},
-                                                   "m-path");
+  const EndoscopeSpec spec = uniformShaftSpec("GIF-100, 20.45 mm links", 20.45, 9.5, 50, 8, 3);
   StartPose start;
   start.worldFromStart.linear() << 0, 1, 0, 0, 0, 1, 1, 0, 0;
   start.worldFromStart.translation() = Eigen::Vector3d(0, 1, 0);

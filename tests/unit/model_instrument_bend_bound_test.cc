@@ -20,18 +20,6 @@ AirwayOptions coarse(double spacing) {
   return o;
 }
 
-EndoscopeSpec catheter(double link, double diameter, double loop, int u, int v) {
-  return endoscopeSpecFromJson({{"name", "bend bound test"},
-                                {"shaft",
-                                 {{"length_mm", 1000},
-                                  {"diameter_mm", diameter},
-                                  {"link_length_mm", link},
-                                  {"min_loop_radius_mm", loop}}},
-                                {"material", {{"alpha", 1.0}, {"beta", 0.5}}},
-                                {"joint", {{"u", u}, {"v", v}}}},
-                               "test.json");
-}
-
 StartPose startAt(const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
   StartPose s;
   s.worldFromStart.linear() = R;
@@ -67,7 +55,7 @@ TEST(BendBound, ExactFstInABentTube) {
   mp.method = ModelMethod::Exact;
   for (int p : {1, 5}) {
     mp.p = p;
-    expectSame(bent, catheter(12, 6, 40, 8, 2), mp, 9 * 12.0, s, nullptr,
+    expectSame(bent, uniformShaftSpec("bend bound test", 12, 6, 40, 8, 2), mp, 9 * 12.0, s, nullptr,
                p == 1 ? "exact, p = 1" : "exact, p = 5");
   }
 }
@@ -97,8 +85,8 @@ TEST(BendBound, MPathExperiment14) {
   mp.p = 1;
   mp.pLastSegment = 7;
   mp.closureLinks = 12;
-  expectSame(m, catheter(20.45, 9.5, 50, 8, 3), mp, 900, startAt({0, 1, 0}, R), nullptr,
-             "M-path, u = 4, v = 1");
+  expectSame(m, uniformShaftSpec("bend bound test", 20.45, 9.5, 50, 8, 3), mp, 900,
+             startAt({0, 1, 0}, R), nullptr, "M-path, u = 4, v = 1");
 }
 
 }  // namespace

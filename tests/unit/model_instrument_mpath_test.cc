@@ -15,15 +15,7 @@ TEST(MPath, InsideNineHundredMillimetresAndPlanar) {
   o.sdfSpacing = 2.0;
   o.buildSurface = false;
   const Airway airway = mPath(o);
-  const EndoscopeSpec spec = endoscopeSpecFromJson({{"name", "GIF-100, 20.45 mm links"},
-                                                    {"shaft",
-                                                     {{"length_mm", 1000},
-                                                      {"diameter_mm", 9.5},
-                                                      {"link_length_mm", 20.45},
-                                                      {"min_loop_radius_mm", 50}}},
-                                                    {"material", {{"alpha", 1.0}, {"beta", 0.5}}},
-                                                    {"joint", {{"u", 8}, {"v", 3}}}},
-                                                   "m-path");
+  const EndoscopeSpec spec = uniformShaftSpec("GIF-100, 20.45 mm links", 20.45, 9.5, 50, 8, 3);
   StartPose start;
   start.worldFromStart.linear() << 0, 1, 0,  // x = world z (bends in the plane), z = world y
       0, 0, 1,                               //
