@@ -14,25 +14,8 @@ RANDOM=12  # reproducible kill moments
 
 "$EG" synthetic-ct --generations 4 --spacing 1.2 --nifti "$TMP/ct.nii.gz" --json "$TMP/truth.json" \
   >/dev/null || fail "synthetic-ct"
-cat >"$TMP/case.json" <<JSON
-{"anatomy": {"phantom": "lung", "sdf_spacing_mm": 1.5},
- "endoscope": "$SRC/assets/endoscopes/olympus-gif-100.json",
- "model": {"method": "approx", "n_prime": 6, "k": 2, "p": 40},
- "target": {"center_mm": [333.8, 247.1, 349.5], "semi_axes_mm": [5, 2, 2],
-            "axes": [[0.6567, 0.3057, -0.6895], [0.0, 0.9142, 0.4053], [-0.7542, 0.2662, -0.6003]],
-            "points": 500},
- "biopsy_site": {"branch": 1, "offset_mm": 60},
- "needles": {"k": 3, "coverage": 0.9},
- "render": {"size": [96, 80]}}
-JSON
-# insert along a route (render_insert_video.sh's case)
-cat >"$TMP/route.json" <<JSON
-{"anatomy": {"phantom": "lung", "sdf_spacing_mm": 1.5},
- "endoscope": "$SRC/assets/endoscopes/olympus-gif-100.json",
- "route": {"branch": 1715, "margin_mm": 3},
- "model": {"method": "approx", "n_prime": 6, "k": 2, "p": 1},
- "render": {"size": [96, 80]}}
-JSON
+lung_case "$TMP/case.json" 500 "96, 80"
+route_case "$TMP/route.json" "96, 80"
 declare -A CMD=(
   [plan]="plan $TMP/case.json --out"
   [insert]="insert $TMP/route.json --from 200 --to 221 --step 3 --video --out"

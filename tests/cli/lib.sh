@@ -21,3 +21,31 @@ expect_input_error() {
 
 # json_get FILE EXPR: prints a value of a JSON file (python3 is on Debian 12).
 json_get() { python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print($2)" "$1"; }
+
+# lung_case FILE POINTS "W, H": the small lung-phantom TBNA case beside the
+# left main bronchus (GIF-100, p 40, k 3).
+lung_case() {
+  cat >"$1" <<JSON
+{"anatomy": {"phantom": "lung", "sdf_spacing_mm": 1.5},
+ "endoscope": "$SRC/assets/endoscopes/olympus-gif-100.json",
+ "model": {"method": "approx", "n_prime": 6, "k": 2, "p": 40},
+ "target": {"center_mm": [333.8, 247.1, 349.5], "semi_axes_mm": [5, 2, 2],
+            "axes": [[0.6567, 0.3057, -0.6895], [0.0, 0.9142, 0.4053], [-0.7542, 0.2662, -0.6003]],
+            "points": $2},
+ "biopsy_site": {"branch": 1, "offset_mm": 60},
+ "needles": {"k": 3, "coverage": 0.9},
+ "render": {"size": [$3]}}
+JSON
+}
+
+# route_case FILE "W, H": the GIF-100 along the lung phantom's route to
+# branch 1715 (render_insert_video.sh's case).
+route_case() {
+  cat >"$1" <<JSON
+{"anatomy": {"phantom": "lung", "sdf_spacing_mm": 1.5},
+ "endoscope": "$SRC/assets/endoscopes/olympus-gif-100.json",
+ "route": {"branch": 1715, "margin_mm": 3},
+ "model": {"method": "approx", "n_prime": 6, "k": 2, "p": 1},
+ "render": {"size": [$2]}}
+JSON
+}

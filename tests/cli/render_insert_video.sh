@@ -5,13 +5,7 @@ EG=$1 SRC=$2
 source "$SRC/tests/cli/lib.sh"
 
 S="$TMP/gif.json"
-cat >"$S" <<JSON
-{"anatomy": {"phantom": "lung", "sdf_spacing_mm": 1.5},
- "endoscope": "$SRC/assets/endoscopes/olympus-gif-100.json",
- "route": {"branch": 1715, "margin_mm": 3},
- "model": {"method": "approx", "n_prime": 6, "k": 2, "p": 1},
- "render": {"size": [192, 160]}}
-JSON
+route_case "$S" "192, 160"
 "$EG" insert "$S" --from 200 --to 230 --step 3 --out "$TMP/a" --video --frames >/dev/null || fail "insert --video"
 probe=$(ffprobe -v error -select_streams v:0 -count_frames \
   -show_entries stream=codec_name,width,height,nb_read_frames -of csv=p=0 "$TMP/a/insertion.mp4")

@@ -9,25 +9,8 @@ source "$SRC/tests/cli/lib.sh"
 "$EG" synthetic-ct --generations 4 --spacing 1.2 --nifti "$TMP/ct.nii.gz" --json "$TMP/truth.json" \
   >/dev/null || fail "synthetic-ct"
 LESION=$(json_get "$TMP/truth.json" "','.join(map(str, d['lesion']['center_mm']))")
-cat >"$TMP/case.json" <<JSON
-{"anatomy": {"phantom": "lung", "sdf_spacing_mm": 1.5},
- "endoscope": "$SRC/assets/endoscopes/olympus-gif-100.json",
- "model": {"method": "approx", "n_prime": 6, "k": 2, "p": 40},
- "target": {"center_mm": [333.8, 247.1, 349.5], "semi_axes_mm": [5, 2, 2],
-            "axes": [[0.6567, 0.3057, -0.6895], [0.0, 0.9142, 0.4053], [-0.7542, 0.2662, -0.6003]],
-            "points": 1000},
- "biopsy_site": {"branch": 1, "offset_mm": 60},
- "needles": {"k": 3, "coverage": 0.9},
- "render": {"size": [128, 96]}}
-JSON
-# insert along a route (render_insert_video.sh's case)
-cat >"$TMP/route.json" <<JSON
-{"anatomy": {"phantom": "lung", "sdf_spacing_mm": 1.5},
- "endoscope": "$SRC/assets/endoscopes/olympus-gif-100.json",
- "route": {"branch": 1715, "margin_mm": 3},
- "model": {"method": "approx", "n_prime": 6, "k": 2, "p": 1},
- "render": {"size": [128, 96]}}
-JSON
+lung_case "$TMP/case.json" 1000 "128, 96"
+route_case "$TMP/route.json" "128, 96"
 
 for t in 1 2 8; do
   "$EG" --threads $t plan "$TMP/case.json" --out "$TMP/plan-$t" >/dev/null || fail "plan --threads $t"
