@@ -24,6 +24,7 @@
 #include "model/base/parallel_tasks.h"
 #include "model/base/resource_limits.h"
 #include "model/ct/ct_header_limits.h"
+#include "model/ct/dicom_preflight.h"
 
 namespace endoguide {
 
@@ -383,12 +384,15 @@ CtVolume readDicomSeries(const std::string& directory) {
   for (const gdcm::Tag& t : {kSopClass, kImageType, kStudyUid, kSeriesUid, kFrameUid, kOrientation,
                              kPosition, kPixelSpacing, kRows, kColumns, kFrames, kBitsAllocated})
     scanner.AddTag(t);
-  if (!scanner.Scan(dir.GetFilenames()))
-    throw inputError(directory, 0, "cannot scan the DICOM directory");
+  // GDCM allocates what an element's length claims: lengths are checked first.
+  gdcm::Directory::FilenamesType candidates;
+  for (const std::string& f : dir.GetFilenames())
+    if (checkDicomFile(f)) candidates.push_back(f);
+  if (!scanner.Scan(candidates)) throw inputError(directory, 0, "cannot scan the DICOM directory");
   // Files in any name; whatever is not a slice of an image stack is skipped.
   std::map<std::string, std::vector<DicomImage>> stacks;
   std::map<std::string, int> skipped;
-  for (const std::string& f : dir.GetFilenames()) {
+  for (const std::string& f : candidates) {
     if (!scanner.IsKey(f.c_str())) continue;  // not DICOM
     const std::string why = skipReason(scanner, f);
     if (!why.empty()) {
