@@ -9,6 +9,8 @@ namespace endoguide {
 
 namespace {
 
+constexpr double kNarrowingRadiusMm = 1.5;  // portals of smaller branches do not narrow the view
+
 struct Segment {
   Eigen::Vector3d a, b;  // mm
   double ra, rb;         // radii at a and b, mm
@@ -101,6 +103,11 @@ struct Rect {
   static Rect full() { return {-1, -1, 1, 1}; }
   Rect operator&(const Rect& o) const {
     return {std::max(x0, o.x0), std::max(y0, o.y0), std::min(x1, o.x1), std::min(y1, o.y1)};
+  }
+  Rect operator|(const Rect& o) const {
+    if (empty()) return o;
+    if (o.empty()) return *this;
+    return {std::min(x0, o.x0), std::min(y0, o.y0), std::max(x1, o.x1), std::max(y1, o.y1)};
   }
 };
 
@@ -233,6 +240,11 @@ AirwayCells partitionAirway(const TriangleMesh& mesh, const CenterlineGraph& gra
     p.normal = (br.points[1] - br.points[0]).normalized();
     // The junction's rounded joints bulge beyond the child's radius.
     p.radius = 1.25 * std::max(br.radii.front(), 0.5 * parent.radii.back()) + 1.0;
+    // The chunks on either side: the child's first, the parent's last.
+    if (cells.cellFirstChunk[b] < cells.cellFirstChunk[b + 1])
+      p.junction.extend(cells.chunks[cells.cellFirstChunk[b]].bounds);
+    if (cells.cellFirstChunk[br.parent] < cells.cellFirstChunk[br.parent + 1])
+      p.junction.extend(cells.chunks[cells.cellFirstChunk[br.parent + 1] - 1].bounds);
     cells.cellPortals[b].push_back(int(cells.portals.size()));
     cells.cellPortals[br.parent].push_back(int(cells.portals.size()));
     cells.portals.push_back(p);
@@ -280,7 +292,12 @@ void visibleChunks(const AirwayCells& cells, const Camera& camera, int width, in
       const Portal& p = cells.portals[pi];
       const int next = p.parent == it.cell ? p.child : p.parent;
       if (next == it.from) continue;
-      const Rect r = proj.disk(p) & it.rect;
+      // Through the disk, or beside it: the junction's triangles are given to
+      // the nearest capsule, so some of a cell lie outside its portal's disk.
+      // Small bronchi (on a coarse mesh, blobs whose triangles may go to a
+      // neighbour's capsule) are not narrowed: they see what their parent sees.
+      const bool small = cells.graph->branches[p.child].radii.front() < kNarrowingRadiusMm;
+      const Rect r = small ? it.rect : (proj.disk(p) | proj.box(p.junction)) & it.rect;
       if (!r.empty()) stack.push_back({next, it.cell, r});
     }
   }

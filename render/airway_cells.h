@@ -5,7 +5,10 @@
 // Cells meet at portals: a disk at the start of every non-root branch. From
 // a camera inside the lumen a cell can be visible only through the chain of
 // portals that leads to it, so a walk over the tree that narrows the screen
-// rectangle portal by portal finds the chunks to draw (portal culling).
+// rectangle portal by portal finds the chunks to draw (portal culling). As
+// triangles go to the nearest capsule, a cell's walls near a junction can
+// lie beside its portal's disk: a portal's rectangle is the disk's and the
+// junction chunks' together (conservative; tested against the whole mesh).
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <vector>
@@ -27,6 +30,7 @@ struct Portal {
   int parent = 0, child = 0;       // the two cells it joins (branch indices)
   Eigen::Vector3d center, normal;  // mm; unit, into the child
   double radius = 0;               // mm, generous: the lumen cross-section fits inside
+  Eigen::AlignedBox3f junction;    // mm: the chunks on both sides (child's first, parent's last)
 };
 
 struct AirwayCells {

@@ -15,7 +15,7 @@ RenderSettings readRenderSettings(const Scenario& scenario) {
   if (!scenario.json.contains("render")) return s;
   const JsonFields r = scenario.fields().object("render");
   r.allowOnly({"size", "fov_deg", "distortion", "light_mm", "xray", "external_airway",
-               "external_direction", "fps"});
+               "external_direction", "fps", "style"});
   if (r.has("size")) {
     const nlohmann::json& v = r.raw("size");
     if (!v.is_array() || v.size() != 2 || !v[0].is_number_integer() || !v[1].is_number_integer())
@@ -48,6 +48,13 @@ RenderSettings readRenderSettings(const Scenario& scenario) {
     s.externalDirection = d.normalized();
   }
   s.fps = r.positive("fps", s.fps);
+  const std::string look = r.string("style", "wet");
+  if (look == "wet")
+    s.look = TissueLook::Wet;
+  else if (look == "plain")
+    s.look = TissueLook::Plain;
+  else
+    r.fail("style", "expected wet or plain");
   return s;
 }
 
@@ -129,7 +136,7 @@ Camera externalCamera(const Landmarks& landmarks, const Eigen::AlignedBox3d& box
 }
 
 ViewStyle tipStyle(const RenderSettings& s) {
-  ViewStyle v = tipViewStyle();
+  ViewStyle v = s.look == TissueLook::Plain ? plainTipViewStyle() : tipViewStyle();
   v.lightDistance = s.lightMm;
   v.xray = s.xray;
   return v;

@@ -20,6 +20,7 @@ struct RenderSettings {
   AirwayStyle externalAirway = AirwayStyle::Translucent;  // external views
   std::optional<Eigen::Vector3d> externalDirection;       // view direction, world; default: frontal
   double fps = 25;                                        // movies, frames per second
+  TissueLook look = TissueLook::Wet;  // tip views: "style": "wet" (default) or "plain"
 };
 
 // Reads "render" (absent: defaults); InputError naming the field.

@@ -12,6 +12,7 @@
 #include "render/distortion.h"
 #include "render/gl_context.h"
 #include "render/gl_resources.h"
+#include "render/lumen_camera.h"
 #include "render/shaders.h"
 
 namespace endoguide {
@@ -121,6 +122,7 @@ void addShape(const InstrumentShape& s, float diameterScale, const Eigen::Vector
 
 struct Renderer::Impl {
   GlProgram airway{kAirwayVs, kAirwayFs};
+  GlProgram wet{kWetVs, kWetFs};
   GlProgram instance{kInstanceVs, kInstanceFs};
   GlProgram line{kLineVs, kLineFs};
   GlBuffer instances;
@@ -143,6 +145,10 @@ struct Renderer::Impl {
   AirwayStyle cacheStyle = AirwayStyle::Hidden;
 
   const int width, height;  // pixels
+  // The frame's instruments are clipped by this plane (world, kept where
+  // dot(plane, (p, 1)) >= 0): behind the asked tip when the camera was pulled back.
+  Eigen::Vector4f clipPlane{0, 0, 0, 1};
+  bool twoSided = false;  // the frame's camera is outside the lumen: draw both faces of the wall
 
   Impl(int w, int h) : width(w), height(h) {
     std::vector<float> v;
@@ -192,8 +198,10 @@ struct Renderer::Impl {
     glBindBuffer(GL_ARRAY_BUFFER, instances.id);
     glBufferData(GL_ARRAY_BUFFER, list.size() * sizeof(Instance), list.data(), GL_STREAM_DRAW);
     glBindVertexArray(mesh.vao.id);
+    glEnable(GL_CLIP_DISTANCE0);  // only the instance shader writes gl_ClipDistance
     glDrawElementsInstanced(GL_TRIANGLES, mesh.indexCount, GL_UNSIGNED_INT, nullptr,
                             GLsizei(list.size()));
+    glDisable(GL_CLIP_DISTANCE0);
   }
 
   void drawLines(const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector4f& color,
@@ -218,6 +226,8 @@ struct Renderer::Impl {
     glUniform1i(glGetUniformLocation(prog, "ortho"), cam.orthoHeight > 0);
     glUniform1i(glGetUniformLocation(prog, "headlight"), style.headlight);
     glUniform1f(glGetUniformLocation(prog, "lightDistance"), float(style.lightDistance));
+    const GLint clip = glGetUniformLocation(prog, "clipPlane");
+    if (clip >= 0) glUniform4fv(clip, 1, clipPlane.data());
   }
 
   // The visible chunks as one multi-draw, adjacent index ranges merged.
@@ -291,9 +301,15 @@ struct Renderer::Impl {
     const bool ortho = camera.orthoHeight > 0;
     // From inside, the walls' inner (back) faces face the camera.
     if (scene.airway && style.airway == AirwayStyle::Tissue) {
-      setLighting(airway.id(), camera, style, viewProj);
-      glUniform1i(airway.uniform("mode"), 0);
-      glEnable(GL_CULL_FACE);
+      if (style.look == TissueLook::Wet) {
+        setLighting(wet.id(), camera, style, viewProj);
+        glUniform1f(wet.uniform("ringPeriod"), float(style.ringPeriodMm));
+        glUniform2f(wet.uniform("viewport"), float(width), float(height));
+      } else {
+        setLighting(airway.id(), camera, style, viewProj);
+        glUniform1i(airway.uniform("mode"), 0);
+      }
+      if (!twoSided) glEnable(GL_CULL_FACE);
       glCullFace(ortho ? GL_BACK : GL_FRONT);
       out.triangles = drawAirway(*scene.airway, camera, width, height, cull, !ortho);
       glDisable(GL_CULL_FACE);
@@ -418,12 +434,26 @@ Renderer::Renderer(int width, int height) : width_(width), height_(height) {
 
 Renderer::~Renderer() = default;
 
-RenderedImage Renderer::render(const Scene& scene, const Camera& camera, const ViewStyle& style,
+RenderedImage Renderer::render(const Scene& scene, const Camera& asked, const ViewStyle& style,
                                bool withDepth) {
   Impl& im = *impl_;
+  RenderedImage image;
+  Camera camera = asked;
+  im.clipPlane = {0, 0, 0, 1};
+  im.twoSided = false;
+  if (style.fromLumen && scene.airway && asked.orthoHeight <= 0) {
+    const LumenCamera lc = cameraInLumen(asked, scene.airway->airway().sdf, width_, height_);
+    camera = lc.camera;
+    image.pulledBackMm = lc.pulledBackMm;
+    im.twoSided = !lc.clear;  // no lumen behind the tip: the outside of the wall, lit, not black
+    if (lc.pulledBackMm > 0) {
+      const Eigen::Vector3f f = asked.forward().cast<float>();
+      im.clipPlane << f, -f.dot(asked.position().cast<float>());
+    }
+  }
+  image.camera = camera;
   im.beginFrame(style);
   const Eigen::Matrix4f viewProj = projectionMatrix(camera, width_, height_) * viewMatrix(camera);
-  RenderedImage image;
   const std::vector<Instance> lesion =
       im.drawOpaque(scene, camera, style, viewProj, culling, image);
   im.drawOverlays(scene, viewProj, style);
@@ -505,6 +535,7 @@ RenderedImage Renderer::renderOverCachedAirway(const Scene& scene, const Camera&
   }
   RenderedImage frame;
   frame.color = im.cache.clone();
+  frame.camera = camera;
   const cv::Rect rect = dynamicRect(scene, camera, width_, height_, im.windowParts);
   if (rect.empty()) return frame;
   im.window = rect;

@@ -14,6 +14,9 @@ struct RenderedImage {
   cv::Mat depth;      // CV_32F distance along the view axis, mm; +inf where nothing was hit; empty
                       // unless asked
   int triangles = 0;  // airway triangles drawn after culling
+  double pulledBackMm = 0;  // the camera drawn with lay this far behind the asked one
+                            // (lumen_camera); depth is measured from the camera drawn with
+  Camera camera;            // the camera drawn with
 };
 
 class Renderer {

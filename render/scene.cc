@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "render/cartilage_rings.h"
 #include "render/gl_context.h"
 #include "render/gl_resources.h"
 
@@ -52,20 +53,27 @@ RenderAirway::Gpu& RenderAirway::gpu() const {
     computeVertexNormals(withNormals);
     m = &withNormals;
   }
-  std::vector<float> interleaved(6 * m->vertices.size());
+  const std::vector<Eigen::Vector4f> rings =
+      cartilageRingCoordinates(*m, cells_, airway_.centerline);
+  constexpr int kFloats = 10;  // position, normal, ring coordinates
+  std::vector<float> interleaved(kFloats * m->vertices.size());
   for (std::size_t i = 0; i < m->vertices.size(); ++i) {
-    for (int j = 0; j < 3; ++j) interleaved[6 * i + j] = m->vertices[i][j];
-    for (int j = 0; j < 3; ++j) interleaved[6 * i + 3 + j] = m->normals[i][j];
+    float* v = &interleaved[kFloats * i];
+    for (int j = 0; j < 3; ++j) v[j] = m->vertices[i][j], v[3 + j] = m->normals[i][j];
+    for (int j = 0; j < 4; ++j) v[6 + j] = rings[i][j];
   }
   glBindVertexArray(gpu_->vao.id);
   glBindBuffer(GL_ARRAY_BUFFER, gpu_->vertices.id);
   glBufferData(GL_ARRAY_BUFFER, interleaved.size() * sizeof(float), interleaved.data(),
                GL_STATIC_DRAW);
   glEnableVertexAttribArray(0);
-  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, kFloats * sizeof(float), nullptr);
   glEnableVertexAttribArray(1);
-  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, kFloats * sizeof(float),
                         reinterpret_cast<void*>(3 * sizeof(float)));
+  glEnableVertexAttribArray(2);
+  glVertexAttribPointer(2, 4, GL_FLOAT, GL_FALSE, kFloats * sizeof(float),
+                        reinterpret_cast<void*>(6 * sizeof(float)));
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, gpu_->indices.id);
   glBufferData(GL_ELEMENT_ARRAY_BUFFER, cells_.indices.size() * sizeof(std::uint32_t),
                cells_.indices.data(), GL_STATIC_DRAW);
@@ -107,6 +115,13 @@ std::vector<Eigen::Vector3f> sliceContours(const TriangleMesh& mesh, double step
 }
 
 ViewStyle tipViewStyle() {
+  ViewStyle s;
+  s.look = TissueLook::Wet;
+  s.samples = 4;
+  return s;
+}
+
+ViewStyle plainTipViewStyle() {
   return ViewStyle{};
 }
 
@@ -116,6 +131,7 @@ ViewStyle externalViewStyle() {
   s.headlight = false;
   s.background = Eigen::Vector3f::Ones();
   s.samples = 4;
+  s.fromLumen = false;
   return s;
 }
 

@@ -52,6 +52,10 @@ struct Lesion {
 
 enum class AirwayStyle { Tissue, Translucent, Contours, Hidden };
 
+// How tissue looks: wet mucosa with cartilage rings (lit per fragment), or
+// plain (lit per vertex, no texture: the look before issue 13, for tests and figures).
+enum class TissueLook { Wet, Plain };
+
 struct ViewStyle {
   AirwayStyle airway = AirwayStyle::Tissue;
   bool xray = false;             // show the lesion through the wall
@@ -60,9 +64,13 @@ struct ViewStyle {
   bool instrumentStripe = true;  // the white line on every link (torsion, Figure 1.25)
   Eigen::Vector3f background = Eigen::Vector3f::Zero();  // RGB in [0, 1]
   int samples = 0;                                       // multisampling (0 = off)
+  TissueLook look = TissueLook::Plain;                   // AirwayStyle::Tissue only
+  double ringPeriodMm = 4;                               // wet: cartilage ring period, mm
+  bool fromLumen = true;  // perspective tip views: the camera kept inside the lumen (lumen_camera)
 };
 
-ViewStyle tipViewStyle();       // tissue, headlight, black background
+ViewStyle tipViewStyle();       // wet tissue, headlight, black background, 4x multisampling
+ViewStyle plainTipViewStyle();  // tipViewStyle() with the plain look, no multisampling
 ViewStyle externalViewStyle();  // translucent airway, white background, 4x multisampling
 
 struct Scene {

@@ -41,6 +41,86 @@ in vec3 vcolor;
 out vec4 color;
 void main() { color = vec4(vcolor, 1.0); })";
 
+// The wet look (issue 13), lit per fragment in linear light: Blinn-Phong
+// highlight from the headlight (at the eye, so the half vector is the light
+// direction), red light wrapping further round than green and blue (a
+// subsurface-like warm tint), value-noise colour variation and fine
+// vessel-like lines, cartilage rings as a bump along the branch axis
+// (`ring`: axis times weight, arc length; render/cartilage_rings), the
+// headlight's falloff, the scope's vignetting, then gamma 2.2.
+const char* const kWetVs = R"(#version 450 core
+layout(location = 0) in vec3 pos;
+layout(location = 1) in vec3 nrm;
+layout(location = 2) in vec4 ring;
+uniform mat4 viewProj;
+out vec3 wpos;
+out vec3 wnrm;
+out vec4 vring;
+void main() {
+  gl_Position = viewProj * vec4(pos, 1);
+  wpos = pos;
+  wnrm = nrm;
+  vring = ring;
+})";
+
+const char* const kWetFs = R"(#version 450 core
+in vec3 wpos;
+in vec3 wnrm;
+in vec4 vring;
+uniform vec3 eye;
+uniform vec3 viewDir;
+uniform int ortho;
+uniform int headlight;
+uniform float lightDistance;
+uniform float ringPeriod;
+uniform vec2 viewport;
+out vec4 color;
+float hash(vec3 p) {
+  p = fract(p * 0.3183099 + 0.1) * 17.0;
+  return fract(p.x * p.y * p.z * (p.x + p.y + p.z));
+}
+float vnoise(vec3 x) {
+  vec3 i = floor(x), f = fract(x);
+  f = f * f * (3.0 - 2.0 * f);
+  return mix(mix(mix(hash(i), hash(i + vec3(1, 0, 0)), f.x),
+                 mix(hash(i + vec3(0, 1, 0)), hash(i + vec3(1, 1, 0)), f.x), f.y),
+             mix(mix(hash(i + vec3(0, 0, 1)), hash(i + vec3(1, 0, 1)), f.x),
+                 mix(hash(i + vec3(0, 1, 1)), hash(i + vec3(1, 1, 1)), f.x), f.y), f.z);
+}
+void main() {
+  vec3 l = ortho == 1 ? -viewDir : eye - wpos;
+  float d = length(l);
+  l /= max(d, 1e-6);
+  vec3 n = normalize(wnrm);
+  if (dot(n, l) < 0.0) n = -n;  // the inner wall faces the camera
+  // Cartilage: a raised band every ringPeriod mm, its slope tilting the normal along the axis.
+  float w = length(vring.xyz);
+  vec3 axis = vring.xyz / max(w, 1e-6);
+  float phase = 6.2831853 * vring.w / ringPeriod;
+  float ridge = w * pow(0.5 + 0.5 * cos(phase), 2.0);
+  float slope = -w * 0.7 * (0.5 + 0.5 * cos(phase)) * sin(phase);
+  n = normalize(n - slope * (axis - dot(axis, n) * n));
+  // Mucosa colour (linear): blotches of ~3 mm, paler over cartilage, fine dark-red vessels.
+  float blotch = vnoise(wpos * 0.35);
+  vec3 albedo = mix(vec3(0.62, 0.12, 0.09), vec3(0.80, 0.25, 0.19), blotch);
+  albedo = mix(albedo, vec3(0.85, 0.55, 0.45), 0.5 * ridge);
+  float vein = vnoise(wpos * 0.8 + vec3(3.1)) + 0.5 * vnoise(wpos * 2.3);
+  albedo = mix(albedo, vec3(0.30, 0.015, 0.02), 0.6 * (1.0 - smoothstep(0.0, 0.03, abs(vein - 0.75))));
+  float ndl = max(dot(n, l), 0.0);
+  vec3 wrap = vec3(0.45, 0.12, 0.08);
+  float fall = headlight == 1 ? min(lightDistance * lightDistance / (d * d), 3.0) : 1.0;
+  float ambient = headlight == 1 ? 0.0 : 0.15;
+  vec3 c = albedo * ((vec3(ndl) + wrap) / (1.0 + wrap) * fall + ambient);
+  // Tone map by the brightest channel, so that near walls keep their hue.
+  float peak = max(c.r, max(c.g, c.b));
+  c *= (1.0 - exp(-1.6 * peak)) / max(peak, 1e-6);
+  // The wet highlight: small and sharp, with a faint sheen around it.
+  c += vec3(0.85 * pow(ndl, 220.0) + 0.05 * pow(ndl, 12.0)) * min(fall, 1.2);
+  vec2 q = gl_FragCoord.xy / viewport * 2.0 - 1.0;
+  c = min(c * (1.0 - 0.22 * dot(q, q)), vec3(1.0));
+  color = vec4(pow(c, vec3(1.0 / 2.2)), 1.0);
+})";
+
 const char* const kInstanceVs = R"(#version 450 core
 layout(location = 0) in vec3 pos;
 layout(location = 1) in vec3 nrm;
@@ -48,6 +128,7 @@ layout(location = 2) in mat4 model;
 layout(location = 6) in vec4 icolor;
 layout(location = 7) in vec4 params;
 uniform mat4 viewProj;
+uniform vec4 clipPlane;
 out vec3 wpos;
 out vec3 wnrm;
 out vec3 lpos;
@@ -63,6 +144,7 @@ void main() {
   vcolor = icolor;
   vparams = params;
   gl_Position = viewProj * w;
+  gl_ClipDistance[0] = dot(clipPlane, vec4(w.xyz, 1.0));
 })";
 
 // params.x > 0: the white line along the link's local +x side.
