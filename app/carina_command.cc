@@ -39,7 +39,7 @@ Action addCarinaCommand(CLI::App& cli) {
     nlohmann::json j = registrationToJson(r);
     j["image_size"] = {settings.width, settings.height};
     j["endoscope"] = instrument.spec.name;
-    std::filesystem::create_directories(o->out);
+    makeOutputDirectories(o->out);
     const std::filesystem::path dir(o->out);
     writePng(dir / "carina.png", r.view);
     writeTextAtomically(dir / "carina.json", j.dump(1) + "\n");

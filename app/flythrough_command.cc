@@ -78,7 +78,7 @@ Action addFlythroughCommand(CLI::App& cli) {
     const double fov = settings.fovDeg > 0 ? settings.fovDeg : 120;
     std::vector<Camera> cams = routeCameras(route, o->frames, up, fov);
     for (Camera& c : cams) c.distortion = settings.distortion;
-    std::filesystem::create_directories(o->out);
+    makeOutputDirectories(o->out);
     const std::filesystem::path dir(o->out);
     std::unique_ptr<MovieWriter> movie;
     if (!o->noVideo)

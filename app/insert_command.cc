@@ -47,7 +47,7 @@ double pick(const CLI::Option* option, double value, const std::optional<double>
 void writeOutputs(const InsertOptions& o, const InsertionResult& r,
                   const InstrumentScenario& instrument, const Airway& airway,
                   const Scenario& scenario) {
-  std::filesystem::create_directories(o.out);
+  makeOutputDirectories(o.out);
   if (o.video || o.frames) {
     MovieOptions m;
     m.view = parseMovieView(o.view, "--view");

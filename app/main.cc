@@ -6,6 +6,7 @@
 
 #include "app/commands.h"
 #include "endoguide/version.h"
+#include "model/base/atomic_file.h"
 #include "model/base/error.h"
 #include "model/base/parallel_tasks.h"
 #include "model/base/resource_limits.h"
@@ -64,6 +65,7 @@ int main(int argc, char** argv) {
       if (sub->parsed()) action();
     return 0;
   } catch (const InputError& e) {
+    discardRunOutputs();  // no half of a result set stays behind
     std::cerr << "endoguide: " << e.what() << "\n";
     return 2;
   } catch (const InfeasibleError& e) {
@@ -72,9 +74,11 @@ int main(int argc, char** argv) {
   } catch (const std::filesystem::filesystem_error& e) {
     // A path the user gave that cannot be used (an output folder that is a
     // file, no permission, a full disk): bad input, naming the path.
+    discardRunOutputs();
     std::cerr << "endoguide: " << e.path1().string() << ": " << e.code().message() << "\n";
     return 2;
   } catch (const std::exception& e) {
+    discardRunOutputs();
     std::cerr << "endoguide: internal error: " << e.what() << "\n";
     return 1;
   }

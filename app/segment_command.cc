@@ -167,7 +167,7 @@ Action addSegmentCommand(CLI::App& cli) {
                       {"surface", result.surfaceMs},
                       {"centerline", result.centerlineMs}};
     // Everything is computed; only now is anything written.
-    fs::create_directories(o->out);
+    makeOutputDirectories(o->out);
     const fs::path dir(o->out);
     writeSurfaceMesh(airway.surface, (dir / "airway.stl").string());
     writeSurfaceMesh(airway.surface, (dir / "airway.vtp").string());

@@ -141,7 +141,7 @@ std::vector<std::filesystem::path> complexity(const ExperimentOptions& o,
   a.notes = {"fit: " + polyText(p4), "text: " + polyText(text4)};
   b.notes = {"fit: " + polyText(p1), "text: " + polyText(text1)};
   f.panels = {a, b};
-  std::filesystem::create_directories(dir);
+  makeOutputDirectories(dir);
   const std::vector<std::filesystem::path> paths = {dir / "complexity.csv", dir / "complexity.json",
                                                     dir / "complexity.png", dir / "complexity.svg"};
   writeTextAtomically(paths[0], csv);
@@ -279,7 +279,7 @@ std::vector<std::filesystem::path> insertionTable(const ExperimentOptions& o,
       {"experiment", "insertion-table"},
       {"note", "times are wall-clock on this machine and vary from run to run"},
       {"rows", table}};
-  std::filesystem::create_directories(dir);
+  makeOutputDirectories(dir);
   const std::vector<std::filesystem::path> paths = {
       dir / "insertion-table.csv", dir / "insertion-table.json", dir / "insertion-table.png",
       dir / "insertion-table.svg"};

@@ -284,7 +284,7 @@ std::vector<std::filesystem::path> writeValidationOutputs(const ValidationResult
                                                           const Points3& markers,
                                                           const nlohmann::json& json,
                                                           const std::filesystem::path& dir) {
-  std::filesystem::create_directories(dir);
+  makeOutputDirectories(dir);
   const PlotFigure figure = validationFigure(r, shapes);
   const std::vector<std::filesystem::path> paths = {dir / "validation.json", dir / "markers.csv",
                                                     dir / "validation.png", dir / "validation.svg"};

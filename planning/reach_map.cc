@@ -205,7 +205,7 @@ std::vector<std::filesystem::path> writeReachOutputs(const ReachMap& map, const 
                                                      const nlohmann::json& json,
                                                      const std::string& title,
                                                      const std::filesystem::path& dir) {
-  std::filesystem::create_directories(dir);
+  makeOutputDirectories(dir);
   std::vector<std::filesystem::path> paths = {dir / "reach.json", dir / "branches.csv",
                                               dir / "summary.csv"};
   writeTextAtomically(paths[0], json.dump(1) + "\n");

@@ -70,6 +70,7 @@ void MovieWriter::finish() {
   writer_.release();
   if (!fs::exists(tmp_)) throw std::runtime_error(path_.string() + ": the encoder wrote no file");
   fs::rename(tmp_, path_);
+  noteRunOutput(path_);
   finished_ = true;
 }
 
@@ -98,6 +99,7 @@ void FrameSequence::write(const cv::Mat& bgr) {
 void FrameSequence::finish() {
   fs::remove_all(final_);
   fs::rename(tmp_, final_);
+  noteRunOutput(final_);
   finished_ = true;
 }
 

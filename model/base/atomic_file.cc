@@ -6,8 +6,10 @@
 
 #include <cerrno>
 #include <fstream>
+#include <mutex>
 #include <regex>
 #include <system_error>
+#include <vector>
 
 #include "model/base/error.h"
 
@@ -67,6 +69,50 @@ int removeStaleTemps(const fs::path& dir) {
   return removed;
 }
 
+namespace {
+
+struct RunOutputs {
+  std::mutex mutex;
+  std::vector<fs::path> files, folders;  // in the order made
+};
+
+RunOutputs& runOutputs() {
+  static RunOutputs outputs;
+  return outputs;
+}
+
+}  // namespace
+
+void makeOutputDirectories(const fs::path& dir) {
+  std::vector<fs::path> made;  // the missing ancestors, outermost first
+  for (fs::path p = fs::absolute(dir).lexically_normal(); !p.empty() && !fs::exists(p);
+       p = p.parent_path()) {
+    made.insert(made.begin(), p);
+    if (p == p.parent_path()) break;
+  }
+  fs::create_directories(dir);
+  RunOutputs& run = runOutputs();
+  const std::lock_guard lock(run.mutex);
+  run.folders.insert(run.folders.end(), made.begin(), made.end());
+}
+
+void noteRunOutput(const fs::path& path) {
+  RunOutputs& run = runOutputs();
+  const std::lock_guard lock(run.mutex);
+  run.files.push_back(fs::absolute(path));
+}
+
+void discardRunOutputs() {
+  RunOutputs& run = runOutputs();
+  const std::lock_guard lock(run.mutex);
+  std::error_code ignored;
+  for (auto it = run.files.rbegin(); it != run.files.rend(); ++it) fs::remove_all(*it, ignored);
+  for (auto it = run.folders.rbegin(); it != run.folders.rend(); ++it)
+    if (fs::is_empty(*it, ignored)) fs::remove(*it, ignored);
+  run.files.clear();
+  run.folders.clear();
+}
+
 void writeAtomically(const fs::path& path, const std::function<void(const fs::path&)>& write) {
   removeStaleTemps(parentDir(path));
   const fs::path tmp = atomicTempPath(path);
@@ -74,6 +120,7 @@ void writeAtomically(const fs::path& path, const std::function<void(const fs::pa
     write(tmp);
     if (!fs::exists(tmp)) throw std::runtime_error(path.string() + ": writer produced no file");
     fs::rename(tmp, path);
+    noteRunOutput(path);
   } catch (...) {
     std::error_code ignored;
     fs::remove(tmp, ignored);
@@ -85,13 +132,19 @@ void writeBytesAtomically(const fs::path& path, std::string_view bytes) {
   const fs::path parent = parentDir(path);
   auto namedTemp = [&] {  // where O_TMPFILE or /proc is missing; reports the real errors
     writeAtomically(path, [&](const fs::path& tmp) {
+      errno = 0;
       std::ofstream out(tmp, std::ios::binary);
       out.write(bytes.data(), std::streamsize(bytes.size()));
       out.close();
-      if (!out) throw inputError(path.string(), 0, "cannot write file");
+      if (!out) failWrite(path, errno ? errno : EIO);  // errno: the open or write that failed
     });
   };
   const int fd = ::open(parent.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0666);
+  // No permission, a read-only or full file system: say so. Anything else
+  // (no O_TMPFILE on this file system): a named temp.
+  if (fd < 0 && (errno == EACCES || errno == EPERM || errno == EROFS || errno == ENOSPC ||
+                 errno == EDQUOT))
+    failWrite(path, errno);
   if (fd < 0) return namedTemp();
   if (!writeAll(fd, bytes)) {
     const int error = errno;
@@ -113,6 +166,7 @@ void writeBytesAtomically(const fs::path& path, std::string_view bytes) {
     fs::remove(tmp, ignored);
     throw fs::filesystem_error("cannot write", path, ec);
   }
+  noteRunOutput(path);
 }
 
 void writeTextAtomically(const fs::path& path, const std::string& text) {

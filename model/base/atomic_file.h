@@ -30,6 +30,15 @@ void writeTextAtomically(const std::filesystem::path& path, const std::string& t
 // The temp name of `path` for this process: dir/.<stem>.tmp<pid><ext>.
 std::filesystem::path atomicTempPath(const std::filesystem::path& path);
 
+// A run's outputs, so a run that fails (exit 2, or an internal error) can
+// take back what it wrote, leaving the folders as they were before it:
+// every file renamed into place above and every folder made here is
+// remembered (thread-safe).
+void makeOutputDirectories(const std::filesystem::path& dir);  // create_directories, remembered
+void noteRunOutput(const std::filesystem::path& path);         // a file or folder renamed in place
+// Removes the run's files and then its folders if they are empty; newest first.
+void discardRunOutputs();
+
 // Removes dir's temp files and folders (".<name>.tmp<pid>[.ext]") whose
 // process no longer runs: what SIGKILLed runs left. Returns how many.
 int removeStaleTemps(const std::filesystem::path& dir);
