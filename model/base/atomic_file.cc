@@ -142,8 +142,8 @@ void writeBytesAtomically(const fs::path& path, std::string_view bytes) {
   const int fd = ::open(parent.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0666);
   // No permission, a read-only or full file system: say so. Anything else
   // (no O_TMPFILE on this file system): a named temp.
-  if (fd < 0 && (errno == EACCES || errno == EPERM || errno == EROFS || errno == ENOSPC ||
-                 errno == EDQUOT))
+  if (fd < 0 &&
+      (errno == EACCES || errno == EPERM || errno == EROFS || errno == ENOSPC || errno == EDQUOT))
     failWrite(path, errno);
   if (fd < 0) return namedTemp();
   if (!writeAll(fd, bytes)) {
