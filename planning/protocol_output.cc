@@ -347,7 +347,7 @@ ProtocolSheet protocolSheet(const Protocol& p) {
 
 std::vector<std::filesystem::path> writeProtocolOutputs(const Protocol& p,
                                                         const std::filesystem::path& dir) {
-  std::filesystem::create_directories(dir / "views");
+  makeOutputDirectories(dir / "views");  // taken back if the run fails
   std::vector<std::filesystem::path> written;
   for (const ProtocolView& v : p.views) {
     writePng(dir / "views" / v.name, withAimMark(v));
