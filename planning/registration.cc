@@ -4,6 +4,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "model/anatomy/airway_labels.h"
 #include "model/base/error.h"
 #include "render/instrument_view.h"
 
@@ -14,9 +15,11 @@ const char* const kRotationZeroConvention =
     "rotation site, that shows the main carina vertical (the two main-bronchus openings side by "
     "side). Positive = turning the shaft clockwise as seen by the operator looking down the scope "
     "toward the carina (right-handed about the viewing direction); the picture then turns "
-    "counter-clockwise. Values in (-90, 90]: the smaller turn. The carina is also vertical 180 "
-    "deg further (its twin, every alpha 180 deg off): main_bronchi says on which side of the image "
-    "each main bronchus lies at rotation zero (the registration view labels them R and L).";
+    "counter-clockwise. Of the two rolls that show the carina vertical (180 deg apart), rotation "
+    "zero is the one with the patient's right main bronchus on the right of the image, so values "
+    "lie in (-180, 180]; the other is its twin (every alpha 180 deg off). The main bronchi are "
+    "named by the anatomy (main_bronchi_named_by); main_bronchi says on which side of the image "
+    "each lies at rotation zero (the registration view labels them R and L).";
 
 namespace {
 
@@ -42,6 +45,35 @@ InstrumentShape rotationSiteShape(const Airway& airway, const InstrumentScenario
   return site.shapes.front();
 }
 
+// Which of landmarks.mainBronchi (0 or 1) is the patient's right main
+// bronchus: by the tree's anatomy (its source's lobe columns or the atlas
+// match, airway_labels); by world direction (pointing to LPS -x) only when
+// the labels do not name the landmarks' bronchi. `namedBy` says which.
+int rightMainBronchusByAnatomy(const Airway& airway, std::string& namedBy) {
+  const Landmarks& lm = airway.landmarks;
+  const AirwayLabels labels = labelAirway(airway.centerline);
+  for (int i = 0; i < 2; ++i)
+    if (labels.rightMainBronchus >= 0 && labels.rightMainBronchus == lm.mainBronchi[i] &&
+        labels.leftMainBronchus == lm.mainBronchi[1 - i]) {
+      namedBy = "anatomy, " + labels.method + " labels (" + labels.sideCue + ")";
+      return i;
+    }
+  namedBy =
+      "world direction: the tree's labels do not name its main bronchi, so the right one "
+      "is the one pointing to the patient's right (LPS -x)";
+  return rightMainBronchus(lm);
+}
+
+// Rotation zero from the folded roll (-90, 90]: the roll, or the roll + 180
+// deg, whichever shows the right main bronchus on the right of the image.
+// Stays folded when the bronchi do not project into the view.
+double unfoldRollZero(const Airway& airway, const Camera& cam, int right, double foldedDeg,
+                      int width, int height) {
+  const auto at = geometricCarinaRoll(airway, cam.rolled(foldedDeg), width, height);
+  if (!at || at->centers[right].x() > at->centers[1 - right].x()) return foldedDeg;
+  return foldedDeg > 0 ? foldedDeg - 180 : foldedDeg + 180;
+}
+
 // The view turned to rotation zero with the reference line through the
 // ridge (undistorted views only) and the openings the picture shows.
 void drawTurnedView(const Airway& airway, const Scene& scene, const Camera& cam,
@@ -53,7 +85,7 @@ void drawTurnedView(const Airway& airway, const Scene& scene, const Camera& cam,
   r.shown = imageCarinaRoll(frame.depth);
   // Which opening is which: the main bronchi projected into the turned view.
   const Landmarks& lm = airway.landmarks;
-  const int right = rightMainBronchus(lm);
+  const int right = r.rightMainBronchusIndex;
   const auto at =
       geometricCarinaRoll(airway, rolled.rolled(0), renderer.width(), renderer.height());
   std::array<std::string, 2> labels;
@@ -73,7 +105,14 @@ void drawTurnedView(const Airway& airway, const Scene& scene, const Camera& cam,
                                     airway.landmarks.carinaRidge);
   std::ostringstream caption;
   caption << std::fixed << std::setprecision(1) << "rotation zero " << r.rollZeroDeg << " deg";
-  if (r.geometric && r.image) caption << " (image " << r.image->rollDeg << ")";
+  if (r.geometric && r.image) {  // the image's measure, unfolded as rotation zero was
+    const double image = r.image->rollDeg + (r.rollZeroDeg - r.geometric->rollDeg);
+    caption << " (image "
+            << (image > 180     ? image - 360
+                : image <= -180 ? image + 360
+                                : image)
+            << ")";
+  }
   const double column = ridge && settings.distortion == 0 ? ridge->x() : -1;
   drawCarinaOverlay(r.view, r.shown, caption.str(), column, labels);
 }
@@ -108,7 +147,10 @@ CarinaRegistration registerCarina(const Airway& airway, const RenderAirway& rend
   r.image = imageCarinaRoll(frame.depth);
   if (!r.geometric && !r.image)
     throw InfeasibleError("the main carina is not in view from the rotation site");
-  r.rollZeroDeg = r.geometric ? r.geometric->rollDeg : r.image->rollDeg;
+  r.rightMainBronchusIndex = rightMainBronchusByAnatomy(airway, r.mainBronchiNamedBy);
+  r.rollZeroDeg = unfoldRollZero(airway, cam, r.rightMainBronchusIndex,
+                                 r.geometric ? r.geometric->rollDeg : r.image->rollDeg,
+                                 renderer.width(), renderer.height());
   drawTurnedView(airway, scene, cam, settings, renderer, r);
   return r;
 }
@@ -143,6 +185,7 @@ nlohmann::json registrationToJson(const CarinaRegistration& r) {
        {"branch_id", r.mainBronchusIds[0]},
        {"image_side", r.rightBronchusImageSide}},
       {{"bronchus", "left"}, {"branch_id", r.mainBronchusIds[1]}, {"image_side", other}}};
+  j["main_bronchi_named_by"] = r.mainBronchiNamedBy;
   return j;
 }
 

@@ -25,17 +25,20 @@ constexpr double kRotationSiteBackMm = 30;
 extern const char* const kRotationZeroConvention;
 
 struct CarinaRegistration {
-  CarinaTouch touch;                        // carina touch depth rl and its shape
-  double rotationSiteDepthMm = 0;           // rl - kRotationSiteBackMm, mm
-  InstrumentShape rotationSiteShape;        // the best shape there
-  double fovDeg = 0;                        // the tip camera's field of view, deg
-  double rollZeroDeg = 0;                   // rotation zero, deg (render/carina_view.h convention)
+  CarinaTouch touch;                  // carina touch depth rl and its shape
+  double rotationSiteDepthMm = 0;     // rl - kRotationSiteBackMm, mm
+  InstrumentShape rotationSiteShape;  // the best shape there
+  double fovDeg = 0;                  // the tip camera's field of view, deg
+  double rollZeroDeg = 0;             // rotation zero, deg, (-180, 180] (kRotationZeroConvention)
   std::optional<CarinaOpenings> geometric;  // main bronchi projected into the unturned view
   std::optional<CarinaOpenings> image;      // openings found in the rendered depth image
   std::optional<CarinaOpenings> shown;      // openings found in the turned view (the overlay)
   // At rotation zero: the patient's right main bronchus opens on this side
-  // of the image ("left" or "right"); the 180 deg twin swaps them.
+  // of the image ("right"; "left" only if the roll could not be unfolded,
+  // "" if the bronchi are not in view); the 180 deg twin swaps them.
   std::string rightBronchusImageSide;
+  int rightMainBronchusIndex = 0;  // which of landmarks.mainBronchi is the right one (0, 1)
+  std::string mainBronchiNamedBy;  // how right was told from left, in words
   std::array<int, 2> mainBronchusIds{-1, -1};  // branch ids: [0] right, [1] left main bronchus
   cv::Mat view;  // BGR tip view turned to rotation zero (lens distortion applied), overlay drawn
 };
