@@ -35,7 +35,9 @@ namespace {
 const gdcm::Tag kSopClass(0x0008, 0x0016), kImageType(0x0008, 0x0008), kStudyUid(0x0020, 0x000d),
     kSeriesUid(0x0020, 0x000e), kFrameUid(0x0020, 0x0052), kOrientation(0x0020, 0x0037),
     kPosition(0x0020, 0x0032), kPixelSpacing(0x0028, 0x0030), kRows(0x0028, 0x0010),
-    kColumns(0x0028, 0x0011), kFrames(0x0028, 0x0008), kBitsAllocated(0x0028, 0x0100);
+    kColumns(0x0028, 0x0011), kFrames(0x0028, 0x0008), kBitsAllocated(0x0028, 0x0100),
+    kPatientId(0x0010, 0x0020), kStudyId(0x0020, 0x0010), kStudyDate(0x0008, 0x0020),
+    kSliceThickness(0x0018, 0x0050), kContrast(0x0018, 0x0010);
 constexpr int kMinSlices = 8;  // a stack with fewer is not a CT volume (checkCtVolume)
 
 // GDCM reports problems on std::cerr unless told not to.
@@ -369,9 +371,45 @@ std::string plural(int n, const char* what) {
   return std::to_string(n) + " " + what + (n == 1 ? "" : "s");
 }
 
-}  // namespace
+// The study's records from the stack's first slice (CtMetadata).
+// A header string for the sheet: at most 64 bytes (LO), printable ASCII
+// (control bytes blanked, other character sets' bytes shown as '?').
+std::string record(const char* value) {
+  std::string v = trimmed(value).substr(0, 64);
+  for (char& c : v) {
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7f) c = ' ';
+    if (u >= 0x80) c = '?';
+  }
+  while (!v.empty() && v.back() == ' ') v.pop_back();
+  return v;
+}
 
-CtVolume readDicomSeries(const std::string& directory) {
+CtMetadata metadataOf(const gdcm::Scanner& s, const std::string& file) {
+  CtMetadata m;
+  m.format = "DICOM";
+  const char* f = file.c_str();
+  m.patientId = record(s.GetValue(f, kPatientId));
+  m.studyId = record(s.GetValue(f, kStudyId));
+  m.studyDate = record(s.GetValue(f, kStudyDate));
+  if (m.studyDate.size() == 8 && std::all_of(m.studyDate.begin(), m.studyDate.end(),
+                                             [](char c) { return c >= '0' && c <= '9'; }))
+    m.studyDate =
+        m.studyDate.substr(0, 4) + "-" + m.studyDate.substr(4, 2) + "-" + m.studyDate.substr(6);
+  const std::vector<double> t = numbers(s.GetValue(f, kSliceThickness));
+  if (t.size() == 1 && t[0] > 0 && std::isfinite(t[0])) m.sliceThicknessMm = t[0];
+  m.contrast = record(s.GetValue(f, kContrast));
+  return m;
+}
+
+// The one CT stack under a directory: its images (not yet read), what was skipped, the records.
+struct ChosenStack {
+  std::vector<DicomImage> images;
+  std::map<std::string, int> skipped;
+  CtMetadata metadata;
+};
+
+ChosenStack chooseStack(const std::string& directory) {
   QuietGdcm quiet;
   gdcm::Directory dir;
   dir.Load(directory, true);  // nested directories too
@@ -382,7 +420,8 @@ CtVolume readDicomSeries(const std::string& directory) {
                      "number of files " + std::to_string(files) + ": above the limit of " +
                          std::to_string(kMaxDicomFiles));
   for (const gdcm::Tag& t : {kSopClass, kImageType, kStudyUid, kSeriesUid, kFrameUid, kOrientation,
-                             kPosition, kPixelSpacing, kRows, kColumns, kFrames, kBitsAllocated})
+                             kPosition, kPixelSpacing, kRows, kColumns, kFrames, kBitsAllocated,
+                             kPatientId, kStudyId, kStudyDate, kSliceThickness, kContrast})
     scanner.AddTag(t);
   // GDCM allocates what an element's length claims: lengths are checked first.
   gdcm::Directory::FilenamesType candidates;
@@ -434,7 +473,22 @@ CtVolume readDicomSeries(const std::string& directory) {
                      "mixed DICOM series, " + std::to_string(volumes.size()) + " series: " + list +
                          "; give a directory with one series");
   }
-  const std::vector<DicomImage>& images = *volumes.front();
+  ChosenStack chosen{*volumes.front(), std::move(skipped), {}};
+  chosen.metadata = metadataOf(scanner, chosen.images.front().file);
+  return chosen;
+}
+
+}  // namespace
+
+CtMetadata readDicomMetadata(const std::string& directory) {
+  return chooseStack(directory).metadata;
+}
+
+CtVolume readDicomSeries(const std::string& directory) {
+  QuietGdcm quiet;
+  ChosenStack chosen = chooseStack(directory);
+  const std::vector<DicomImage>& images = chosen.images;
+  const std::map<std::string, int>& skipped = chosen.skipped;
   checkStackSize(images, directory);
   Stack s;
   s.row = images.front().row, s.col = images.front().col;
@@ -465,6 +519,7 @@ CtVolume readDicomSeries(const std::string& directory) {
   }
   CtVolume ct = stackToVolume(std::move(s), directory);
   ct.source = directory;
+  ct.metadata = chosen.metadata;
   if (!skipped.empty()) {
     std::string text = "skipped";
     for (const auto& [why, n] : skipped) text += " " + plural(n, "file") + " (" + why + "),";

@@ -30,4 +30,8 @@ inline constexpr std::int64_t kMaxDicomFiles = 200'000;  // files under the dire
 // corrupt files, headers beyond the bounds above.
 CtVolume readDicomSeries(const std::string& directory);
 
+// The records of the stack readDicomSeries would read (CtMetadata), without
+// reading its pixels; the same InputErrors for a directory without one stack.
+CtMetadata readDicomMetadata(const std::string& directory);
+
 }  // namespace endoguide

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
@@ -127,13 +128,21 @@ void writePlanes(const CtVolume& ct, int k0, int planes, const SeriesUids& uids,
   put(ds, 0x0008, 0x0008, "ORIGINAL\\PRIMARY\\AXIAL", gdcm::VR::CS);
   put(ds, 0x0008, 0x0060, "CT", gdcm::VR::CS);
   put(ds, 0x0010, 0x0010, "Synthetic^CT", gdcm::VR::PN);
-  put(ds, 0x0010, 0x0020, "endoguide", gdcm::VR::LO);
+  const CtMetadata& m = ct.metadata;
+  put(ds, 0x0010, 0x0020, m.patientId.empty() ? "endoguide" : m.patientId, gdcm::VR::LO);
+  if (!m.studyId.empty()) put(ds, 0x0020, 0x0010, m.studyId, gdcm::VR::SH);
+  if (!m.studyDate.empty()) {  // DA: YYYYMMDD
+    std::string date = m.studyDate;
+    date.erase(std::remove(date.begin(), date.end(), '-'), date.end());
+    put(ds, 0x0008, 0x0020, date, gdcm::VR::DA);
+  }
+  if (!m.contrast.empty()) put(ds, 0x0018, 0x0010, m.contrast, gdcm::VR::LO);
   put(ds, 0x0020, 0x000d, uids.study, gdcm::VR::UI);
   put(ds, 0x0020, 0x000e, o.blankSeriesUid ? "" : uids.series, gdcm::VR::UI);
   put(ds, 0x0020, 0x0052, uids.frame, gdcm::VR::UI);
   put(ds, 0x0020, 0x0013, std::to_string(index + 1), gdcm::VR::IS);
   char thickness[32];
-  std::snprintf(thickness, sizeof thickness, "%.6g", ct.spacing.z());
+  std::snprintf(thickness, sizeof thickness, "%.6g", m.sliceThicknessMm.value_or(ct.spacing.z()));
   put(ds, 0x0018, 0x0050, thickness, gdcm::VR::DS);
   char name[40];
   if (o.namesFileId)

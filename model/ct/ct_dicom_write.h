@@ -22,8 +22,9 @@ struct DicomWriteOptions {
 // Writes one CT Image Storage file per slice (slice_0000.dcm, ...; int16 HU)
 // at ct.world(0, 0, k) with ct.direction's first two columns as orientation
 // (a third column off the normal is a gantry tilt) into `directory`, which
-// must not exist or be empty; atomically (a temporary directory renamed
-// once complete).
+// must not exist or be empty, with ct.metadata's records (PatientID
+// "endoguide" and SliceThickness = the spacing when not given); atomically (a temporary directory
+// renamed once complete).
 void writeDicomSeries(const CtVolume& ct, const std::string& directory,
                       const DicomWriteOptions& options = {});
 

@@ -156,6 +156,22 @@ void splitDirection(const Eigen::Matrix3d& m, CtVolume& ct) {
 
 const Eigen::Matrix3d kLpsFromRas = Eigen::Vector3d(-1, -1, 1).asDiagonal();
 
+// NIfTI has no patient, study, date or contrast fields: descrip only.
+CtMetadata niftiMetadata(vtkNIFTIImageHeader* h) {
+  CtMetadata m;
+  m.format = "NIfTI";
+  const char* d = h ? h->GetDescrip() : nullptr;
+  std::string text = d ? std::string(d).substr(0, 80) : "";
+  while (!text.empty() && (text.back() == ' ' || text.back() == '\0')) text.pop_back();
+  for (char& c : text) {  // printable ASCII for the sheet
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7f) c = ' ';
+    if (u >= 0x80) c = '?';
+  }
+  m.description = text;
+  return m;
+}
+
 CtVolume readNifti(const std::string& path) {
   vtkNew<vtkNIFTIImageReader> reader;
   {
@@ -167,6 +183,7 @@ CtVolume readNifti(const std::string& path) {
   CtVolume ct;
   ct.source = path;
   vtkNIFTIImageHeader* h = reader->GetNIFTIHeader();
+  ct.metadata = niftiMetadata(h);
   if (h->GetDim(0) < 3 || h->GetDim(3) <= 1)
     throw inputError(path, 0,
                      "not a CT volume: a 2D image (" +
@@ -339,7 +356,31 @@ CtVolume readCtVolume(const std::string& path) {
         path, 0,
         "unknown CT format (use a DICOM directory, .nii, .nii.gz, .nrrd, .nhdr, .mha, .mhd)");
   checkCtVolume(ct);
+  if (endsWith(p, ".nrrd") || endsWith(p, ".nhdr")) ct.metadata.format = "NRRD";
+  if (endsWith(p, ".mha") || endsWith(p, ".mhd")) ct.metadata.format = "MetaImage";
   return ct;
+}
+
+CtMetadata readCtMetadata(const std::string& path) {
+  if (!fs::exists(path)) throw inputError(path, 0, "file not found");
+  checkCtHeader(path);
+  const std::string p = lower(path);
+  if (fs::is_directory(path)) return readDicomMetadata(path);
+  if (endsWith(p, ".nii") || endsWith(p, ".nii.gz")) {
+    vtkNew<vtkNIFTIImageReader> reader;
+    QuietVtk quiet;
+    if (!reader->CanReadFile(path.c_str()))
+      throw inputError(path, 0, "not a NIfTI file (bad header)");
+    VtkErrors errors(reader);
+    reader->SetFileName(path.c_str());
+    reader->UpdateInformation();  // the header only
+    if (!errors.first.empty()) throw inputError(path, 0, "unreadable NIfTI header");
+    return niftiMetadata(reader->GetNIFTIHeader());
+  }
+  CtMetadata m;
+  if (endsWith(p, ".nrrd") || endsWith(p, ".nhdr")) m.format = "NRRD";
+  if (endsWith(p, ".mha") || endsWith(p, ".mhd")) m.format = "MetaImage";
+  return m;
 }
 
 void writeNifti(const CtVolume& ct, const std::string& path) {
@@ -369,6 +410,8 @@ void writeNifti(const CtVolume& ct, const std::string& path) {
     VtkErrors errors(writer);
     writer->SetInputData(image);
     writer->SetFileName(side.c_str());
+    if (!ct.metadata.description.empty())
+      writer->SetDescription(ct.metadata.description.substr(0, 79).c_str());
     if (rot.determinant() > 0) writer->SetQFormMatrix(m);
     writer->SetSFormMatrix(m);
     writer->Write();

@@ -15,10 +15,15 @@ namespace endoguide {
 // unreadable, corrupt, truncated, 2D, without spacing or without air.
 CtVolume readCtVolume(const std::string& path);
 
+// The CT's records (CtMetadata) from its header, without reading the voxels
+// (DICOM: of the stack readCtVolume would read). InputError as readCtVolume.
+CtMetadata readCtMetadata(const std::string& path);
+
 // True if `path` looks like a CT this reader knows (extension or directory).
 bool isCtPath(const std::string& path);
 
-// Writes a NIfTI-1 file (.nii or .nii.gz) with qform and sform, atomically.
+// Writes a NIfTI-1 file (.nii or .nii.gz) with qform and sform and
+// ct.metadata.description as descrip, atomically.
 void writeNifti(const CtVolume& ct, const std::string& path);
 
 }  // namespace endoguide

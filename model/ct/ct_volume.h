@@ -6,10 +6,27 @@
 #include <Eigen/Core>
 #include <Eigen/LU>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace endoguide {
+
+// What the CT's header says about the study, for the protocol sheet's
+// records; "" / nullopt = not in the header. DICOM: PatientID (0010,0020),
+// StudyID (0020,0010), StudyDate (0008,0020), SliceThickness (0018,0050),
+// ContrastBolusAgent (0018,0010) of the stack's first slice. NIfTI: descrip
+// only (it has no patient, study, date or contrast fields; pixdim[3] is the
+// slice spacing, not the thickness). NRRD / MetaImage: none.
+struct CtMetadata {
+  std::string format;                      // "DICOM", "NIfTI", "NRRD", "MetaImage"
+  std::string patientId;                   // (0010,0020)
+  std::string studyId;                     // (0020,0010)
+  std::string studyDate;                   // (0008,0020) as YYYY-MM-DD (as given if not a date)
+  std::optional<double> sliceThicknessMm;  // (0018,0050), mm
+  std::string contrast;                    // (0018,0010) contrast / bolus agent
+  std::string description;                 // NIfTI descrip
+};
 
 struct CtVolume {
   std::string source;                                 // file or directory it came from
@@ -20,6 +37,7 @@ struct CtVolume {
       Eigen::Matrix3d::Identity();  // columns: unit world directions of i, j, k
   std::vector<std::int16_t> hu;     // (dims.prod()) HU, i fastest, then j, k
   std::vector<std::string> notes;   // what reading did: files skipped, resampling
+  CtMetadata metadata;              // the study as the header gives it (written by the writers)
 
   std::int64_t voxels() const { return std::int64_t(dims.x()) * dims.y() * dims.z(); }
   std::int64_t index(int i, int j, int k) const {

@@ -224,3 +224,64 @@ TEST(CtDicom, HeaderFieldsAreBoundedBeforeAnyPixelIsRead) {
 
 }  // namespace
 }  // namespace endoguide
+
+namespace endoguide {
+namespace {
+
+// The records the sheet prints (CtMetadata) come back from a series GDCM
+// wrote with them, in every way the reader is reached, and a slice thickness
+// that is not the spacing is the tag's, not the spacing.
+TEST(CtDicomRecords, HeaderRecordsRoundTrip) {
+  CtVolume ct = testing::smallVolume({12, 10, 9}, oblique());
+  ct.metadata.patientId = "EG-0042";
+  ct.metadata.studyId = "S17";
+  ct.metadata.studyDate = "2026-12-01";
+  ct.metadata.sliceThicknessMm = 1.25;  // != the 1.3 mm spacing: read from (0018,0050)
+  ct.metadata.contrast = "Iohexol 350";
+  for (DicomCodec c : {DicomCodec::Raw, DicomCodec::Jpeg2000}) {
+    testing::TempDir dir;
+    DicomWriteOptions o;
+    o.codec = c;
+    o.namesByUid = c != DicomCodec::Raw;
+    const std::string s = (dir.path / "s").string();
+    writeDicomSeries(ct, s, o);
+    for (const CtMetadata& m :
+         {readCtVolume(s).metadata, readDicomMetadata(s), readCtMetadata(s)}) {
+      EXPECT_EQ(m.format, "DICOM");
+      EXPECT_EQ(m.patientId, "EG-0042");
+      EXPECT_EQ(m.studyId, "S17");
+      EXPECT_EQ(m.studyDate, "2026-12-01");
+      ASSERT_TRUE(m.sliceThicknessMm);
+      EXPECT_NEAR(*m.sliceThicknessMm, 1.25, 1e-9);
+      EXPECT_EQ(m.contrast, "Iohexol 350");
+    }
+  }
+}
+
+// Absent tags stay absent ("not in the header"), never a default. (GDCM's
+// writer fills in a missing StudyDate itself, so the date is not tested here.)
+TEST(CtDicomRecords, AbsentTagsAreEmpty) {
+  CtVolume ct = testing::smallVolume({12, 10, 9}, Eigen::Matrix3d::Identity());
+  testing::TempDir dir;
+  const std::string s = (dir.path / "s").string();
+  writeDicomSeries(ct, s);
+  const CtMetadata m = readCtMetadata(s);
+  EXPECT_TRUE(m.studyId.empty());
+  EXPECT_TRUE(m.contrast.empty());
+  EXPECT_EQ(m.patientId, "endoguide");  // the writer's default PatientID
+}
+
+// A control byte or a byte of another character set in a header field never reaches the sheet.
+TEST(CtDicomRecords, RecordsArePrintableAscii) {
+  CtVolume ct = testing::smallVolume({12, 10, 9}, Eigen::Matrix3d::Identity());
+  ct.metadata.patientId = std::string("M\xfcller\x01X");
+  testing::TempDir dir;
+  const std::string s = (dir.path / "s").string();
+  writeDicomSeries(ct, s);
+  const std::string id = readCtMetadata(s).patientId;
+  for (char c : id) EXPECT_TRUE(c >= 0x20 && c < 0x7f) << int(c);
+  EXPECT_EQ(id, "M?ller X");
+}
+
+}  // namespace
+}  // namespace endoguide

@@ -191,3 +191,30 @@ TEST(CtIo, SeedOutsideOrNotInAirIsRefused) {
 
 }  // namespace
 }  // namespace endoguide
+
+namespace endoguide {
+namespace {
+
+// NIfTI carries no patient, study, date, thickness or contrast: all absent
+// ("not in the header"), from the header alone and from the full read; its
+// descrip comes back as the description.
+TEST(CtIoRecords, NiftiHasOnlyItsDescrip) {
+  CtVolume ct = testing::smallVolume({12, 10, 9}, Eigen::Matrix3d::Identity());
+  testing::TempDir dir;
+  // (Without one, VTK's writer puts its own name in descrip.)
+  for (const std::string descrip : {"chest CT", "chest CT 1 mm, lung kernel"}) {
+    ct.metadata.description = descrip;
+    const std::string f = (dir.path / (descrip.size() < 10 ? "a.nii.gz" : "b.nii")).string();
+    writeNifti(ct, f);
+    for (const CtMetadata& m : {readCtMetadata(f), readCtVolume(f).metadata}) {
+      EXPECT_EQ(m.format, "NIfTI");
+      EXPECT_TRUE(m.patientId.empty() && m.studyId.empty() && m.studyDate.empty() &&
+                  m.contrast.empty());
+      EXPECT_FALSE(m.sliceThicknessMm);
+      EXPECT_EQ(m.description, descrip);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace endoguide
