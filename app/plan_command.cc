@@ -17,14 +17,15 @@ std::vector<std::filesystem::path> runPlan(const std::string& scenario, const st
                                            const PlanOptions& options) {
   std::unique_ptr<ProgressBar> bar;
   std::string stageName;
-  const Protocol p = planProtocol(scenario, options, [&](int i, int n, const std::string& what) {
-    if (!bar) bar = std::make_unique<ProgressBar>("plan", n);
-    bar->update(i);
-    stageName = what;
-  });
+  const std::vector<Protocol> plans =
+      planProtocols(scenario, options, [&](int i, int n, const std::string& what) {
+        if (!bar) bar = std::make_unique<ProgressBar>("plan", n);
+        bar->update(i);
+        stageName = what;
+      });
   if (bar) bar->finish();
-  const auto written = writeProtocolOutputs(p, out);
-  std::cout << protocolSummaryText(p);
+  const auto written = writeProtocolOutputs(plans, out);
+  std::cout << protocolSummaryText(plans);
   return written;
 }
 

@@ -142,14 +142,13 @@ struct Inputs {
   InstrumentScenario instrument;
 };
 
-// Stage 0: the scenario, the anatomy, the scope, the target and the site.
+// Stage 0: the scenario, the anatomy, the scope; what every target's block shares.
 Inputs readInputs(const std::string& path, const PlanOptions& options, Protocol& p) {
   Inputs in{readScenario(path), {}, {}, {}};
   p.scenarioPath = path;
   p.name = in.scenario.fields().string("name", std::filesystem::path(path).stem().string());
-  p.target = readTargetInput(in.scenario);
-  p.settings = readNeedleSettings(in.scenario);
-  overrideNeedles(p.settings, options.k, options.coverage);
+  p.primarySide = readPrimarySide(in.scenario);
+  p.settings = readNeedleSettings(in.scenario.fields());  // the targets' default
   in.render = readRenderSettings(in.scenario);
   in.airway = loadScenarioAnatomy(in.scenario);
   p.anatomySource = in.airway.source;
@@ -158,22 +157,33 @@ Inputs readInputs(const std::string& path, const PlanOptions& options, Protocol&
   in.instrument = readInstrumentScenario(in.scenario, in.airway);
   p.spec = in.instrument.spec;
   tipGeometry(in.instrument.spec);  // InputError now for a scope without a bendable tip
-  p.targetPoints = targetPoints(p.target, in.scenario, in.airway);
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();
-  for (const auto& t : p.targetPoints) center += t / double(p.targetPoints.size());
-  p.site = readBiopsySite(in.scenario, in.airway, center);
   p.patient = options.patient, p.author = options.author;
+  p.ct = scenarioCtMetadata(in.scenario);
   p.labels = labelAirway(in.airway.centerline);
-  if (p.site.branch >= 0 && !p.labels.branches[p.site.branch].within.empty())
-    p.site.description =
-        "in the " + p.labels.branches[p.site.branch].within + ": " + p.site.description;
-  p.station = lymphStation(in.airway.centerline, in.airway.landmarks, p.labels, center);
-  p.targetMetrics = targetMetrics(p.targetPoints);
   const nlohmann::json& j = in.scenario.json;
   if (!(j.contains("model") && j["model"].contains("p")))
     in.instrument.params.p = options.defaultWorkspace;
   p.params = in.instrument.params;
   return in;
+}
+
+// One target: its points, biopsy site, needle settings, station and metrics.
+void readTarget(const Inputs& in, const TargetEntry& e, const PlanOptions& options, Protocol& p) {
+  p.fileIndex = e.fileIndex;
+  p.targetName = e.name;
+  p.target = readTargetInput(in.scenario, e.holder);
+  p.settings = readNeedleSettings(e.holder, p.settings);
+  overrideNeedles(p.settings, options.k, options.coverage);
+  p.targetPoints = targetPoints(p.target, in.scenario, in.airway);
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  for (const auto& t : p.targetPoints) center += t / double(p.targetPoints.size());
+  p.site = readBiopsySite(e.holder, in.airway, center);
+  if (p.site.branch >= 0 && !p.labels.branches[p.site.branch].within.empty())
+    p.site.description =
+        "in the " + p.labels.branches[p.site.branch].within + ": " + p.site.description;
+  p.station = lymphStation(in.airway.centerline, in.airway.landmarks, p.labels, center);
+  p.targetMetrics = targetMetrics(p.targetPoints);
+  p.carinaDistanceMm = (center - in.airway.landmarks.carina).norm();
 }
 
 void takeRegistration(const CarinaRegistration& reg, Protocol& p) {
@@ -234,30 +244,12 @@ void describeNeedleSites(const Inputs& in, const TipGeometry& tip, Protocol& p) 
   }
 }
 
-}  // namespace
-
-Protocol planProtocol(const std::string& path, const PlanOptions& options,
-                      const ProtocolProgress& progress) {
-  constexpr int kStages = 7;
-  auto stage = [&](int i, const std::string& what) {
-    if (progress) progress(i, kStages, what);
-  };
-  Protocol p;
+// Stages 2-6 for one target, after the registration.
+template <class Stage>
+void planTarget(const Inputs& in, const CarinaRegistration& reg, const TipGeometry& tip,
+                const RenderAirway& renderAirway, Renderer& renderer, const PlanOptions& options,
+                const Stage& stage, Protocol& p) {
   Stopwatch watch(p);
-  const auto start = Clock::now();
-  stage(0, "anatomy");
-  const Inputs in = readInputs(path, options, p);
-  const TipGeometry tip = tipGeometry(in.instrument.spec);
-  watch.lap("anatomy");
-
-  stage(1, "carina registration");
-  Renderer renderer(in.render.width, in.render.height);
-  const RenderAirway renderAirway(in.airway);
-  const CarinaRegistration reg =
-      registerCarina(in.airway, renderAirway, in.instrument, in.render, renderer, path);
-  takeRegistration(reg, p);
-  watch.lap("registration");
-
   stage(2, "insertion to the biopsy site");
   InstrumentScenario along = in.instrument;
   along.tube = insertToSite(in, p);
@@ -286,9 +278,65 @@ Protocol planProtocol(const std::string& path, const PlanOptions& options,
   if (options.render)
     renderProtocolViews(in.airway, renderAirway, tip, in.render, renderer, reg, p);
   watch.lap("render");
-  p.timingsMs.emplace_back("total",
-                           std::chrono::duration<double, std::milli>(Clock::now() - start).count());
-  return p;
+}
+
+}  // namespace
+
+std::vector<Protocol> planProtocols(const std::string& path, const PlanOptions& options,
+                                    const ProtocolProgress& progress) {
+  constexpr int kStages = 7;
+  auto stage = [&](int i, const std::string& what) {
+    if (progress) progress(i, kStages, what);
+  };
+  Protocol shared;
+  Stopwatch watch(shared);
+  const auto start = Clock::now();
+  stage(0, "anatomy");
+  const Inputs in = readInputs(path, options, shared);
+  const std::vector<TargetEntry> entries = targetEntries(in.scenario);
+  if (entries.size() > 1 && in.instrument.tube)
+    in.scenario.fields().fail("route",
+                              "not allowed with 'targets' (each target's route runs to "
+                              "its biopsy site)");
+  std::vector<Protocol> targets(entries.size(), shared);
+  std::vector<TargetOrderKey> keys;
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    readTarget(in, entries[i], options, targets[i]);
+    keys.push_back({targets[i].station.station, targets[i].carinaDistanceMm});
+  }
+  const std::vector<TargetOrder> orders = targetOrders(keys, shared.primarySide);
+  const std::vector<int> order = stagingOrder(keys, shared.primarySide);
+  const TipGeometry tip = tipGeometry(in.instrument.spec);
+  watch.lap("anatomy");
+
+  stage(1, "carina registration");  // once for all targets
+  Renderer renderer(in.render.width, in.render.height);
+  const RenderAirway renderAirway(in.airway);
+  const CarinaRegistration reg =
+      registerCarina(in.airway, renderAirway, in.instrument, in.render, renderer, path);
+  watch.lap("registration");
+
+  std::vector<Protocol> plans;
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    Protocol p = std::move(targets[order[i]]);
+    p.order = orders[order[i]];
+    p.targetIndex = int(i) + 1, p.targetCount = int(order.size());
+    if (i > 0) p.previousMoveMm = plans.back().biopsyDepthMm - plans.back().rotationSiteDepthMm;
+    takeRegistration(reg, p);
+    try {
+      planTarget(in, reg, tip, renderAirway, renderer, options, stage, p);
+    } catch (const InfeasibleError& e) {
+      if (order.size() == 1) throw;
+      throw InfeasibleError(p.targetName + " (" + p.target.field + "): " + e.what());
+    }
+    plans.push_back(std::move(p));
+  }
+  // The shared stages' times go with the first block; "total" covers all.
+  plans.front().timingsMs.insert(plans.front().timingsMs.begin(), shared.timingsMs.begin(),
+                                 shared.timingsMs.end());
+  plans.front().timingsMs.emplace_back(
+      "total", std::chrono::duration<double, std::milli>(Clock::now() - start).count());
+  return plans;
 }
 
 }  // namespace endoguide

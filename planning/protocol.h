@@ -14,10 +14,12 @@
 
 #include "model/anatomy/airway_labels.h"
 #include "model/anatomy/lymph_stations.h"
+#include "model/ct/ct_volume.h"
 #include "model/instrument/instrument_model.h"
 #include "planning/k_coverage.h"
 #include "planning/needle_site.h"
 #include "planning/protocol_inputs.h"
+#include "planning/protocol_order.h"
 #include "planning/route_steps.h"
 #include "planning/scans.h"
 #include "planning/target.h"
@@ -55,7 +57,17 @@ struct Protocol {
   BiopsySiteInput site;
   NeedleSettings settings;
   std::vector<Eigen::Vector3d> targetPoints;  // T^Delta, world mm
-  std::string patient, author;  // the sheet's records (--patient, --author; "" = not given)
+  std::string patient, author;   // the sheet's records (--patient, --author; "" = not given)
+  std::optional<CtMetadata> ct;  // the CT anatomy's header records (nullopt: not a CT)
+
+  // Several targets (planning/protocol_order.h): this one's block on the sheet.
+  int targetIndex = 1, targetCount = 1;  // 1-based place in the staging order, of how many
+  int fileIndex = -1;                    // its place in the scenario's "targets" (-1: "target")
+  std::string targetName;                // the entry's "name" ("" for a lone "target")
+  std::string primarySide;               // scenario "primary_side" ("" = not given)
+  TargetOrder order;                     // N level (or station tier) and why
+  double carinaDistanceMm = 0;           // target centre -> main carina, mm
+  double previousMoveMm = 0;  // the previous target's stopper move (its step 6), mm; 0 if first
 
   // The target in clinical terms (model/anatomy/lymph_stations.h).
   AirwayLabels labels;          // bronchial names of the anatomy's branches
@@ -115,10 +127,12 @@ struct PlanOptions {
   std::string patient, author;     // --patient, --author: printed on the sheet as given
 };
 
-// Algorithm 3.1 on a scenario file. InputError for bad input (file and
-// field named), InfeasibleError when no plan exists (say where the scope got stuck).
-Protocol planProtocol(const std::string& scenarioPath, const PlanOptions& options,
-                      const ProtocolProgress& progress = {});
+// Algorithm 3.1 on a scenario file, for each of its targets in the staging
+// order (planning/protocol_order.h), the carina registration done once.
+// InputError for bad input (file and field named), InfeasibleError when no
+// plan exists for a target (say which and where the scope got stuck).
+std::vector<Protocol> planProtocols(const std::string& scenarioPath, const PlanOptions& options,
+                                    const ProtocolProgress& progress = {});
 
 // The instructions of Figure 3.7 for both variants, values filled in.
 void writeInstructions(Protocol& p);

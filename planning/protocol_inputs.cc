@@ -64,14 +64,14 @@ TargetInput readCtLesionTarget(const Scenario& s, const JsonFields& f, TargetInp
 
 }  // namespace
 
-TargetInput readTargetInput(const Scenario& s) {
-  const JsonFields root = s.fields();
+TargetInput readTargetInput(const Scenario& s, const JsonFields& root) {
   if (!root.has("target"))
     root.fail("target", "missing (an ellipsoid {center_mm, semi_axes_mm} or {mesh})");
   const JsonFields f = root.object("target");
   f.allowOnly({"center_mm", "semi_axes_mm", "radius_mm", "axes", "points", "seed", "mesh",
                "ct_seed_mm", "window_hu"});
   TargetInput t;
+  t.field = root.pathOf("target");
   t.points = readPositiveInt(f, "points", 5000, 1'000'000);
   const int seed = f.integer("seed", 1);
   if (seed < 0) f.fail("seed", "must be >= 0");
@@ -116,28 +116,27 @@ std::vector<Eigen::Vector3d> targetPoints(const TargetInput& t, const Scenario& 
     try {
       points = sampleInsideMesh(readSurfaceMesh(t.mesh), t.points, t.seed);
     } catch (const std::invalid_argument& e) {
-      throw inputError(s.path, 0, std::string("field 'target.mesh': ") + e.what());
+      throw inputError(s.path, 0, "field '" + t.field + ".mesh': " + e.what());
     }
   }
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
   for (const auto& p : points) center += p / double(points.size());
   for (const auto& p : points)
     if (!airway.sdf.contains(p))
-      throw inputError(
-          s.path, 0,
-          "field 'target': a target point " + formatPoint(p) + " lies outside the anatomy");
+      throw inputError(s.path, 0,
+                       "field '" + t.field + "': a target point " + formatPoint(p) +
+                           " lies outside the anatomy");
   if (airway.sdf.value(center) < 0)
     throw inputError(s.path, 0,
-                     "field 'target': the target's centre " + formatPoint(center) +
+                     "field '" + t.field + "': the target's centre " + formatPoint(center) +
                          " lies inside the airway lumen (TBNA targets lie behind the wall)");
   return points;
 }
 
-BiopsySiteInput readBiopsySite(const Scenario& s, const Airway& airway,
+BiopsySiteInput readBiopsySite(const JsonFields& root, const Airway& airway,
                                const Eigen::Vector3d& targetCenter) {
   BiopsySiteInput b;
   const CenterlineGraph& g = airway.centerline;
-  const JsonFields root = s.fields();
   if (!root.has("biopsy_site")) {
     double dist = 0;
     std::size_t seg = 0;
@@ -184,9 +183,8 @@ BiopsySiteInput readBiopsySite(const Scenario& s, const Airway& airway,
   return b;
 }
 
-NeedleSettings readNeedleSettings(const Scenario& s) {
-  NeedleSettings n;
-  const JsonFields root = s.fields();
+NeedleSettings readNeedleSettings(const JsonFields& root, const NeedleSettings& fallback) {
+  NeedleSettings n = fallback;  // a target's "needles" overrides the scenario's key by key
   if (!root.has("needles")) return n;
   const JsonFields f = root.object("needles");
   f.allowOnly({"k", "cell", "coverage", "tip_model", "wall_margin_mm"});
@@ -209,14 +207,48 @@ NeedleSettings readNeedleSettings(const Scenario& s) {
     n.coverage = f.number("coverage");
     if (!(n.coverage > 0 && n.coverage <= 1)) f.fail("coverage", "must be in (0, 1]");
   }
-  const std::string model = f.string("tip_model", "collision");
+  const std::string model =
+      f.string("tip_model", n.tipModel == TipModel::Free ? "free" : "collision");
   if (model == "free")
     n.tipModel = TipModel::Free;
-  else if (model != "collision")
+  else if (model == "collision")
+    n.tipModel = TipModel::Collision;
+  else
     f.fail("tip_model", "expected \"collision\" or \"free\"");
-  n.wallMarginMm = f.number("wall_margin_mm", 0);
+  n.wallMarginMm = f.number("wall_margin_mm", n.wallMarginMm);
   if (n.wallMarginMm < 0) f.fail("wall_margin_mm", "must be >= 0");
   return n;
+}
+
+std::vector<TargetEntry> targetEntries(const Scenario& s) {
+  const JsonFields root = s.fields();
+  if (root.has("target") == root.has("targets"))
+    root.fail("targets", "exactly one of 'target', 'targets' is needed");
+  if (root.has("target")) return {TargetEntry{root, -1, ""}};
+  for (const char* k : {"biopsy_site"})
+    if (root.has(k)) root.fail(k, "not allowed with 'targets' (each target has its own)");
+  const nlohmann::json& list = root.raw("targets");
+  constexpr int kMostTargets = 12;  // a staging bronchoscopy samples a handful of stations
+  if (!list.is_array() || list.empty() || list.size() > kMostTargets)
+    root.fail("targets", "expected a list of 1 to " + std::to_string(kMostTargets) +
+                             " objects {name, target, biopsy_site, needles}");
+  std::vector<TargetEntry> entries;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const std::string at = "targets[" + std::to_string(i) + "]";
+    if (!list[i].is_object()) root.fail(at.c_str(), "expected an object");
+    const JsonFields f(list[i], s.path, at);
+    f.allowOnly({"name", "target", "biopsy_site", "needles"});
+    entries.push_back({f, int(i), f.string("name", "target " + std::to_string(i + 1))});
+  }
+  return entries;
+}
+
+std::string readPrimarySide(const Scenario& s) {
+  const JsonFields root = s.fields();
+  const std::string side = root.string("primary_side", "");
+  if (!side.empty() && side != "right" && side != "left")
+    root.fail("primary_side", "expected \"right\" or \"left\" (the primary tumour's side)");
+  return side;
 }
 
 void overrideNeedles(NeedleSettings& n, std::optional<int> k, std::optional<double> coverage) {

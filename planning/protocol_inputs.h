@@ -1,7 +1,9 @@
 #pragma once
 // The scenario keys the protocol reads (assets/scenarios/README.md,
-// "TBNA protocol"): "target", "biopsy_site", "needles". Validated with the
-// field's path in every message.
+// "TBNA protocol"): "target", "biopsy_site", "needles", or "targets" (a list
+// of such objects, each with an optional "name") and "primary_side".
+// Validated with the field's path in every message. `holder` is the object
+// that holds the keys: the scenario's root, or one element of "targets".
 #include <Eigen/Core>
 #include <optional>
 #include <string>
@@ -25,6 +27,7 @@ struct TargetInput {
   int points = 5000;                           // |T^Delta|
   std::uint64_t seed = 1;                      // sampling seed
   std::string description;                     // for the sheet's footer
+  std::string field = "target";                // its path in the scenario, for messages
 };
 
 struct BiopsySiteInput {
@@ -42,7 +45,7 @@ struct NeedleSettings {
 };
 
 // "target" (required). InputError for a missing or malformed field.
-TargetInput readTargetInput(const Scenario& scenario);
+TargetInput readTargetInput(const Scenario& scenario, const JsonFields& holder);
 // The target's points T^Delta, checked against the anatomy: InputError if
 // the target's centre is inside the lumen or any point lies outside the anatomy's grid.
 std::vector<Eigen::Vector3d> targetPoints(const TargetInput& target, const Scenario& scenario,
@@ -50,11 +53,26 @@ std::vector<Eigen::Vector3d> targetPoints(const TargetInput& target, const Scena
 
 // "biopsy_site": {"point_mm"} or {"branch" (id), "offset_mm" (along it from its start)}.
 // Absent: the centerline point nearest to the target. InputError if outside the lumen.
-BiopsySiteInput readBiopsySite(const Scenario& scenario, const Airway& airway,
+BiopsySiteInput readBiopsySite(const JsonFields& holder, const Airway& airway,
                                const Eigen::Vector3d& targetCenter);
 
-// "needles": {"k", "cell", "coverage", "tip_model", "wall_margin_mm"}; absent: defaults.
-NeedleSettings readNeedleSettings(const Scenario& scenario);
+// "needles": {"k", "cell", "coverage", "tip_model", "wall_margin_mm"}; each key absent:
+// `fallback`'s (a target's "needles" over the scenario's, over the defaults).
+NeedleSettings readNeedleSettings(const JsonFields& holder, const NeedleSettings& fallback = {});
+
+// One target of a scenario: where its keys are and what it is called.
+struct TargetEntry {
+  JsonFields holder;   // the object with "target", "biopsy_site", "needles"
+  int fileIndex = -1;  // position in "targets" (0-based); -1 for a lone "target"
+  std::string name;    // "name", else "target <fileIndex + 1>" (or "" for a lone target)
+};
+
+// "target" (one) or "targets" (a non-empty list, at most 12): exactly one of the two.
+// The elements allow "name", "target", "biopsy_site", "needles".
+std::vector<TargetEntry> targetEntries(const Scenario& scenario);
+
+// "primary_side": "right" | "left" | absent ("").
+std::string readPrimarySide(const Scenario& scenario);
 
 // Command-line overrides (--k, --coverage), checked like the scenario's fields.
 void overrideNeedles(NeedleSettings& settings, std::optional<int> k,

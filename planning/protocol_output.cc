@@ -147,12 +147,75 @@ void fillRoute(const Protocol& p, ProtocolSheet& s) {
   s.routeNote = escapeMarkup(std::string("Route: ") + kRouteAssumption + ".");
 }
 
+const char* const kNotInHeader = "not in the header";
+
+// A CT record as the sheet prints it: the value, else "not in the header".
+std::string orNotInHeader(const std::string& v) {
+  return v.empty() ? std::string("<i>") + kNotInHeader + "</i>" : escapeMarkup(v);
+}
+
+std::string ctRecords(const CtMetadata& m) {
+  std::string line = " · <b>Study</b> " + orNotInHeader(m.studyId) + " · <b>CT</b> " +
+                     orNotInHeader(m.studyDate) + ", slice thickness " +
+                     (m.sliceThicknessMm ? fmt0("%g mm", *m.sliceThicknessMm) : orNotInHeader("")) +
+                     ", contrast " + orNotInHeader(m.contrast);
+  if (!m.description.empty()) line += " (" + m.format + ": " + escapeMarkup(m.description) + ")";
+  return line;
+}
+
+// The patient as printed: --patient, else the CT's PatientID.
+std::string patientOf(const Protocol& p, std::string* from = nullptr) {
+  std::string by, who;
+  if (!p.patient.empty())
+    by = "--patient", who = p.patient;
+  else if (p.ct && !p.ct->patientId.empty())
+    by = "CT header", who = p.ct->patientId;
+  if (from) *from = by;
+  return who;
+}
+
 std::string recordsLine(const Protocol& p) {
   const std::string blank = "________________";
-  return "<b>Patient</b> " + (p.patient.empty() ? blank : escapeMarkup(p.patient)) +
-         " · <b>Plan by</b> " + (p.author.empty() ? blank : escapeMarkup(p.author)) +
+  const std::string patient = patientOf(p);
+  return "<b>Patient</b> " +
+         (!patient.empty() ? escapeMarkup(patient)
+          : p.ct           ? orNotInHeader("") + " " + blank
+                           : blank) +
+         (p.ct ? ctRecords(*p.ct) : "") + " · <b>Plan by</b> " +
+         (p.author.empty() ? blank : escapeMarkup(p.author)) +
          " · <b>Date</b> __________ · passes per needle: 3 boxes (three passes per station "
          "without rapid on-site evaluation), ROSE: one box";
+}
+
+nlohmann::json recordsJson(const Protocol& p) {
+  std::string from;
+  const std::string patient = patientOf(p, &from);
+  nlohmann::json j = {
+      {"patient", patient},
+      {"patient_from", from.empty() ? nlohmann::json(nullptr) : nlohmann::json(from)},
+      {"author", p.author},
+      {"software", std::string("endoguide ") + kVersion},
+      {"anatomy", p.anatomySource},
+      {"passes_per_needle", 3},
+      {"rose", "a box per needle, filled in by hand"}};
+  if (!p.ct) {
+    j["ct"] = nullptr;
+    return j;
+  }
+  const CtMetadata& m = *p.ct;
+  auto text = [](const std::string& v) {
+    return v.empty() ? nlohmann::json(nullptr) : nlohmann::json(v);
+  };
+  j["ct"] = {{"format", m.format},
+             {"patient_id", text(m.patientId)},
+             {"study_id", text(m.studyId)},
+             {"study_date", text(m.studyDate)},
+             {"slice_thickness_mm",
+              m.sliceThicknessMm ? nlohmann::json(*m.sliceThicknessMm) : nlohmann::json(nullptr)},
+             {"contrast", text(m.contrast)},
+             {"description", text(m.description)},
+             {"null_means", kNotInHeader}};
+  return j;
 }
 
 }  // namespace
@@ -170,8 +233,10 @@ std::vector<std::string> protocolAssumptions(const Protocol& p) {
   return a;
 }
 
-nlohmann::json protocolJson(const Protocol& p) {
-  const double P = double(p.workspace.size());
+namespace {
+
+// What every target's block shares: the scenario, the scope, the registration, the records.
+nlohmann::json sharedJson(const Protocol& p) {
   nlohmann::json j;
   j["scenario"] = p.scenarioPath;
   j["name"] = p.name;
@@ -180,14 +245,8 @@ nlohmann::json protocolJson(const Protocol& p) {
   j["proximal_extension_mm"] = p.proximalExtensionMm;
   j["proximal_extension_note"] = p.proximalNote;
   j["endoscope"] = p.spec.name;
-  j["insertion_depth_mm"] = p.insertionDepthMm;
   j["carina_touch_depth_mm"] = p.carinaTouchDepthMm;
   j["rotation_site_depth_mm"] = p.rotationSiteDepthMm;
-  j["biopsy_depth_mm"] = p.biopsyDepthMm;
-  j["biopsy_site"] = {{"point_mm", toJson(p.site.point)},
-                      {"description", p.site.description},
-                      {"variant", p.distal ? "distal" : "proximal"},
-                      {"tip_to_site_mm", p.tipToSiteMm}};
   j["roll_zero_deg"] = p.rollZeroDeg;
   j["roll_geometric_deg"] = orNull(p.rollGeometricDeg);
   j["roll_image_deg"] = orNull(p.rollImageDeg);
@@ -208,6 +267,24 @@ nlohmann::json protocolJson(const Protocol& p) {
   j["wheel_calibrated"] = p.spec.wheelCalibrationMeasured;
   j["wheel_calibration_source"] = p.spec.wheelCalibrationSource;
   j["assumptions"] = protocolAssumptions(p);
+  j["records"] = recordsJson(p);
+  j["primary_side"] =
+      p.primarySide.empty() ? nlohmann::json(nullptr) : nlohmann::json(p.primarySide);
+  j["staging_order"] = stagingOrderBasis(p.primarySide);
+  j["sign_conventions"] = p.conventions;
+  return j;
+}
+
+// One target's block: its target, site, route, needles and instructions.
+nlohmann::json targetJson(const Protocol& p) {
+  const double P = double(p.workspace.size());
+  nlohmann::json j;
+  j["insertion_depth_mm"] = p.insertionDepthMm;
+  j["biopsy_depth_mm"] = p.biopsyDepthMm;
+  j["biopsy_site"] = {{"point_mm", toJson(p.site.point)},
+                      {"description", p.site.description},
+                      {"variant", p.distal ? "distal" : "proximal"},
+                      {"tip_to_site_mm", p.tipToSiteMm}};
   j["candidates"] = int(p.workspace.size());
   j["coverable"] = P > 0 ? p.coverable / P : 0.0;
   j["cell"] = {p.settings.cell.alphaDeg, p.settings.cell.betaDeg, p.settings.cell.dMm};
@@ -218,12 +295,6 @@ nlohmann::json protocolJson(const Protocol& p) {
                  {"points", int(p.targetPoints.size())},
                  {"station", stationJson(p.station)},
                  {"metrics", metricsJson(p.targetMetrics)}};
-  j["records"] = {{"patient", p.patient},
-                  {"author", p.author},
-                  {"software", std::string("endoguide ") + kVersion},
-                  {"anatomy", p.anatomySource},
-                  {"passes_per_needle", 3},
-                  {"rose", "a box per needle, filled in by hand"}};
   j["scan_rows"] = p.scans.rows();
   nlohmann::json route = nlohmann::json::array();
   for (std::size_t i = 0; i < p.route.size(); ++i) {
@@ -273,10 +344,41 @@ nlohmann::json protocolJson(const Protocol& p) {
   }
   j["set_cover"] = cover;
   j["instructions"] = p.instructions;
-  j["sign_conventions"] = p.conventions;
   nlohmann::json t = nlohmann::json::object();
   for (const auto& [k, v] : p.timingsMs) t[k] = v;
   j["timings_ms"] = t;
+  return j;
+}
+
+// File names of a target's outputs: unchanged for one target, "target-<i>-" before them for
+// several.
+std::string outputName(const Protocol& p, const std::string& name) {
+  return p.targetCount > 1 ? "target-" + std::to_string(p.targetIndex) + "-" + name : name;
+}
+
+}  // namespace
+
+nlohmann::json protocolJson(const std::vector<Protocol>& plans) {
+  nlohmann::json j = sharedJson(plans.front());
+  j.update(targetJson(plans.front()));  // the single-target fields: the first target's
+  nlohmann::json targets = nlohmann::json::array();
+  for (const Protocol& p : plans) {
+    nlohmann::json t = targetJson(p);
+    t["index"] = p.targetIndex;
+    t["name"] = p.targetName;
+    t["scenario_field"] = p.target.field;
+    t["order"] = {{"rank", p.order.rank},
+                  {"n_level",
+                   p.order.level.empty() ? nlohmann::json(nullptr) : nlohmann::json(p.order.level)},
+                  {"reason", p.order.reason},
+                  {"carina_distance_mm", p.carinaDistanceMm}};
+    nlohmann::json views = nlohmann::json::array();
+    for (const ProtocolView& v : p.views) views.push_back("views/" + outputName(p, v.name));
+    for (const ProtocolView& v : p.routeViews) views.push_back("views/" + outputName(p, v.name));
+    t["files"] = {{"scans", outputName(p, "scans.csv")}, {"views", views}};
+    targets.push_back(t);
+  }
+  j["targets"] = targets;
   return j;
 }
 
@@ -285,6 +387,14 @@ ProtocolSheet protocolSheet(const Protocol& p) {
   s.subtitle = p.name + " · " + p.spec.name;
   s.records = recordsLine(p);
   s.target = targetLine(p);
+  if (p.targetCount > 1) {
+    s.title = "TBNA protocol · target " + std::to_string(p.targetIndex) + " of " +
+              std::to_string(p.targetCount);
+    s.target = "<b>Target " + std::to_string(p.targetIndex) + " of " +
+               std::to_string(p.targetCount) + "</b> · " + escapeMarkup(p.targetName) + " · " +
+               escapeMarkup(p.order.reason) +
+               fmt0(", %.0f mm from the main carina", p.carinaDistanceMm) + "\n" + s.target;
+  }
   fillRoute(p, s);
   s.instructions = p.instructionMarkup;
   s.conventions = escapeMarkup(p.conventions);
@@ -345,25 +455,58 @@ ProtocolSheet protocolSheet(const Protocol& p) {
   return s;
 }
 
-std::vector<std::filesystem::path> writeProtocolOutputs(const Protocol& p,
+std::vector<ProtocolSheet> protocolSheets(const std::vector<Protocol>& plans) {
+  std::vector<ProtocolSheet> sheets;
+  for (const Protocol& p : plans) sheets.push_back(protocolSheet(p));
+  if (plans.size() > 1) {  // the order, once, on the first block
+    std::string order =
+        "<b>Order</b> (" + escapeMarkup(stagingOrderBasis(plans[0].primarySide)) + "):";
+    for (const Protocol& p : plans)
+      order += std::string(p.targetIndex > 1 ? ";" : "") + " " + std::to_string(p.targetIndex) +
+               ". " + escapeMarkup(p.targetName) +
+               (p.station.station.empty()
+                    ? ""
+                    : " (" + p.station.station +
+                          (p.order.level.empty() ? "" : ", " + p.order.level) + ")");
+    order += " · registration (steps 1-5) once, on the first block";
+    sheets.front().order = order;
+  }
+  return sheets;
+}
+
+std::vector<std::filesystem::path> writeProtocolOutputs(const std::vector<Protocol>& plans,
                                                         const std::filesystem::path& dir) {
   makeOutputDirectories(dir / "views");  // taken back if the run fails
   std::vector<std::filesystem::path> written;
-  for (const ProtocolView& v : p.views) {
-    writePng(dir / "views" / v.name, withAimMark(v));
-    written.push_back(dir / "views" / v.name);
+  for (const Protocol& p : plans) {
+    for (const ProtocolView& v : p.views) {
+      written.push_back(dir / "views" / outputName(p, v.name));
+      writePng(written.back(), withAimMark(v));
+    }
+    for (const ProtocolView& v : p.routeViews) {
+      written.push_back(dir / "views" / outputName(p, v.name));
+      writePng(written.back(), v.image);
+    }
+    written.push_back(dir / outputName(p, "scans.csv"));
+    writeScansCsv(p.scans, written.back());
   }
-  for (const ProtocolView& v : p.routeViews) {
-    writePng(dir / "views" / v.name, v.image);
-    written.push_back(dir / "views" / v.name);
-  }
-  writeScansCsv(p.scans, dir / "scans.csv");
-  written.push_back(dir / "scans.csv");
-  writeProtocolPdf(protocolSheet(p), dir / "protocol.pdf");
+  writeProtocolPdf(protocolSheets(plans), dir / "protocol.pdf");
   written.push_back(dir / "protocol.pdf");
-  writeTextAtomically(dir / "protocol.json", protocolJson(p).dump(1) + "\n");
+  writeTextAtomically(dir / "protocol.json", protocolJson(plans).dump(1) + "\n");
   written.push_back(dir / "protocol.json");
   return written;
+}
+
+std::string protocolSummaryText(const std::vector<Protocol>& plans) {
+  std::string out;
+  for (const Protocol& p : plans) {
+    if (plans.size() > 1)
+      out += "target " + std::to_string(p.targetIndex) + " of " + std::to_string(p.targetCount) +
+             ": " + p.targetName + ", station " +
+             (p.station.station.empty() ? "-" : p.station.station) + " (" + p.order.reason + ")\n";
+    out += protocolSummaryText(p);
+  }
+  return out;
 }
 
 std::string protocolSummaryText(const Protocol& p) {

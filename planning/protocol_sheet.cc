@@ -61,6 +61,21 @@ class Writer {
     return double(h) / PANGO_SCALE;
   }
 
+  // The width one line of markup takes.
+  double width(const std::string& markup, double size, bool bold = false) {
+    PangoLayout* layout = pango_cairo_create_layout(cr_);
+    PangoFontDescription* font = pango_font_description_from_string(kFont);
+    pango_font_description_set_absolute_size(font, size * PANGO_SCALE);
+    if (bold) pango_font_description_set_weight(font, PANGO_WEIGHT_BOLD);
+    pango_layout_set_font_description(layout, font);
+    pango_layout_set_markup(layout, markup.c_str(), -1);
+    int w = 0, h = 0;
+    pango_layout_get_size(layout, &w, &h);
+    pango_font_description_free(font);
+    g_object_unref(layout);
+    return double(w) / PANGO_SCALE;
+  }
+
   void setColor(Rgb c) { cairo_set_source_rgb(cr_, c.r, c.g, c.b); }
 
   void rule(double y, double width = 0.6, Rgb c = kGrey) {
@@ -273,9 +288,11 @@ class Writer {
 // Lays the sheet out on as many pages as it needs (normally one).
 class Layout {
  public:
-  Layout(cairo_t* cr, const ProtocolSheet& s) : cr_(cr), s_(s), w_(cr, s) {}
+  Layout(cairo_t* cr, const ProtocolSheet& s, int firstPage)
+      : cr_(cr), s_(s), w_(cr, s), page_(firstPage) {}
 
-  void run() {
+  // Lays the block out; returns the next page's number.
+  int run() {
     header(true);
     instructionsAndRegistration();
     needleTable();
@@ -283,6 +300,7 @@ class Layout {
     routeTable();
     w_.footer(page_);
     cairo_show_page(cr_);
+    return page_ + 1;
   }
 
  private:
@@ -301,8 +319,11 @@ class Layout {
     const double h =
         w_.text(kMargin, y_, kContentW * 0.6,
                 title + (first ? "" : "<span size='x-small'> (continued)</span>"), 16, kAccent);
-    w_.text(kMargin + kContentW * 0.3, y_ + 5, kContentW * 0.7, escapeMarkup(s_.subtitle), 8.5,
-            kInk, PANGO_ALIGN_RIGHT, false, true);
+    // The subtitle right of the title's first line (a block's title is longer).
+    const double titleW = std::min(kContentW * 0.6, w_.width(title, 16)) + 12;
+    w_.text(kMargin + std::max(kContentW * 0.3, titleW), y_ + 5,
+            kContentW - std::max(kContentW * 0.3, titleW), escapeMarkup(s_.subtitle), 8.5, kInk,
+            PANGO_ALIGN_RIGHT, false, true);
     y_ += h + 3;
     // The research-use notice, boxed.
     const double nh = w_.text(kMargin + 6, y_ + 3, kContentW - 12,
@@ -313,7 +334,7 @@ class Layout {
     cairo_stroke(cr_);
     y_ += nh + 12;
     if (!first) return;
-    for (const std::string* line : {&s_.records, &s_.target})
+    for (const std::string* line : {&s_.records, &s_.order, &s_.target})
       if (!line->empty()) y_ += w_.text(kMargin, y_, kContentW, *line, 8.6) + 3;
     y_ += 4;
   }
@@ -415,7 +436,7 @@ class Layout {
   const ProtocolSheet& s_;
   Writer w_;
   double y_ = kMargin;
-  int page_ = 1;
+  int page_;
 };
 
 }  // namespace
@@ -436,6 +457,12 @@ std::string escapeMarkup(const std::string& text) {
 }
 
 void writeProtocolPdf(const ProtocolSheet& sheet, const std::filesystem::path& path) {
+  writeProtocolPdf(std::vector<ProtocolSheet>{sheet}, path);
+}
+
+void writeProtocolPdf(const std::vector<ProtocolSheet>& blocks, const std::filesystem::path& path) {
+  if (blocks.empty()) throw std::invalid_argument("writeProtocolPdf: no blocks");
+  const ProtocolSheet& sheet = blocks.front();
   writeAtomically(path, [&](const std::filesystem::path& tmp) {
     cairo_surface_t* surface = cairo_pdf_surface_create(tmp.c_str(), kPageW, kPageH);
     if (cairo_surface_status(surface) != CAIRO_STATUS_SUCCESS)
@@ -446,7 +473,8 @@ void writeProtocolPdf(const ProtocolSheet& sheet, const std::filesystem::path& p
     cairo_pdf_surface_set_metadata(surface, CAIRO_PDF_METADATA_CREATOR,
                                    ("endoguide " + sheet.version).c_str());
     cairo_t* cr = cairo_create(surface);
-    Layout(cr, sheet).run();
+    int page = 1;
+    for (const ProtocolSheet& block : blocks) page = Layout(cr, block, page).run();
     const cairo_status_t status = cairo_status(cr);
     cairo_destroy(cr);
     cairo_surface_finish(surface);

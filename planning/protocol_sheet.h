@@ -40,6 +40,7 @@ struct ProtocolSheet {
   std::string title = "TBNA protocol";
   std::string subtitle;                   // case / scenario name
   std::string records;                    // patient, author, CT (markup; "" = none)
+  std::string order;                      // several targets: their order and why (markup; "")
   std::string target;                     // the target in clinical words (markup)
   std::vector<std::string> instructions;  // numbered lines, values filled in (pango markup allowed)
   std::string conventions;                // sign conventions for the operator
@@ -62,7 +63,9 @@ struct ProtocolSheet {
       "patients.";
 };
 
-// Writes the sheet atomically (one A4 page, more if the content needs it).
+// Writes the sheet atomically (one A4 page, more if the content needs it);
+// several blocks (one per target) each start on a new page, numbered on.
+void writeProtocolPdf(const std::vector<ProtocolSheet>& blocks, const std::filesystem::path& path);
 void writeProtocolPdf(const ProtocolSheet& sheet, const std::filesystem::path& path);
 
 // Escapes &, <, > for pango markup.

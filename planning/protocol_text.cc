@@ -47,12 +47,9 @@ std::string plain(const std::string& markup) {
   return out;
 }
 
-}  // namespace
-
-void writeInstructions(Protocol& p) {
-  std::vector<std::string>& m = p.instructionMarkup;
-  m.clear();
-  const double l = p.insertionDepthMm;
+// Steps 1-5 for the first target: the carina registration (Section 3.2.3).
+void registration(const Protocol& p, const std::string& right, const std::string& left,
+                  std::vector<std::string>& m) {
   m.push_back(
       printf1("Touch the main carina with the bronchoscope tip (model: at %.0f mm from the "
               "reference point behind the vocal cords).",
@@ -61,8 +58,6 @@ void writeInstructions(Protocol& p) {
   m.push_back(
       printf2("Withdraw the bronchoscope <b>%.0f mm</b> to the rotation site (model: %.0f mm).",
               kRotationSiteBackMm, p.rotationSiteDepthMm));
-  const std::string right = p.rightBronchusImageSide.empty() ? "left" : p.rightBronchusImageSide;
-  const std::string left = right == "left" ? "right" : "left";
   m.push_back(
       "Rotate the shaft until the carina appears vertical in the bronchoscope's view: the two "
       "main-bronchus openings side by side, <b>the right main bronchus on the " +
@@ -72,6 +67,42 @@ void writeInstructions(Protocol& p) {
   m.push_back(
       "Move the stopper to the mouthpiece and set its rotation pointer to <b>0°</b> (zero of the "
       "shaft rotation).");
+}
+
+// Steps 1-5 for a later target: back to the rotation site, the registration
+// kept (no second carina touch), so the step numbers stay those of Figure 3.7.
+void registrationKept(const Protocol& p, const std::string& right, std::vector<std::string>& m) {
+  m.push_back(
+      "Previous target done: retract the needle and straighten the tip. The registration of "
+      "target 1 stays: no second carina touch, rotation zero and the insertion zero are kept.");
+  m.push_back("Unlock the stopper.");
+  m.push_back(p.previousMoveMm >= 0
+                  ? printf2("Withdraw the bronchoscope <b>%.0f mm</b> (the previous target's step "
+                            "6) to the rotation site (model: %.0f mm).",
+                            p.previousMoveMm, p.rotationSiteDepthMm)
+                  : printf2("Advance the bronchoscope <b>%.0f mm</b> (the previous target's step "
+                            "6) to the rotation site (model: %.0f mm).",
+                            -p.previousMoveMm, p.rotationSiteDepthMm));
+  m.push_back(
+      "Rotate the shaft back until the stopper's rotation pointer reads <b>0°</b>; check "
+      "the carina vertical, <b>the right main bronchus on the " +
+      right + " of the image</b>, as in the registration view (R, L).");
+  m.push_back(
+      "Move the stopper to the mouthpiece (the insertion zero at the rotation site again).");
+}
+
+}  // namespace
+
+void writeInstructions(Protocol& p) {
+  std::vector<std::string>& m = p.instructionMarkup;
+  m.clear();
+  const double l = p.insertionDepthMm;
+  const std::string right = p.rightBronchusImageSide.empty() ? "left" : p.rightBronchusImageSide;
+  const std::string left = right == "left" ? "right" : "left";
+  if (p.targetIndex > 1)
+    registrationKept(p, right, m);
+  else
+    registration(p, right, left, m);
   const double move = p.biopsyDepthMm - p.rotationSiteDepthMm;
   if (p.distal) {  // Figure 3.7, left column: the site lies distal of the rotation site
     const std::string how = p.biopsyDepthMm >= p.carinaTouchDepthMm

@@ -66,7 +66,8 @@ Scenario readScenario(const std::string& path) {
   s.baseDir = fs::absolute(path).parent_path();
   s.json = readJsonFile(path);
   s.fields().allowOnly({"name", "description", "anatomy", "endoscope", "start", "route", "model",
-                        "insertion", "target", "biopsy_site", "needles", "planning", "render"});
+                        "insertion", "target", "targets", "primary_side", "biopsy_site", "needles",
+                        "planning", "render"});
   if (!s.json.contains("anatomy")) s.fields().fail("anatomy", "missing");
   return s;
 }
@@ -93,6 +94,12 @@ Airway loadScenarioAnatomy(const Scenario& scenario, AirwayOptions options, doub
   const double s = scale > 0 ? scale : a.positive("scale", 1.0);
   if (a.has("tree")) return loadTree(scenario.resolve(a.string("tree")), s, options);
   return loadMesh(scenario.resolve(a.string("mesh")), s, options);
+}
+
+std::optional<CtMetadata> scenarioCtMetadata(const Scenario& scenario) {
+  const JsonFields a = scenario.fields().object("anatomy");
+  if (!a.has("ct")) return std::nullopt;
+  return readCtMetadata(scenario.resolve(a.string("ct")));
 }
 
 Airway loadAnatomyFile(const std::string& path, AirwayOptions options, double scale) {

@@ -8,6 +8,7 @@
 
 #include "model/anatomy/airway.h"
 #include "model/base/json_fields.h"
+#include "model/ct/ct_volume.h"
 
 namespace endoguide {
 
@@ -25,6 +26,11 @@ Scenario readScenario(const std::string& path);
 
 // The Airway the scenario's "anatomy" names. `scale` > 0 overrides its scale.
 Airway loadScenarioAnatomy(const Scenario& scenario, AirwayOptions options = {}, double scale = 0);
+
+// The header records (patient, study, date, slice thickness, contrast) of
+// the scenario's CT anatomy ("anatomy.ct"), read from the header only;
+// nullopt if the anatomy is not a CT.
+std::optional<CtMetadata> scenarioCtMetadata(const Scenario& scenario);
 
 // An Airway straight from an anatomy file: branch table (.csv), mesh, or a
 // scenario (.json). `scale` > 0 scales it.
