@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -58,24 +59,6 @@ OnBranch onBranch(const CenterlineGraph& g, int b, const Eigen::Vector3d& p) {
     arc += e.norm();
   }
   return o;
-}
-
-// The wall the radial direction points at, in patient words (LPS): the
-// dominant one or two of anterior/posterior, medial/lateral (left/right in
-// the trachea), superior/inferior.
-std::string wallName(const Eigen::Vector3d& radial, bool trachea, double midlineX,
-                     const Eigen::Vector3d& at) {
-  const bool leftOfMidline = at.x() > midlineX;
-  const std::string ml = trachea                             ? (radial.x() > 0 ? "left" : "right")
-                         : (radial.x() > 0) == leftOfMidline ? "lateral"
-                                                             : "medial";
-  std::vector<std::pair<double, std::string>> parts = {
-      {std::abs(radial.y()), radial.y() > 0 ? "posterior" : "anterior"},
-      {std::abs(radial.x()), ml},
-      {std::abs(radial.z()), radial.z() > 0 ? "superior" : "inferior"}};
-  std::sort(parts.begin(), parts.end(), [](auto& a, auto& b) { return a.first > b.first; });
-  if (parts[1].first < 0.45 * parts[0].first) return parts[0].second;
-  return parts[0].second + "-" + parts[1].second;
 }
 
 std::string carinaAtEnd(const CenterlineGraph& g, const AirwayLabels& labels, int b) {
@@ -158,8 +141,8 @@ NeedleSite needleSite(const Airway& airway, const AirwayLabels& labels, const Ti
   s.branchId = b.id;
   Eigen::Vector3d radial = s.puncture - on.point;
   radial -= radial.dot(on.axis) * on.axis;
-  s.wall =
-      wallName(radial.normalized(), on.branch == g.root(), airway.landmarks.carina.x(), s.puncture);
+  s.wall = wallName(radial.normalized(), on.axis, on.branch == g.root(),
+                    s.puncture.x() > airway.landmarks.carina.x());
 
   // The trachea and the main bronchi count from the main carina (where the
   // operator registered); other airways from the nearer of their carinas.
@@ -197,6 +180,39 @@ std::string clockText(const std::optional<double>& hour) {
   int h = int(std::lround(*hour)) % 12;
   if (h == 0) h = 12;
   return std::to_string(h) + " o'clock";
+}
+
+std::string wallName(const Eigen::Vector3d& radial, const Eigen::Vector3d& axis, bool trachea,
+                     bool leftOfMidline) {
+  const Eigen::Vector3d a = axis.normalized();
+  // Patient axes, each with its two wall names (positive direction first).
+  const std::string ml[2] = {trachea         ? "left"
+                             : leftOfMidline ? "lateral"
+                                             : "medial",
+                             trachea         ? "right"
+                             : leftOfMidline ? "medial"
+                                             : "lateral"};
+  struct PatientAxis {
+    Eigen::Vector3d e;
+    std::string plus, minus;
+  };
+  std::array<PatientAxis, 3> axes = {PatientAxis{Eigen::Vector3d::UnitY(), "posterior", "anterior"},
+                                     PatientAxis{Eigen::Vector3d::UnitX(), ml[0], ml[1]},
+                                     PatientAxis{Eigen::Vector3d::UnitZ(), "superior", "inferior"}};
+  // The two most across the bronchus span its cross-section (stable: ties keep y, x, z).
+  std::stable_sort(axes.begin(), axes.end(), [&](const PatientAxis& p, const PatientAxis& q) {
+    return std::abs(p.e.dot(a)) < std::abs(q.e.dot(a));
+  });
+  const Eigen::Vector3d u1 = (axes[0].e - axes[0].e.dot(a) * a).normalized();
+  Eigen::Vector3d u2 = axes[1].e - axes[1].e.dot(a) * a;
+  u2 = (u2 - u2.dot(u1) * u1).normalized();
+  const double c1 = radial.dot(u1), c2 = radial.dot(u2);
+  std::pair<double, std::string> parts[2] = {
+      {std::abs(c1), c1 >= 0 ? axes[0].plus : axes[0].minus},
+      {std::abs(c2), c2 >= 0 ? axes[1].plus : axes[1].minus}};
+  if (parts[1].first > parts[0].first) std::swap(parts[0], parts[1]);
+  if (parts[1].first < kWallPairRatio * parts[0].first) return parts[0].second;
+  return parts[0].second + "-" + parts[1].second;
 }
 
 }  // namespace endoguide

@@ -31,7 +31,7 @@ struct NeedleSite {
   Eigen::Vector3d puncture = Eigen::Vector3d::Zero();  // where the needle crosses the wall, mm
   std::string airway;                                  // named airway punctured ("" if unnamed)
   int branchId = -1;                                   // the source's id of that branch
-  std::string wall;                 // anatomical wall: "anterior", "posterior-medial", ...
+  std::string wall;                 // anatomical wall: "anterior", "posterior-medial" (wallName)
   std::string carina;               // the carina the distance is measured from ("main carina", ...)
   double fromCarinaMm = 0;          // from that carina along the airway, mm
   bool distalOfCarina = true;       // the puncture is distal (deeper) of it
@@ -61,5 +61,20 @@ NeedleSite needleSite(const Airway& airway, const AirwayLabels& labels, const Ti
 
 // "3 o'clock" for 3.2; "ahead" if none.
 std::string clockText(const std::optional<double>& hour);
+
+// The wall a radial direction (unit, from the centerline to the puncture)
+// points at, named in the bronchus' own cross-section (normal to `axis`):
+// the two patient axes most across the bronchus (of anterior/posterior y,
+// medial/lateral x, superior/inferior z; in the trachea left/right for x)
+// projected into it and made orthonormal, the radial direction's angle there
+// picks one of eight 45-degree sectors: one wall within 22.5 degrees of an
+// axis, else the two, the dominant first (the second component at least
+// tan 22.5 deg = kWallPairRatio of the first). In a main bronchus medial is
+// toward the midline (`leftOfMidline`: the puncture lies left of it): a
+// puncture from the RMB into the subcarinal space reads "posterior-medial"
+// or "medial-posterior", not "posterior" as the patient axes alone had it.
+constexpr double kWallPairRatio = 0.41421356237;  // tan(22.5 deg)
+std::string wallName(const Eigen::Vector3d& radial, const Eigen::Vector3d& axis, bool trachea,
+                     bool leftOfMidline);
 
 }  // namespace endoguide

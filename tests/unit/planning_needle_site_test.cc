@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "model/anatomy/phantoms.h"
 #include "model/base/asset_dir.h"
@@ -105,6 +107,83 @@ TEST(TargetMetrics, TheEllipsoidItWasSampledFrom) {
   EXPECT_NEAR(m.diametersMm.z(), 6, 0.15);
   EXPECT_NEAR(m.volumeMl, 4.0 / 3.0 * M_PI * 10 * 4 * 3 / 1000, 0.01);
   EXPECT_NEAR(m.shortAxisMm, 8, 0.2);  // the axial section is 20 x 8 mm
+}
+
+}  // namespace
+}  // namespace endoguide
+
+namespace endoguide {
+namespace {
+
+// A direction in a bronchus' cross-section at angle theta from the first
+// in-plane axis (the patient axis most across it) toward the second.
+Eigen::Vector3d inPlane(const Eigen::Vector3d& axis, const Eigen::Vector3d& e1,
+                        const Eigen::Vector3d& e2, double theta) {
+  const Eigen::Vector3d a = axis.normalized();
+  const Eigen::Vector3d u1 = (e1 - e1.dot(a) * a).normalized();
+  Eigen::Vector3d u2 = e2 - e2.dot(a) * a;
+  u2 = (u2 - u2.dot(u1) * u1).normalized();
+  return std::cos(theta) * u1 + std::sin(theta) * u2;
+}
+
+int parts(const std::string& wall) {
+  return 1 + int(std::count(wall.begin(), wall.end(), '-'));
+}
+
+std::string opposite(const std::string& w) {
+  static const std::vector<std::pair<std::string, std::string>> pairs = {{"anterior", "posterior"},
+                                                                         {"medial", "lateral"},
+                                                                         {"superior", "inferior"},
+                                                                         {"left", "right"}};
+  std::string out;
+  std::size_t at = 0;
+  while (at <= w.size()) {
+    const std::size_t dash = std::min(w.find('-', at), w.size());
+    std::string word = w.substr(at, dash - at);
+    for (const auto& [a, b] : pairs) word = word == a ? b : word == b ? a : word;
+    out += (out.empty() ? "" : "-") + word;
+    at = dash + 1;
+  }
+  return out;
+}
+
+// Around an RMB-like bronchus (right, down, a little back) the 360 degrees
+// of the cross-section fall into eight 45-degree sectors: one wall within
+// 22.5 degrees of an in-plane axis, two beyond; the opposite direction names the
+// opposite wall; the radial direction's length does not matter.
+TEST(NeedleSiteWall, EightSectorsInTheCrossSection) {
+  const Eigen::Vector3d rmb = Eigen::Vector3d(-0.6, 0.2, -0.77).normalized();
+  for (int deg = 0; deg < 360; ++deg) {
+    if (std::abs(std::remainder(deg - 22.5, 45.0)) < 0.6) continue;  // the sector borders
+    const double th = deg * M_PI / 180;
+    const Eigen::Vector3d r = inPlane(rmb, Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(), th);
+    const std::string w = wallName(r, rmb, false, false);
+    const double off = std::abs(std::remainder(double(deg), 90.0));  // from the nearest axis
+    SCOPED_TRACE(std::to_string(deg) + " " + w);
+    EXPECT_EQ(parts(w), off < 22.5 ? 1 : 2);
+    EXPECT_EQ(wallName(-r, rmb, false, false), opposite(w));
+    EXPECT_EQ(wallName(3.0 * r, -rmb, false, false), w);  // the axis' sense does not matter
+  }
+}
+
+// The case that read "posterior": from the RMB (right of the midline) toward
+// the subcarinal space, medial and posterior alike in the bronchus' own
+// cross-section, while in patient axes the medial part mostly lies along the bronchus.
+TEST(NeedleSiteWall, RmbIntoTheSubcarinalSpaceIsMedialPosterior) {
+  const Eigen::Vector3d rmb = Eigen::Vector3d(-0.6, 0.2, -0.77).normalized();
+  const Eigen::Vector3d r =
+      inPlane(rmb, Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(), 40 * M_PI / 180);
+  const std::string w = wallName(r, rmb, false, false);
+  EXPECT_EQ(w, "posterior-medial");
+  EXPECT_EQ(
+      wallName(inPlane(rmb, Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(), 50 * M_PI / 180),
+               rmb, false, false),
+      "medial-posterior");
+  // Left of the midline +x is lateral; in the trachea it is "left".
+  EXPECT_EQ(wallName(r, rmb, false, true), "posterior-lateral");
+  const Eigen::Vector3d down = -Eigen::Vector3d::UnitZ();
+  EXPECT_EQ(wallName(Eigen::Vector3d(1, 1, 0).normalized(), down, true, false), "posterior-left");
+  EXPECT_EQ(wallName(Eigen::Vector3d(1, 0.3, 0).normalized(), down, true, false), "left");
 }
 
 }  // namespace
