@@ -32,7 +32,6 @@ void FstSearch::run(const FstProblem& problem, const ChainFrame& start) {
   bestPath_.resize(std::size_t(selectivity_) * count_);
   if (count_ <= 0) return;
   frames_[0] = start;
-  limit_ = INFINITY;
   leastBend_ = INFINITY;
   for (int t = 0; t < 2; ++t)
     if (problem.joints->table[t])
@@ -41,7 +40,14 @@ void FstSearch::run(const FstProblem& problem, const ChainFrame& start) {
           leastBend_ = std::min(leastBend_, problem.alpha * problem.joints->table[t]->kappa2[c]);
   if (!problem.bendBound || !(leastBend_ > 0) || leastBend_ == INFINITY) leastBend_ = 0;
   cap_ = problem.budget;
+  limit_ = problem.hint;
+  cut_ = false;
   recurse(0);
+  if (!exceeded_ && found_ < selectivity_ && cut_) {  // the hint was too low: no limit
+    found_ = 0;
+    limit_ = INFINITY;
+    recurse(0);
+  }
 }
 
 void FstSearch::offer(double energy) {

@@ -47,6 +47,11 @@ struct FstProblem {
   // all-straight continuation fails a filter, every completion bends at
   // least once more. Exact (the same p shapes as without it).
   bool bendBound = true;
+  // An energy at or below which p leaves are expected (p = 1: the previous
+  // segment's tentacle continued). The search starts with it as its limit,
+  // so the bend bound closes branches before the first leaf is found, and
+  // reruns without it if fewer than p leaves turn up: exact either way.
+  double hint = INFINITY;
 };
 
 // Attaches link `link` of the layout to `from` through joint choice c, with
@@ -56,7 +61,8 @@ ChainFrame attachLink(const ChainFrame& from, const FstProblem& problem, int lin
 // One reusable search (one per thread): run() enumerates, then the results
 // are read back, lowest energy first. (Iterative deepening on an energy
 // limit was tried and measured 1.5-4x more recursive calls than this plain
-// depth-first branch-and-bound with tie pruning; limit_ stays infinite.)
+// depth-first branch-and-bound with tie pruning, and again in session 4 on
+// the M-path: 1.06 M -> 1.23 M calls at u 8 v 1; only a hint is used.)
 class FstSearch {
  public:
   void run(const FstProblem& problem, const ChainFrame& start);
@@ -79,14 +85,16 @@ class FstSearch {
   // better leaf (energies only grow): closed. Until p leaves are known the
   // iteration's limit applies.
   bool closed(double e) const {
-    return found_ < selectivity_ ? e > limit_ : e >= bestEnergy_[order_[found_ - 1]];
+    if (found_ < selectivity_) return e > limit_ && (cut_ = true);
+    return e >= bestEnergy_[order_[found_ - 1]];
   }
 
   const FstProblem* problem_ = nullptr;
   int count_ = 0, selectivity_ = 1, found_ = 0;
   long calls_ = 0;
   bool exceeded_ = false;
-  double limit_ = INFINITY;            // energy limit of the current iteration
+  double limit_ = INFINITY;            // energy limit of the current pass (the hint, then none)
+  mutable bool cut_ = false;           // a branch was closed by limit_ (not by the p-th best)
   double leastBend_ = 0;               // least alpha kappa^2 of a bent choice offered (0: none)
   long cap_ = 0;                       // calls allowed (the budget, or the first pass's)
   std::vector<ChainFrame> frames_;     // (count + 1) frames_[r]: chain after r links

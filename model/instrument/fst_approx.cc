@@ -60,6 +60,29 @@ BeamState extend(const FstSetup& setup, const BeamState& s, const std::vector<Jo
   return out;
 }
 
+// The tail's last links searched again, not replayed: the tail often ends
+// at a wall the new links cannot pass (measured on the M-path, u 8 v 1:
+// 0 -> 1.04 M calls, 2 -> 0.91 M, 4 and 8 no better).
+constexpr int kHintRedoLinks = 2;
+
+// The energy of the best tentacle of `count` links from `s` that starts
+// with its tail but the last kHintRedoLinks (replayed unfiltered, then
+// completed by a search): the hint for the tree the tail came from. INFINITY if there is none; adds
+// the completion's recursive calls to `calls`.
+double tailHint(const FstSetup& setup, const FstJoints& joints, const BeamState& s, int count,
+                long budget, FstSearch& search, long& calls) {
+  const int first = int(s.path.size());
+  const int replay = std::max(0, std::min(count, int(s.tail.size())) - kHintRedoLinks);
+  FstProblem pr = problemFor(setup, joints, first, 0, 1, budget);
+  ChainFrame f = s.frame;
+  for (int i = 0; i < replay; ++i) f = attachLink(f, pr, first + i, s.tail[i]);
+  if (replay == count) return f.energy;
+  pr = problemFor(setup, joints, first + replay, count - replay, 1, budget);
+  search.run(pr, f);
+  calls += search.calls();
+  return search.found() > 0 && !search.exceeded() ? search.energy(0) : INFINITY;
+}
+
 // One segment step: tentacles of `count` links from every beam state, the
 // best `selectivity` extensions by `take` links.
 std::vector<BeamState> segmentStep(const FstSetup& setup, const std::vector<BeamState>& beam,
@@ -70,11 +93,16 @@ std::vector<BeamState> segmentStep(const FstSetup& setup, const std::vector<Beam
   std::vector<char> taskExceeded(tasks, 0);
   const int first = int(beam.front().path.size());
   parallelTasks(tasks, setup.threads, [&](int task, int) {
-    thread_local FstSearch search;
+    thread_local FstSearch search, seed;
     const int b = task / trees, t = task % trees;
-    const FstProblem pr = problemFor(setup, setup.trees[t], first, count, selectivity, budget);
+    FstProblem pr = problemFor(setup, setup.trees[t], first, count, selectivity, budget);
+    if (setup.bendBound && selectivity == 1 && beam[b].tree == t && !beam[b].tail.empty()) {
+      // Relative slack for the replay's rounding; a hint too low only costs a rerun.
+      pr.hint = tailHint(setup, setup.trees[t], beam[b], count, budget, seed, taskCalls[task]) *
+                (1 + 1e-9);
+    }
     search.run(pr, beam[b].frame);
-    taskCalls[task] = search.calls();
+    taskCalls[task] += search.calls();
     taskExceeded[task] = search.exceeded();
     found[task] = collect(search, count);
   });
@@ -87,7 +115,7 @@ std::vector<BeamState> segmentStep(const FstSetup& setup, const std::vector<Beam
   // links they keep; deterministic order by index on ties.
   struct Candidate {
     double energy;
-    int state, order;
+    int state, order, tree;
     const std::vector<JointChoice>* path;
   };
   std::vector<Candidate> candidates;
@@ -95,7 +123,7 @@ std::vector<BeamState> segmentStep(const FstSetup& setup, const std::vector<Beam
     std::vector<Candidate> mine;
     for (int t = 0; t < trees; ++t)
       for (const Tentacle& e : found[b * trees + t])
-        mine.push_back({e.energy, b, int(mine.size()), &e.path});
+        mine.push_back({e.energy, b, int(mine.size()), t, &e.path});
     std::stable_sort(mine.begin(), mine.end(),
                      [](const Candidate& x, const Candidate& y) { return x.energy < y.energy; });
     std::vector<const Candidate*> kept;
@@ -113,7 +141,11 @@ std::vector<BeamState> segmentStep(const FstSetup& setup, const std::vector<Beam
                    [](const Candidate& x, const Candidate& y) { return x.energy < y.energy; });
   if (int(candidates.size()) > selectivity) candidates.resize(selectivity);
   std::vector<BeamState> next;
-  for (const Candidate& c : candidates) next.push_back(extend(setup, beam[c.state], *c.path, take));
+  for (const Candidate& c : candidates) {
+    next.push_back(extend(setup, beam[c.state], *c.path, take));
+    next.back().tail.assign(c.path->begin() + take, c.path->end());
+    next.back().tree = c.tree;
+  }
   return next;
 }
 
@@ -133,11 +165,12 @@ FstOutcome runExactFst(const FstSetup& setup, const ChainFrame& start, int selec
   FstSearch search;
   const FstProblem pr = problemFor(setup, setup.full, 0, n, selectivity, budget);
   search.run(pr, start);
+  BeamState root;
+  root.frame = start;
   out.calls = search.calls();
   if (search.exceeded()) budgetExceeded(budget);
   for (int i = 0; i < search.found(); ++i)
-    out.shapes.push_back(
-        extend(setup, BeamState{{}, start}, {search.path(i), search.path(i) + n}, n));
+    out.shapes.push_back(extend(setup, root, {search.path(i), search.path(i) + n}, n));
   return out;
 }
 
@@ -147,7 +180,8 @@ FstOutcome runApproxFst(const FstSetup& setup, const ChainFrame& start, int nPri
   const LinkLayout& L = *setup.layout;
   const int n = L.links(), m = subInstrumentCount(n, nPrime, k, closure);
   out.segments = m;
-  std::vector<BeamState> beam{BeamState{{}, start}};
+  std::vector<BeamState> beam(1);
+  beam[0].frame = start;
   // Reuse the cached segments whose tentacles lie in the fixed shaft prefix.
   auto tentacle = [&](int h) { return std::min(nPrime, n - h * k); };
   auto cacheable = [&](int h) { return h < m - 1 && h * k + tentacle(h) <= L.fixedLinks; };

@@ -21,6 +21,10 @@ namespace endoguide {
 struct BeamState {
   std::vector<JointChoice> path;  // (links so far)
   ChainFrame frame;
+  // The rest of the tentacle it was cut from (links past `path`) and that
+  // tentacle's tree: the next segment's hint (FstProblem::hint).
+  std::vector<JointChoice> tail;
+  int tree = -1;
 };
 
 // Everything constant during one simulation.
@@ -32,7 +36,7 @@ struct FstSetup {
   const BoundingTube* tube = nullptr;
   double alpha = 1, beta = 1;
   int threads = 0;
-  bool bendBound = true;  // FstProblem::bendBound
+  bool bendBound = true;  // FstProblem::bendBound; at p = 1 also FstProblem::hint from the tail
 };
 
 // Segments of a previous, shorter insertion that lie in the fixed shaft

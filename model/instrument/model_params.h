@@ -39,7 +39,9 @@ struct ModelParams {
   long maxRecursiveCalls = 200'000'000;  // budget; exceeded -> InfeasibleError
   double sampleSpacingMm = 0;            // geometry filter: axis samples every this, mm; 0 = auto
   int threads = 0;  // worker threads for the v trees; 0 = hardware; results do not depend on it
-  bool bendBound = true;  // FST pruning by the bend still needed: exact (tests compare with off)
+  // FST pruning by the bend still needed and, at p = 1, the previous tentacle as
+  // a hint (FstProblem::hint): exact (tests compare with off).
+  bool bendBound = true;
 };
 
 // The joint a simulation uses (Def. 1.4.4-1.4.6): the parameters'
