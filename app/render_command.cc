@@ -5,11 +5,13 @@
 
 #include "app/commands.h"
 #include "app/depth_option.h"
+#include "model/anatomy/airway_labels.h"
 #include "model/base/error.h"
 #include "model/instrument/instrument_model.h"
 #include "model/scenario/instrument_scenario.h"
 #include "model/scenario/scenario.h"
 #include "render/instrument_view.h"
+#include "render/opening_labels.h"
 #include "render/renderer.h"
 #include "render/video.h"
 
@@ -19,7 +21,7 @@ Action addRenderCommand(CLI::App& cli) {
   struct Options {
     std::string scenario, view = "tip", out, size;
     double depth = 0;
-    bool xray = false, workspace = false, rings = false;
+    bool xray = false, workspace = false, rings = false, labels = false;
   };
   auto o = std::make_shared<Options>();
   CLI::App* sub = cli.add_subcommand(
@@ -36,6 +38,8 @@ Action addRenderCommand(CLI::App& cli) {
   sub->add_flag("--workspace", o->workspace,
                 "draw every shape of the workspace (model.p), translucent");
   sub->add_flag("--rings", o->rings, "external view: draw the bounding tube's rings");
+  sub->add_flag("--labels", o->labels,
+                "name the visible branch openings (trachea, RMB, ..., segments where known)");
   return [o, depth] {
     const Scenario scenario = readScenario(o->scenario);
     RenderSettings settings = readRenderSettings(scenario);
@@ -57,13 +61,20 @@ Action addRenderCommand(CLI::App& cli) {
     if (o->view == "tip") {
       const Camera cam =
           tipCamera(r.shapes.front(), tipFovDeg(settings, instrument.spec), settings.distortion);
-      frame = renderer.render(scene, cam, tipStyle(settings));
+      frame = renderer.render(scene, cam, tipStyle(settings), o->labels);
     } else {
       if (o->rings && instrument.tube) scene.rings = instrument.tube->rings();
       const Camera cam =
           externalCamera(airway.landmarks, sceneBox(r.shapes, scene.lesion), settings.width,
                          settings.height, settings.externalDirection);
-      frame = renderer.render(scene, cam, externalStyle(settings));
+      frame = renderer.render(scene, cam, externalStyle(settings), o->labels);
+    }
+    if (o->labels) {
+      // Overviews see through the translucent wall: lobes and main bronchi only.
+      const int deepest = o->view == "tip" ? 1000 : 2;
+      drawOpeningLabels(frame.color,
+                        visibleOpenings(airway.centerline, labelAirway(airway.centerline),
+                                        frame.camera, frame.depth, 4, deepest));
     }
     writePng(o->out, frame.color);
     std::cout << instrument.spec.name << " at " << d << " mm, " << o->view << " view "

@@ -80,6 +80,36 @@ BENCHMARK(BM_TipView512RealTree)
     ->MinTime(3)
     ->UseRealTime();
 
+// The wet look (the default, 4x MSAA) against the plain one, at 512 x 512 and
+// 1280 x 720 (issue 13); samples >= 0 overrides the style's multisampling.
+void BM_TipViewLookRealTree(benchmark::State& state) {
+  RealTree& t = tree();
+  const int w = int(state.range(0)), h = int(state.range(1));
+  ViewStyle style = state.range(2) ? tipViewStyle() : plainTipViewStyle();
+  if (state.range(3) >= 0) style.samples = int(state.range(3));
+  Renderer r(w, h);
+  Scene s;
+  s.airway = &t.render;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const RenderedImage f = r.render(s, t.path[k++ % t.path.size()], style);
+    benchmark::DoNotOptimize(f.color.data);
+  }
+  state.counters["fps"] =
+      benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_TipViewLookRealTree)
+    ->Args({512, 512, 1, -1})
+    ->Args({512, 512, 1, 0})
+    ->Args({512, 512, 0, -1})
+    ->Args({1280, 720, 1, -1})
+    ->Args({1280, 720, 1, 0})
+    ->Args({1280, 720, 0, -1})
+    ->ArgNames({"w", "h", "wet", "samples"})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(3)
+    ->UseRealTime();
+
 // Both renderers on the same mesh, path and size, one after the other in this
 // run; every 4th camera of the route (VTK draws the whole mesh, ~1 s a frame here).
 void BM_TipView512VersusVtk(benchmark::State& state) {
