@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "model/base/error.h"
+#include "model/base/input_file.h"
 #include "model/base/resource_limits.h"
 
 namespace endoguide {
@@ -180,6 +181,7 @@ std::string readHeader(std::ifstream& in) {
 }  // namespace
 
 bool isBranchTable(const std::string& path) {
+  if (!isRegularFile(path)) return false;
   std::ifstream in(path);
   if (!in) return false;
   const std::string h = readHeader(in);
@@ -189,6 +191,7 @@ bool isBranchTable(const std::string& path) {
 CenterlineGraph readBranchTable(const std::string& path, double scale) {
   if (!(scale > 0) || !std::isfinite(scale))
     throw inputError(path, 0, "field 'scale': must be > 0");
+  checkInputFile(path);
   std::ifstream in(path);
   if (!in) throw inputError(path, 0, "cannot open file");
   const std::string header = readHeader(in);

@@ -4,9 +4,12 @@
 #include <cmath>
 #include <cstdint>
 #include <fstream>
+#include <set>
 #include <sstream>
+#include <vector>
 
 #include "model/base/error.h"
+#include "model/base/input_file.h"
 
 namespace endoguide {
 
@@ -100,13 +103,30 @@ JsonFields JsonFields::object(const char* key) const {
 }
 
 nlohmann::json readJsonFile(const std::string& path) {
+  checkInputFile(path);
   std::ifstream in(path);
   if (!in) throw inputError(path, 0, "cannot open file");
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string text = ss.str();
+  // Keys given twice in one object: nlohmann keeps the last silently.
+  std::vector<std::set<std::string>> keys;  // of the objects open while parsing
+  std::string twice;
+  const auto noDuplicateKeys = [&](int, nlohmann::json::parse_event_t event, nlohmann::json& v) {
+    using Event = nlohmann::json::parse_event_t;
+    if (event == Event::object_start) keys.emplace_back();
+    if (event == Event::object_end && !keys.empty()) keys.pop_back();
+    if (event == Event::key && !keys.empty() && !keys.back().insert(v.get<std::string>()).second &&
+        twice.empty())
+      twice = v.get<std::string>();
+    return true;
+  };
   try {
-    return nlohmann::json::parse(text);
+    nlohmann::json json = nlohmann::json::parse(text, noDuplicateKeys);
+    if (!twice.empty()) throw inputError(path, 0, "key '" + twice + "' given twice in one object");
+    return json;
+  } catch (const nlohmann::json::out_of_range&) {
+    throw inputError(path, 0, "a number beyond the range of a double (|x| > 1.8e308)");
   } catch (const nlohmann::json::parse_error& e) {
     // Byte offset -> line number for the message.
     const std::size_t end = std::min<std::size_t>(e.byte, text.size());

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "model/base/error.h"
+#include "model/base/input_file.h"
 #include "model/base/resource_limits.h"
 
 namespace endoguide {
@@ -348,7 +349,9 @@ void checkMetaImage(const std::string& path) {
 
 void checkCtHeader(const std::string& path) {
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) return;  // DICOM directories: GDCM reads them
+  if (fs::is_directory(path, ec))
+    return;              // DICOM directories: walked file by file (dicom_preflight)
+  checkInputFile(path);  // a FIFO would block VTK's reader
   const std::string p = lower(path);
   if (endsWith(p, ".nii")) checkNifti(path, false);
   if (endsWith(p, ".nii.gz")) checkNifti(path, true);

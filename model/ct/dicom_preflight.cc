@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "model/base/error.h"
+#include "model/base/input_file.h"
 #include "model/base/resource_limits.h"
 
 namespace endoguide {
@@ -262,6 +263,7 @@ std::vector<unsigned char> inflated(const FileBytes& file, std::uint64_t start,
 }  // namespace
 
 bool checkDicomFile(const std::string& path) {
+  if (!isRegularFile(path)) return false;  // opening a FIFO would block
   const FileBytes file(path);
   if (!file.open()) return false;  // GDCM's scanner cannot read it either
   char magic[4] = {};

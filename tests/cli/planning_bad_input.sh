@@ -48,4 +48,17 @@ code=0
 [ "$code" -eq 3 ] || fail "unreachable site: exit $code ($(cat "$TMP/stderr"))"
 grep -q "stuck at [0-9.]* mm" "$TMP/stderr" || fail "unreachable site: no depth in $(cat "$TMP/stderr")"
 [ ! -e "$TMP/o10" ] || fail "unreachable site: output written"
+
+# Inputs that are not what they claim (issue 12): a FIFO (opening it would
+# block), a folder, a key given twice, a number beyond a double, a CT that
+# is a FIFO: exit 2 at once, naming the file.
+mkfifo "$TMP/fifo.json" "$TMP/fifo.nii"
+mkdir "$TMP/folder.json"
+printf '{"anatomy": {"phantom": "lung"}, "anatomy": {"phantom": "m-path"}}' >"$TMP/twice.json"
+printf '{"anatomy": {"phantom": "lung", "sdf_spacing_mm": 1e400}}' >"$TMP/big.json"
+expect_input_error "a FIFO" "fifo.json: not a regular file" "$TMP/o11" -- plan "$TMP/fifo.json" --out "$TMP/o11"
+expect_input_error "a folder" "folder.json: a folder" "$TMP/o11" -- plan "$TMP/folder.json" --out "$TMP/o11"
+expect_input_error "a key twice" "key 'anatomy' given twice" "$TMP/o11" -- plan "$TMP/twice.json" --out "$TMP/o11"
+expect_input_error "1e400" "big.json: a number beyond" "$TMP/o11" -- inspect "$TMP/big.json"
+expect_input_error "a FIFO CT" "fifo.nii: not a regular file" "$TMP/o11" -- segment "$TMP/fifo.nii" --out "$TMP/o11"
 echo "ok"
