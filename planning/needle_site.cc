@@ -139,10 +139,21 @@ NeedleSite needleSite(const Airway& airway, const AirwayLabels& labels, const Ti
   const Branch& b = g.branches[on.branch];
   s.airway = labels.branches[on.branch].within;
   s.branchId = b.id;
-  Eigen::Vector3d radial = s.puncture - on.point;
-  radial -= radial.dot(on.axis) * on.axis;
-  s.wall = wallName(radial.normalized(), on.axis, on.branch == g.root(),
-                    s.puncture.x() > airway.landmarks.carina.x());
+  // The wall the needle is pushed into: its direction across the bronchus.
+  // (The puncture's offset from the centerline misleads near a carina: the
+  // centerline runs through the bifurcation node, and an RMB puncture into
+  // the subcarinal space lay lateral of the RMB's first segment.) The wall's
+  // outward normal (SDF gradient) for a needle along the bronchus.
+  Eigen::Vector3d radial = dir - dir.dot(on.axis) * on.axis;
+  if (!(radial.norm() > 0.05)) {
+    radial = airway.sdf.gradient(s.puncture);
+    radial -= radial.dot(on.axis) * on.axis;
+  }
+  // Medial is toward the midline: the bronchus' side by its label (near the
+  // carina an RMB puncture can lie left of the carina node), else by its centerline.
+  const std::string& side = labels.branches[on.branch].side;
+  const bool left = side.empty() ? on.point.x() > airway.landmarks.carina.x() : side == "left";
+  s.wall = wallName(radial.normalized(), on.axis, on.branch == g.root(), left);
 
   // The trachea and the main bronchi count from the main carina (where the
   // operator registered); other airways from the nearer of their carinas.

@@ -62,17 +62,20 @@ NeedleSite needleSite(const Airway& airway, const AirwayLabels& labels, const Ti
 // "3 o'clock" for 3.2; "ahead" if none.
 std::string clockText(const std::optional<double>& hour);
 
-// The wall a radial direction (unit, from the centerline to the puncture)
-// points at, named in the bronchus' own cross-section (normal to `axis`):
+// The wall a radial direction points at (needleSite: the needle's direction
+// across the bronchus, the wall it is pushed into), named in the bronchus'
+// own cross-section (normal to `axis`):
 // the two patient axes most across the bronchus (of anterior/posterior y,
 // medial/lateral x, superior/inferior z; in the trachea left/right for x)
 // projected into it and made orthonormal, the radial direction's angle there
 // picks one of eight 45-degree sectors: one wall within 22.5 degrees of an
 // axis, else the two, the dominant first (the second component at least
 // tan 22.5 deg = kWallPairRatio of the first). In a main bronchus medial is
-// toward the midline (`leftOfMidline`: the puncture lies left of it): a
-// puncture from the RMB into the subcarinal space reads "posterior-medial"
-// or "medial-posterior", not "posterior" as the patient axes alone had it.
+// toward the midline (`leftOfMidline`: the bronchus lies left of it, by its
+// label's side, else by its centerline against the main carina): a
+// direction medial and posterior alike across the RMB reads "posterior-medial"
+// or "medial-posterior" (the patient axes alone read "posterior": the medial
+// part lies largely along the oblique bronchus).
 constexpr double kWallPairRatio = 0.41421356237;  // tan(22.5 deg)
 std::string wallName(const Eigen::Vector3d& radial, const Eigen::Vector3d& axis, bool trachea,
                      bool leftOfMidline);
