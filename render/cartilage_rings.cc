@@ -54,6 +54,11 @@ std::vector<Eigen::Vector4f> cartilageRingCoordinates(const TriangleMesh& mesh,
       }
       // Rings fade out over the last 15% of a main bronchus (the lobar bronchi's plates).
       if (b.generation == 1) weight *= 1 - smoothstep(0.85, 1.0, arc / std::max(b.length(), 1e-9));
+      // None within a radius of the main carina: triangles there join vertices of the trachea
+      // and of a main bronchus, whose arc lengths differ by the trachea's length (stripes).
+      const double r = b.radii.front();
+      weight *= b.generation == 0 ? 1 - smoothstep(b.length() - 1.5 * r, b.length() - 0.5 * r, arc)
+                                  : smoothstep(0.5 * r, 1.5 * r, arc);
       out[v] << (weight * axis).cast<float>(), float(arc);
     }
   }
