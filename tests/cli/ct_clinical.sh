@@ -58,6 +58,9 @@ p, s = (json.load(open(a)) for a in sys.argv[1:3])
 assert abs(p["proximal_extension_mm"] - s["proximal_extension_mm"]) < 1e-6
 assert len(p["needles"]) >= 1 and p["needles"][0]["probability"] > 0, p["needles"]
 assert p["tip_model"] == "collision", p["tip_model"]  # f_coll, the default
+# The records from the CT header (issue 14): a NIfTI carries none of them.
+c = p["records"]["ct"]
+assert c["format"] == "NIfTI" and c["patient_id"] is None and c["study_date"] is None, c
 assert p["insertion_depth_mm"] > 0
 PY
 pdftotext -layout "$TMP/plan/protocol.pdf" "$TMP/plan.txt" || fail "pdftotext"

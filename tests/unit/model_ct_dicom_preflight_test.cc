@@ -23,7 +23,9 @@ namespace fs = std::filesystem;
 using testing::smallVolume;
 using testing::TempDir;
 
-CtVolume vol() { return smallVolume({16, 12, 9}, Eigen::Matrix3d::Identity()); }
+CtVolume vol() {
+  return smallVolume({16, 12, 9}, Eigen::Matrix3d::Identity());
+}
 
 std::string bytesOf(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
