@@ -2,17 +2,24 @@
 
 #include <Eigen/Geometry>
 #include <chrono>
+#include <cstdio>
 
+#include "model/base/resource_limits.h"
 #include "model/geometry/capsule_union_sdf.h"
 #include "model/geometry/surface_from_sdf.h"
 
 namespace endoguide {
 
 double chooseSpacing(const Eigen::Vector3d& extent, double requested, double preferred,
-                     long maxVoxels) {
-  if (requested > 0) return requested;
-  double h = preferred;
-  while (((extent / h).array() + 1).prod() > double(maxVoxels)) h *= 1.25;
+                     long maxVoxels, const std::string& source) {
+  const auto voxels = [&](double h) { return ((extent / h).array() + 1).prod(); };
+  double h = requested > 0 ? requested : preferred;
+  while (requested <= 0 && voxels(h) > double(maxVoxels)) h *= 1.25;
+  char spacing[32];
+  std::snprintf(spacing, sizeof spacing, "%g mm", h);
+  checkLimit(source, std::string("sdf_spacing_mm ") + spacing + ": distance grid voxels", voxels(h),
+             kMaxSdfVoxels);
+  checkMemory(source, "distance grid at sdf_spacing_mm", spacing, voxels(h) * kSdfBytesPerVoxel);
   return h;
 }
 
@@ -55,7 +62,7 @@ Airway airwayFromCenterline(CenterlineGraph graph, const std::string& source,
   // About 16 voxels across the trachea's radius: 0.5 mm for the real tree.
   const double preferred = std::clamp(rootRadius / 15.5, 0.1, 2.0);
   const double spacing =
-      chooseSpacing(box.sizes(), options.sdfSpacing, preferred, options.maxVoxels);
+      chooseSpacing(box.sizes(), options.sdfSpacing, preferred, options.maxVoxels, source);
   SdfGrid sdf = makeGrid(box.min(), box.max(), spacing, options.band);
   rasterizeCapsuleUnion(capsules, sdf);  // exact at branch points too
   Airway airway = finishAirway(std::move(sdf), std::move(graph), {}, source, options);

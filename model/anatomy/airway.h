@@ -48,7 +48,12 @@ Airway finishAirway(SdfGrid sdf, CenterlineGraph graph, TriangleMesh surface,
 
 // The spacing an SDF over `extent` mm gets: `requested` if > 0, else
 // `preferred`, coarsened until the grid has at most `maxVoxels` voxels.
+// InputError naming `source` and sdf_spacing_mm when the grid would exceed
+// kMaxSdfVoxels or the memory budget (kSdfBytesPerVoxel each).
 double chooseSpacing(const Eigen::Vector3d& extent, double requested, double preferred,
-                     long maxVoxels);
+                     long maxVoxels, const std::string& source);
+
+constexpr double kMaxSdfVoxels = 2147483648.0;  // 2^31, as for CT volumes
+constexpr double kSdfBytesPerVoxel = 8;         // the grid (float) and the copy extendSdf grows
 
 }  // namespace endoguide

@@ -100,7 +100,7 @@ Airway airwayFromMesh(const TriangleMesh& mesh, const std::string& source,
   const double tubeRadius = std::sqrt(closed.volume / (M_PI * box.sizes().maxCoeff()));
   const double preferred = std::clamp(tubeRadius / 15.5, 0.1, 2.0);
   const double spacing =
-      chooseSpacing(box.sizes(), options.sdfSpacing, preferred, options.maxVoxels);
+      chooseSpacing(box.sizes(), options.sdfSpacing, preferred, options.maxVoxels, source);
   SdfGrid sdf = makeGrid(box.min(), box.max(), spacing, options.band);
   rasterizeMesh(closed.mesh, sdf);
 

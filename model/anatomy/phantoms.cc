@@ -68,7 +68,8 @@ Airway mPath(const AirwayOptions& options) {
   Eigen::AlignedBox3d box;
   for (const auto& c : corners)
     box.extend(c - Eigen::Vector3d::Constant(half)).extend(c + Eigen::Vector3d::Constant(half));
-  const double spacing = chooseSpacing(box.sizes(), options.sdfSpacing, 1.0, options.maxVoxels);
+  const double spacing =
+      chooseSpacing(box.sizes(), options.sdfSpacing, 1.0, options.maxVoxels, "phantom:m-path");
   SdfGrid sdf = makeGrid(box.min(), box.max(), spacing, options.band);
   for (int k = 0; k < sdf.dims.z(); ++k)
     for (int j = 0; j < sdf.dims.y(); ++j)

@@ -127,7 +127,8 @@ CtAirway airwayFromCt(const CtVolume& ct, const CtAirwayOptions& o) {
   const double spacing = o.airway.sdfSpacing > 0 ? o.airway.sdfSpacing : ct.spacing.minCoeff();
   const Eigen::Vector3d extent = (voxelSdf.dims.cast<double>().cwiseProduct(ct.spacing));
   SdfGrid sdf = resampleToWorld(
-      voxelSdf, ct, chooseSpacing(extent, o.airway.sdfSpacing, spacing, o.airway.maxVoxels));
+      voxelSdf, ct,
+      chooseSpacing(extent, o.airway.sdfSpacing, spacing, o.airway.maxVoxels, ct.source));
   out.sdfMs = msSince(t);
 
   t = std::chrono::steady_clock::now();

@@ -61,4 +61,12 @@ expect_input_error "a folder" "folder.json: a folder" "$TMP/o11" -- plan "$TMP/f
 expect_input_error "a key twice" "key 'anatomy' given twice" "$TMP/o11" -- plan "$TMP/twice.json" --out "$TMP/o11"
 expect_input_error "1e400" "big.json: a number beyond" "$TMP/o11" -- inspect "$TMP/big.json"
 expect_input_error "a FIFO CT" "fifo.nii: not a regular file" "$TMP/o11" -- segment "$TMP/fifo.nii" --out "$TMP/o11"
+
+# SDF grids beyond the voxel limit or the memory budget (issue 12: 0.01 mm
+# ended in std::bad_alloc, exit 1).
+sed 's/"sdf_spacing_mm": 1.5/"sdf_spacing_mm": 0.01/' "$TMP/ok.json" >"$TMP/fine.json"
+expect_input_error "sdf_spacing_mm 0.01" "sdf_spacing_mm 0.01 mm: distance grid voxels" "$TMP/o12" -- \
+  plan "$TMP/fine.json" --out "$TMP/o12"
+expect_input_error "--max-memory 50M" "more than the memory budget of 50 MB" "$TMP/o12" -- \
+  --max-memory 50M plan "$TMP/ok.json" --out "$TMP/o12"
 echo "ok"
