@@ -5,6 +5,7 @@
 
 #include "render/camera.h"
 #include "render/instrument_view.h"
+#include "render/opening_labels.h"
 
 namespace endoguide {
 
@@ -53,8 +54,16 @@ void renderProtocolViews(const Airway& airway, const RenderAirway& renderAirway,
                                     settings.externalDirection);
   std::snprintf(text, sizeof text, "workspace: %d shapes at %.0f mm, target (magenta)",
                 int(p.workspace.size()), p.biopsyDepthMm);
-  p.views.push_back({"overview.png", renderer.render(outside, ext, externalStyle(settings)).color,
-                     text, std::nullopt});
+  // Named openings on every view (issue 13): the overview sees through its
+  // translucent wall, so only the main and lobar bronchi there.
+  auto labelled = [&](const Scene& scene, const Camera& cam, const ViewStyle& style, int deepest) {
+    RenderedImage f = renderer.render(scene, cam, style, true);
+    drawOpeningLabels(f.color,
+                      visibleOpenings(airway.centerline, p.labels, f.camera, f.depth, 4, deepest));
+    return f.color;
+  };
+  p.views.push_back(
+      {"overview.png", labelled(outside, ext, externalStyle(settings), 2), text, std::nullopt});
 
   Scene inside;
   inside.airway = &renderAirway;
@@ -75,16 +84,15 @@ void renderProtocolViews(const Airway& airway, const RenderAirway& renderAirway,
     std::snprintf(text, sizeof text, "%d: α %+.0f°, wheel %+.0f°, d %.0f mm", n.index, n.alphaDeg,
                   n.wheelDeg, n.dMm);
     p.views.push_back({"needle-" + std::to_string(n.index) + ".png",
-                       renderer.render(inside, cam, style).color, text, px});
+                       labelled(inside, cam, style, 1000), text, px});
   }
   const ViewStyle plain = tipStyle(settings);
   for (std::size_t i = 0; i < p.route.size(); ++i) {
     const RouteStep& s = p.route[i];
     const std::string stem = "route-" + std::to_string(i + 1);
-    p.routeViews.push_back({stem + "-arriving.png",
-                            renderer.render(inside, s.arriving, plain).color, "arriving",
-                            std::nullopt});
-    p.routeViews.push_back({stem + "-rolled.png", renderer.render(inside, s.rolled, plain).color,
+    p.routeViews.push_back({stem + "-arriving.png", labelled(inside, s.arriving, plain, 1000),
+                            "arriving", std::nullopt});
+    p.routeViews.push_back({stem + "-rolled.png", labelled(inside, s.rolled, plain, 1000),
                             "after the roll: " + s.take + " up", std::nullopt});
   }
 }
