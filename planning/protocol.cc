@@ -193,6 +193,7 @@ void takeRegistration(const CarinaRegistration& reg, Protocol& p) {
   if (reg.geometric) p.rollGeometricDeg = reg.geometric->rollDeg;
   if (reg.image) p.rollImageDeg = reg.image->rollDeg;
   p.rightBronchusImageSide = reg.rightBronchusImageSide;
+  p.mainBronchiNamedBy = reg.mainBronchiNamedBy;
   p.mainBronchusIds = reg.mainBronchusIds;
   p.carinaContact = reg.touch.contact;
   p.carinaFaceToWallMm = reg.touch.faceToWallMm;

@@ -81,6 +81,7 @@ struct Protocol {
   std::optional<double> rollGeometricDeg, rollImageDeg;
   std::string rightBronchusImageSide;  // "left" / "right": where the right main bronchus opens
   std::array<int, 2> mainBronchusIds{-1, -1};  // branch ids of the right and left main bronchi
+  std::string mainBronchiNamedBy;  // how right was told from left (anatomy or world direction)
   Eigen::Vector3d carinaContact = Eigen::Vector3d::Zero();  // wall point the tip face meets, mm
   double carinaFaceToWallMm = 0;  // the face's clearance there (<= the touch tolerance), mm
   std::string carinaTouchBy;      // "contact", "stuck" or "passed" (instrument_model.h)

@@ -256,6 +256,7 @@ nlohmann::json sharedJson(const Protocol& p) {
        {"branch_id", p.mainBronchusIds[0]},
        {"image_side", p.rightBronchusImageSide}},
       {{"bronchus", "left"}, {"branch_id", p.mainBronchusIds[1]}, {"image_side", other}}};
+  j["main_bronchi_named_by"] = p.mainBronchiNamedBy;
   j["carina_touch"] = {
       {"by", p.carinaTouchBy},
       {"tolerance_mm", kCarinaTouchToleranceMm},
