@@ -315,10 +315,9 @@ class Layout {
 
   void header(bool first) {
     y_ = kMargin;
-    const std::string title = "<b>" + escapeMarkup(s_.title) + "</b>";
-    const double h =
-        w_.text(kMargin, y_, kContentW * 0.6,
-                title + (first ? "" : "<span size='x-small'> (continued)</span>"), 16, kAccent);
+    const std::string title = "<b>" + escapeMarkup(s_.title) + "</b>" +
+                              (first ? "" : "<span size='x-small'> (continued)</span>");
+    const double h = w_.text(kMargin, y_, kContentW * 0.6, title, 16, kAccent);
     // The subtitle right of the title's first line (a block's title is longer).
     const double titleW = std::min(kContentW * 0.6, w_.width(title, 16)) + 12;
     w_.text(kMargin + std::max(kContentW * 0.3, titleW), y_ + 5,
