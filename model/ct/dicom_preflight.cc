@@ -103,7 +103,14 @@ class Walk {
   // Walks group 0002 (explicit little endian) from `pos`; returns where it
   // ends and the transfer syntax UID.
   std::uint64_t meta(std::uint64_t pos, std::string& transferSyntax) {
-    for (unsigned char h[8]; bytes_.read(pos, h, 8) && u16(h, false) == 0x0002;) {
+    for (unsigned char h[8];;) {
+      // GDCM asserts (abort) when the file ends in or right after the meta
+      // group: at least one element header must follow it (fuzz, session 4).
+      if (!bytes_.read(pos, h, 8))
+        throw inputError(path_, 0,
+                         "DICOM file meta information cut short at byte " + std::to_string(pos) +
+                             " (no data set after it)");
+      if (u16(h, false) != 0x0002) break;
       const char vr[2] = {char(h[4]), char(h[5])};
       std::uint64_t header = 8, length = u16(h + 6, false);
       if (longForm(vr)) {

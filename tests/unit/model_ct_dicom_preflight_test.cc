@@ -91,6 +91,24 @@ TEST(DicomPreflight, ALengthBeyondTheFileIsRefusedNamingTheElement) {
   EXPECT_NE(refusal(slice).find("(7fe0,0010)"), std::string::npos);
 }
 
+TEST(DicomPreflight, AFileEndingInOrRightAfterTheMetaGroupIsRefused) {
+  // GDCM aborts (an assert) on those: fuzz_dicom found a file cut after the
+  // group length; any cut from the preamble up to the first data set element
+  // header must be refused before GDCM sees it.
+  TempDir dir;
+  writeDicomSeries(vol(), (dir.path / "s").string());
+  const std::string bytes = bytesOf(dir.path / "s" / "slice_0000.dcm");
+  const std::size_t dataSet = bytes.find(std::string("\x08\x00", 2), 132);  // group 0008
+  ASSERT_NE(dataSet, std::string::npos);
+  const fs::path cut = dir.path / "cut.dcm";
+  for (std::size_t n = 133; n < dataSet + 8; ++n) {
+    write(cut, bytes.substr(0, n));
+    EXPECT_NE(refusal(cut), "") << "cut at byte " << n;
+  }
+  write(cut, bytes.substr(0, dataSet + 8 + 200));  // into the data set: GDCM copes
+  EXPECT_EQ(refusal(cut).find("meta information"), std::string::npos);
+}
+
 TEST(DicomPreflight, NestingBeyondTheLimitIsRefused) {
   TempDir dir;
   writeDicomSeries(vol(), (dir.path / "s").string());
