@@ -60,10 +60,10 @@ void renderProtocolViews(const Airway& airway, const RenderAirway& renderAirway,
     RenderedImage f = renderer.render(scene, cam, style, true);
     drawOpeningLabels(f.color,
                       visibleOpenings(airway.centerline, p.labels, f.camera, f.depth, 4, deepest));
-    return f.color;
+    return f;
   };
-  p.views.push_back(
-      {"overview.png", labelled(outside, ext, externalStyle(settings), 2), text, std::nullopt});
+  p.views.push_back({"overview.png", labelled(outside, ext, externalStyle(settings), 2).color, text,
+                     std::nullopt});
 
   Scene inside;
   inside.airway = &renderAirway;
@@ -80,19 +80,20 @@ void renderProtocolViews(const Airway& airway, const RenderAirway& renderAirway,
                           Eigen::Translation3d(0, 0, tip.sleeve2Length);
     cam.fovDeg = fov;
     const Eigen::Vector3d aim = needleTip(tip, f, {alphaModel, n.betaDeg, n.dMm});
-    const auto px = projectToPixel(cam, renderer.width(), renderer.height(), aim);
+    // Projected with the camera drawn with: a tip on the wall is pulled back into the lumen.
+    const RenderedImage view = labelled(inside, cam, style, 1000);
+    const auto px = projectToPixel(view.camera, renderer.width(), renderer.height(), aim);
     std::snprintf(text, sizeof text, "%d: α %+.0f°, wheel %+.0f°, d %.0f mm", n.index, n.alphaDeg,
                   n.wheelDeg, n.dMm);
-    p.views.push_back({"needle-" + std::to_string(n.index) + ".png",
-                       labelled(inside, cam, style, 1000), text, px});
+    p.views.push_back({"needle-" + std::to_string(n.index) + ".png", view.color, text, px});
   }
   const ViewStyle plain = tipStyle(settings);
   for (std::size_t i = 0; i < p.route.size(); ++i) {
     const RouteStep& s = p.route[i];
     const std::string stem = "route-" + std::to_string(i + 1);
-    p.routeViews.push_back({stem + "-arriving.png", labelled(inside, s.arriving, plain, 1000),
+    p.routeViews.push_back({stem + "-arriving.png", labelled(inside, s.arriving, plain, 1000).color,
                             "arriving", std::nullopt});
-    p.routeViews.push_back({stem + "-rolled.png", labelled(inside, s.rolled, plain, 1000),
+    p.routeViews.push_back({stem + "-rolled.png", labelled(inside, s.rolled, plain, 1000).color,
                             "after the roll: " + s.take + " up", std::nullopt});
   }
 }
