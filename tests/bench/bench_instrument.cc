@@ -9,6 +9,7 @@
 #include <cstdio>
 
 #include "model/anatomy/phantoms.h"
+#include "model/base/error.h"
 #include "model/instrument/bounding_tube.h"
 #include "model/instrument/instrument_model.h"
 
@@ -177,9 +178,18 @@ void BM_MPath_Experiment_1_4(benchmark::State& state) {
   mp.pLastSegment = 7;
   mp.closureLinks = 12;
   mp.bendBound = state.range(1) != 0;
-  mp.maxRecursiveCalls = 2'000'000'000;
+  // v = 3 is not tractable yet (session 4: segment 1's finest tree found no
+  // leaf in > 4 min): capped at 20 M calls, reported as over the budget.
+  mp.maxRecursiveCalls = mp.v == 1 ? 2'000'000'000 : 20'000'000;
   SimulationResult r;
-  for (auto _ : state) r = simulate(airway, spec, mp, 900, start);
+  for (auto _ : state) {
+    try {
+      r = simulate(airway, spec, mp, 900, start);
+    } catch (const InfeasibleError& e) {
+      state.SkipWithError(e.what());
+      return;
+    }
+  }
   state.counters["segments"] = r.segments;
   state.counters["calls"] = double(r.recursiveCalls);
   state.counters["stuck"] = r.stuck;
