@@ -447,8 +447,11 @@ RenderedImage Renderer::render(const Scene& scene, const Camera& asked, const Vi
     image.pulledBackMm = lc.pulledBackMm;
     im.twoSided = !lc.clear;  // no lumen behind the tip: the outside of the wall, lit, not black
     if (lc.pulledBackMm > 0) {
-      const Eigen::Vector3f f = asked.forward().cast<float>();
-      im.clipPlane << f, -f.dot(asked.position().cast<float>());
+      // Component-wise: GCC 12 -O3 reads `<< Vector3f, w` as an out-of-bounds
+      // 16-byte load (-Werror=array-bounds, a false positive).
+      const Eigen::Vector3d f = asked.forward();
+      im.clipPlane = Eigen::Vector4f(float(f.x()), float(f.y()), float(f.z()),
+                                     float(-f.dot(asked.position())));
     }
   }
   image.camera = camera;
