@@ -111,6 +111,10 @@ class Walk {
                          "DICOM file meta information cut short at byte " + std::to_string(pos) +
                              " (no data set after it)");
       if (u16(h, false) != 0x0002) break;
+      // PS3.10 7.1: the meta group is explicit VR. GDCM reads a bad VR there
+      // some other way and allocated 775 MB for a 588-byte file (fuzz).
+      if (!isUpper(h[4]) || !isUpper(h[5]))
+        fail(pos, h, "no valid VR in the file meta information (it must be explicit VR)");
       const char vr[2] = {char(h[4]), char(h[5])};
       std::uint64_t header = 8, length = u16(h + 6, false);
       if (longForm(vr)) {

@@ -107,6 +107,14 @@ TEST(DicomPreflight, AFileEndingInOrRightAfterTheMetaGroupIsRefused) {
   }
   write(cut, bytes.substr(0, dataSet + 8 + 200));  // into the data set: GDCM copes
   EXPECT_EQ(refusal(cut).find("meta information"), std::string::npos);
+  // A meta element without a valid VR (fuzz: GDCM then allocated 775 MB).
+  std::string bad = bytes;
+  const std::size_t syntax = bad.find(std::string("\x02\x00\x10\x00UI", 6));
+  ASSERT_NE(syntax, std::string::npos);
+  bad[syntax + 5] = '@';
+  write(cut, bad);
+  EXPECT_NE(refusal(cut).find("(0002,0010)"), std::string::npos) << refusal(cut);
+  EXPECT_NE(refusal(cut).find("no valid VR"), std::string::npos);
 }
 
 TEST(DicomPreflight, NestingBeyondTheLimitIsRefused) {
