@@ -70,6 +70,18 @@ bool isUpper(unsigned char c) {
   return c >= 'A' && c <= 'Z';
 }
 
+// The VRs of PS3.5 table 6.2-1. GDCM reads any other as a 4-byte length (a
+// fuzz input with "NN" made it allocate 2 GB), so they are refused.
+bool knownVr(const char vr[2]) {
+  static const char* const kVrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FL", "FD",
+                                     "IS", "LO", "LT", "OB", "OD", "OF", "OL", "OV", "OW",
+                                     "PN", "SH", "SL", "SQ", "SS", "ST", "SV", "TM", "UC",
+                                     "UI", "UL", "UN", "UR", "US", "UT", "UV"};
+  for (const char* k : kVrs)
+    if (vr[0] == k[0] && vr[1] == k[1]) return true;
+  return false;
+}
+
 // VRs with a 2-byte reserved field and a 4-byte length (PS3.5 7.1.2).
 bool longForm(const char vr[2]) {
   static const char* const kLong[] = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ",
@@ -113,9 +125,9 @@ class Walk {
       if (u16(h, false) != 0x0002) break;
       // PS3.10 7.1: the meta group is explicit VR. GDCM reads a bad VR there
       // some other way and allocated 775 MB for a 588-byte file (fuzz).
-      if (!isUpper(h[4]) || !isUpper(h[5]))
-        fail(pos, h, "no valid VR in the file meta information (it must be explicit VR)");
       const char vr[2] = {char(h[4]), char(h[5])};
+      if (!knownVr(vr))
+        fail(pos, h, "no valid VR in the file meta information (it must be explicit VR)");
       std::uint64_t header = 8, length = u16(h + 6, false);
       if (longForm(vr)) {
         unsigned char l[4];
@@ -193,6 +205,7 @@ class Walk {
         open_.back().syntax = Syntax::kImplicitLittle;  // as GDCM: an implicit file mislabelled
         return pos;
       }
+      if (!knownVr(vr)) fail(pos, h, std::string("unknown VR '") + vr[0] + vr[1] + "'");
       length = u16(h + 6, big);
       if (longForm(vr)) {
         if (!bytes_.read(pos + 8, h + 8, 4)) fail(pos, h, "truncated");

@@ -115,6 +115,13 @@ TEST(DicomPreflight, AFileEndingInOrRightAfterTheMetaGroupIsRefused) {
   write(cut, bad);
   EXPECT_NE(refusal(cut).find("(0002,0010)"), std::string::npos) << refusal(cut);
   EXPECT_NE(refusal(cut).find("no valid VR"), std::string::npos);
+  // A data set element with a VR no table has (fuzz: "NN", GDCM allocated 2 GB).
+  bad = bytes;
+  const std::size_t name = bad.find(std::string("\x10\x00\x10\x00PN", 6));
+  ASSERT_NE(name, std::string::npos);
+  bad[name + 4] = 'N';
+  write(cut, bad);
+  EXPECT_NE(refusal(cut).find("unknown VR 'NN'"), std::string::npos) << refusal(cut);
 }
 
 TEST(DicomPreflight, NestingBeyondTheLimitIsRefused) {
