@@ -107,9 +107,13 @@ class Walk {
   void run(std::uint64_t start, Syntax syntax) {
     open_.assign(1, Container{bytes_.size(), false, false, syntax});
     // A delimited sequence cut off by the end of the file is GDCM's to judge.
-    for (std::uint64_t pos = start;
-         closeEnded(pos), pos + 8 <= std::min(open_.back().end, bytes_.size());)
+    std::uint64_t pos = start;
+    while (closeEnded(pos), pos + 8 <= std::min(open_.back().end, bytes_.size()))
       pos = element(pos);
+    // But not 1-7 stray bytes: GDCM asserts (abort) on a partial element header (fuzz).
+    if (pos < bytes_.size() && bytes_.size() - pos < 8)
+      throw inputError(path_, 0,
+                       "DICOM file ends inside an element header at byte " + std::to_string(pos));
   }
 
   // Walks group 0002 (explicit little endian) from `pos`; returns where it

@@ -122,6 +122,11 @@ TEST(DicomPreflight, AFileEndingInOrRightAfterTheMetaGroupIsRefused) {
   bad[name + 4] = 'N';
   write(cut, bad);
   EXPECT_NE(refusal(cut).find("unknown VR 'NN'"), std::string::npos) << refusal(cut);
+  // 1-7 stray bytes after the last element (fuzz: GDCM asserts on the partial header).
+  for (int stray = 1; stray < 8; ++stray) {
+    write(cut, bytes.substr(0, pixelData(bytes)) + std::string(std::size_t(stray), '\0'));
+    EXPECT_NE(refusal(cut).find("inside an element header"), std::string::npos) << stray;
+  }
 }
 
 TEST(DicomPreflight, NestingBeyondTheLimitIsRefused) {
