@@ -197,6 +197,7 @@ class Walk {
     unsigned char h[12];
     if (!bytes_.read(pos, h, 8)) fail(pos, h, "truncated");
     const std::uint32_t group = u16(h, big), elem = u16(h + 2, big);
+    if (group != 0x0002 && group != 0xfffe) sawDataSet_ = true;
     const std::uint64_t end = in.end == UINT64_MAX ? bytes_.size() : in.end;
     if (group == 0xfffe) return delimiter(pos, h, elem, u32(h + 4, big), end);
     if (in.fragments) fail(pos, h, "not an item inside encapsulated pixel data");
@@ -262,6 +263,9 @@ class Walk {
   const Bytes& bytes_;
   const std::string& path_;
   std::vector<Container> open_;
+
+ public:
+  bool sawDataSet_ = false;  // an element outside the meta group was walked
 };
 
 // The raw-deflated data set from `start`, inflated; refused above the memory budget.
@@ -308,7 +312,8 @@ bool checkDicomFile(const std::string& path) {
     } catch (const InputError&) {
       return false;
     }
-    return true;
+    // Meta elements only: GDCM asserts (abort) reading on past them (fuzz).
+    return walk.sawDataSet_;
   }
   std::string syntax;
   const std::uint64_t data = walk.meta(kPreamble + 4, syntax);
