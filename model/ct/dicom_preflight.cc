@@ -225,6 +225,8 @@ class Walk {
       sequence = !encapsulated && (length == kUndefined || startsItem(pos + 8, big));
     }
     if (length == kUndefined) {
+      // GDCM asserts (abort) on a delimited meta element (fuzz).
+      if (group == 0x0002) fail(pos, h, "undefined length in the file meta group");
       if (!sequence && !encapsulated)
         fail(pos, h, "undefined length on a value that cannot have one");
       push(pos, h, Container{UINT64_MAX, false, encapsulated && !sequence, nested});
