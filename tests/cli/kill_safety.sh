@@ -12,16 +12,7 @@ source "$SRC/tests/cli/lib.sh"
 KILLS=${KILLS:-20}
 RANDOM=12  # reproducible kill moments
 
-"$EG" synthetic-ct --generations 4 --spacing 1.2 --nifti "$TMP/ct.nii.gz" --json "$TMP/truth.json" \
-  >/dev/null || fail "synthetic-ct"
-lung_case "$TMP/case.json" 500 "96, 80"
-route_case "$TMP/route.json" "96, 80"
-declare -A CMD=(
-  [plan]="plan $TMP/case.json --out"
-  [insert]="insert $TMP/route.json --from 200 --to 221 --step 3 --video --out"
-  [flythrough]="flythrough $TMP/route.json --to 1715 --frames 16 --size 96x72 --out"
-  [segment]="segment $TMP/ct.nii.gz --out"
-)
+output_commands 500
 
 frames() {
   ffprobe -v error -select_streams v:0 -count_frames -show_entries stream=nb_read_frames \

@@ -49,3 +49,19 @@ route_case() {
  "render": {"size": [$2]}}
 JSON
 }
+
+# output_commands POINTS: the four commands that write output folders (plan,
+# insert --video, flythrough, segment) on small inputs made in $TMP; sets the
+# associative array CMD (name -> arguments before the output folder).
+output_commands() {
+  "$EG" synthetic-ct --generations 4 --spacing 1.2 --nifti "$TMP/ct.nii.gz" \
+    --json "$TMP/truth.json" >/dev/null || fail "synthetic-ct"
+  lung_case "$TMP/case.json" "$1" "96, 80"
+  route_case "$TMP/route.json" "96, 80"
+  declare -gA CMD=(
+    [plan]="plan $TMP/case.json --out"
+    [insert]="insert $TMP/route.json --from 200 --to 221 --step 3 --video --out"
+    [flythrough]="flythrough $TMP/route.json --to 1715 --frames 16 --size 96x72 --out"
+    [segment]="segment $TMP/ct.nii.gz --out"
+  )
+}

@@ -20,16 +20,7 @@ if [ -z "${EG_MOUNT_NS:-}" ]; then
 fi
 source "$SRC/tests/cli/lib.sh"
 
-"$EG" synthetic-ct --generations 4 --spacing 1.2 --nifti "$TMP/ct.nii.gz" --json "$TMP/truth.json" \
-  >/dev/null || fail "synthetic-ct"
-lung_case "$TMP/case.json" 300 "96, 80"
-route_case "$TMP/route.json" "96, 80"
-declare -A CMD=(
-  [plan]="plan $TMP/case.json --out"
-  [insert]="insert $TMP/route.json --from 200 --to 221 --step 3 --video --out"
-  [flythrough]="flythrough $TMP/route.json --to 1715 --frames 16 --size 96x72 --out"
-  [segment]="segment $TMP/ct.nii.gz --out"
-)
+output_commands 300
 
 # run NAME DIR: the command into DIR; prints its exit code; stderr in $TMP/err.
 run() { "$EG" ${CMD[$1]} "$2" >/dev/null 2>"$TMP/err"; echo $?; }
