@@ -2,15 +2,24 @@
 // (<= 2 ms at 380 mm), the continuous insertion 140 -> 380 mm in 1 mm steps
 // (<= 0.5 s), the exact FST at n = 17 in the bent tube (<= 1 s), and
 // Experiments 1.1/1.2: recursive calls against n = 1..31 for FST and ~FST
-// with the fitted growth (polynomial, linear) printed.
+// with the fitted growth (polynomial, linear) printed. Issue 11: the
+// GIF-100's reach with the round and the junction bounding tube, and the
+// directions its rigid tip fits in at the left main bronchus's end.
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Dense>
+#include <Eigen/Geometry>
+#include <algorithm>
 #include <cstdio>
+#include <map>
+#include <mutex>
 
+#include "model/anatomy/branch_table.h"
 #include "model/anatomy/phantoms.h"
 #include "model/base/error.h"
+#include "model/base/parallel_tasks.h"
 #include "model/instrument/bounding_tube.h"
+#include "model/instrument/geometry_filter.h"
 #include "model/instrument/instrument_model.h"
 
 namespace endoguide {
@@ -80,6 +89,170 @@ BENCHMARK(BM_ContinuousInsertion_Gif100_140_380)
     ->Arg(2)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
+
+// GIF-100 reach (issue 11): the last reachable depth of a 1 mm insertion
+// with p = 1, n' = 6, k = 2 along a route (margin 3 mm), with the round
+// bounding tube (Arg 0 = 0) or the junction tube (1). Arg 1: 0 = lung
+// phantom, route 736 (gif100-lung-phantom.json: Table 1.3 reached 380 mm,
+// Experiment 3.6 420 mm), passive bending; 1 = the same with active
+// bending; 2 = the real tree scaled 1.5x (default SDF spacing), route 736;
+// 3 = the same, route to the left main bronchus (branch 1). Arg 2: uv_approx.
+// Arg 3: p (1: the scenario's; > 1: a beam of p in every segment).
+// Counters: the depth, the branch the tip is in and how far along it.
+struct ReachCase {
+  Airway airway;
+  StartPose start;
+  double fromMm, toMm;
+  int route;
+};
+const ReachCase& reachCase(int which) {
+  static std::map<int, ReachCase> cases;
+  static std::mutex mutex;
+  std::lock_guard<std::mutex> lock(mutex);
+  auto it = cases.find(which);
+  if (it != cases.end()) return it->second;
+  AirwayOptions o;
+  o.buildSurface = false;
+  ReachCase c;
+  if (which <= 1) {
+    o.sdfSpacing = 1.5;
+    c.airway = lungPhantom(o);
+    c.fromMm = 330, c.toMm = 460, c.route = 736;
+  } else {
+    c.airway = airwayFromCenterline(readBranchTable(builtinTreePath(), 1.5), "tree x 1.5", o);
+    c.fromMm = 150, c.toMm = 420, c.route = which == 2 ? 736 : 1;
+  }
+  c.start = defaultStartPose(c.airway);
+  return cases.emplace(which, std::move(c)).first->second;
+}
+
+void BM_Gif100Reach(benchmark::State& state) {
+  const int which = int(state.range(1));
+  const ReachCase& c = reachCase(which);
+  const EndoscopeSpec spec = readEndoscopeSpec(asset("endoscopes/olympus-gif-100.json"));
+  const CenterlineGraph& g = c.airway.centerline;
+  const Route route = routeToBranch(g, g.indexOfId(c.route));
+  const BoundingTube tube = state.range(0) ? BoundingTube(g, route, 3.0) : BoundingTube(route, 3.0);
+  ModelParams p;
+  p.nPrime = 6;
+  p.k = 2;
+  p.p = int(state.range(3));
+  if (p.p > 1) p.workspace = Workspace::Beam;
+  p.activeBending = which == 1;
+  p.uvApprox = state.range(2) != 0;
+  InsertionResult r;
+  for (auto _ : state)
+    r = simulateInsertion(c.airway, spec, p, c.fromMm, c.toMm, 1, c.start, &tube);
+  state.counters["last_reachable_mm"] = r.lastReachableMm;
+  state.counters["stuck"] = r.stuck;
+  state.counters["calls"] = double(r.recursiveCalls);
+  for (auto s = r.steps.rbegin(); s != r.steps.rend(); ++s) {
+    if (s->result.shapes.empty()) continue;
+    const Eigen::Vector3d tip = s->result.shapes[0].worldFromTip().translation();
+    double off = 0;
+    std::size_t segment = 0;
+    const int b = g.nearestBranch(tip, &off, &segment);
+    double along = 0;
+    const auto& pts = g.branches[b].points;
+    for (std::size_t i = 0; i < segment; ++i) along += (pts[i + 1] - pts[i]).norm();
+    along +=
+        std::max(0.0, (tip - pts[segment]).dot((pts[segment + 1] - pts[segment]).normalized()));
+    state.counters["tip_branch_id"] = g.branches[b].id;
+    state.counters["tip_along_branch_mm"] = along;
+    state.counters["tip_off_axis_mm"] = off;
+    break;
+  }
+}
+BENCHMARK(BM_Gif100Reach)
+    ->ArgsProduct({{0, 1}, {0, 1, 2, 3}, {1, 0}, {1, 20}})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+
+// Why the GIF-100 does not take branch 735 in the lung phantom (issue 11):
+// the directions in which its rigid distal link (35 mm, 11 mm, flat face:
+// GeometryFilter::insideFlatEnd, the model's own test) fits anywhere within
+// 50 mm of the left main bronchus's end (bases every 0.75 mm, 20 000
+// directions, ~1.4 deg apart). A continuous turn of the tip from the LMB's
+// axis into 735's needs both in one connected set of such directions.
+// Counters: connected (0/1), the smallest angle to 735's axis reached from
+// the LMB's axis, the largest angle from the LMB's axis reached, the turn
+// 735 needs, and 735's own directions feasible (0/1).
+void BM_Gif100TipTurnInto735(benchmark::State& state) {
+  const LungCase& c = lung();
+  const CenterlineGraph& g = c.airway.centerline;
+  const Branch& lmb = g.branches[g.indexOfId(1)];
+  const Branch& b735 = g.branches[g.indexOfId(735)];
+  const Eigen::Vector3d j = lmb.points.back();
+  const Eigen::Vector3d a = (j - lmb.points[lmb.points.size() - 2]).normalized();
+  const Eigen::Vector3d d735 = (b735.points[1] - b735.points[0]).normalized();
+  const double length = c.spec.sleeve2Length, radius = c.spec.bendingDiameter / 2;
+  GeometryFilter filter;
+  filter.sdf = &c.airway.sdf;
+  filter.spacing = defaultSampleSpacing(c.spec.shaftDiameter / 2, c.airway.sdf.spacing);
+  const int n = 20000;
+  std::vector<Eigen::Vector3d> dirs(n);
+  for (int i = 0; i < n; ++i) {  // Fibonacci sphere
+    const double z = 1 - 2 * (i + 0.5) / n, phi = M_PI * (3 - std::sqrt(5.0)) * i;
+    dirs[i] = Eigen::Vector3d(std::sqrt(1 - z * z) * std::cos(phi),
+                              std::sqrt(1 - z * z) * std::sin(phi), z);
+  }
+  std::vector<Eigen::Vector3d> bases;
+  const double h = 0.75, reach = 50;
+  for (double x = -reach; x <= reach; x += h)
+    for (double y = -reach; y <= reach; y += h)
+      for (double z = -reach; z <= reach; z += h) {
+        const Eigen::Vector3d b = j + Eigen::Vector3d(x, y, z);
+        if ((b - j).norm() > reach) continue;
+        if (-double(c.airway.sdf.value(b)) >= radius) bases.push_back(b);
+      }
+  std::vector<char> feasible(n, 0);
+  for (auto _ : state) {
+    parallelTasks(n, 0, [&](int i, int) {
+      const Eigen::Matrix3d R =
+          Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), dirs[i]).toRotationMatrix();
+      for (const Eigen::Vector3d& b : bases)
+        if (filter.insideFlatEnd(b, R, length, radius)) {
+          feasible[i] = 1;
+          return;
+        }
+    });
+  }
+  auto angle = [](const Eigen::Vector3d& u, const Eigen::Vector3d& v) {
+    return std::acos(std::clamp(u.dot(v), -1.0, 1.0)) * 180 / M_PI;
+  };
+  int from = 0, to = 0;
+  for (int i = 0; i < n; ++i) {
+    if (feasible[i] && (!feasible[from] || dirs[i].dot(a) > dirs[from].dot(a))) from = i;
+    if (dirs[i].dot(d735) > dirs[to].dot(d735)) to = i;
+  }
+  // Connected component of the direction nearest the LMB's axis (neighbours
+  // within 2.5 direction spacings).
+  const double neighbour = std::cos(2.5 * std::sqrt(4 * M_PI / n));
+  std::vector<char> seen(n, 0);
+  std::vector<int> stack{from};
+  seen[from] = 1;
+  double closest735 = 180, widest = 0;
+  while (!stack.empty()) {
+    const int i = stack.back();
+    stack.pop_back();
+    closest735 = std::min(closest735, angle(dirs[i], d735));
+    widest = std::max(widest, angle(dirs[i], a));
+    for (int k = 0; k < n; ++k)
+      if (feasible[k] && !seen[k] && dirs[k].dot(dirs[i]) >= neighbour) {
+        seen[k] = 1;
+        stack.push_back(k);
+      }
+  }
+  state.counters["bases"] = double(bases.size());
+  state.counters["feasible_dirs"] = double(std::count(feasible.begin(), feasible.end(), 1));
+  state.counters["lmb_axis_feasible_deg"] = angle(dirs[from], a);
+  state.counters["connected_to_735"] = seen[to];
+  state.counters["b735_dir_feasible"] = feasible[to];
+  state.counters["closest_to_735_deg"] = closest735;
+  state.counters["widest_from_lmb_deg"] = widest;
+  state.counters["turn_735_deg"] = angle(a, d735);
+}
+BENCHMARK(BM_Gif100TipTurnInto735)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 StartPose downZ(double z) {
   StartPose s;
