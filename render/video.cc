@@ -24,56 +24,6 @@ void writePng(const fs::path& path, const cv::Mat& image) {
                        std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
-MovieWriter::MovieWriter(const fs::path& path, cv::Size size, double fps)
-    : path_(path), size_(size) {
-  const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
-  if (!fs::is_directory(parent))
-    throw inputError(path.string(), 0, "output directory does not exist");
-  removeStaleTemps(parent);
-  tmp_ = parent / ("." + path.stem().string() + ".tmp" + std::to_string(getpid()) + ".mp4");
-  padded_ = {size.width + size.width % 2, size.height + size.height % 2};
-  for (const char* tag : {"avc1", "H264"}) {
-    const int code = cv::VideoWriter::fourcc(tag[0], tag[1], tag[2], tag[3]);
-    if (writer_.open(tmp_.string(), cv::CAP_FFMPEG, code, fps, padded_, true)) {
-      fourcc_ = tag;
-      return;
-    }
-  }
-  std::error_code ignored;
-  fs::remove(tmp_, ignored);
-  throw std::runtime_error("no H.264 encoder: OpenCV's FFmpeg backend could not open " +
-                           path.string());
-}
-
-MovieWriter::~MovieWriter() {
-  if (finished_) return;
-  writer_.release();
-  std::error_code ignored;
-  fs::remove(tmp_, ignored);
-}
-
-void MovieWriter::write(const cv::Mat& bgr) {
-  checkLimit(path_.string(), "movie frames", frames_ + 1, kMaxMovieFrames);
-  CV_Assert(bgr.size() == size_ && bgr.type() == CV_8UC3);
-  if (padded_ == size_) {
-    writer_.write(bgr);
-  } else {
-    cv::Mat p;
-    cv::copyMakeBorder(bgr, p, 0, padded_.height - size_.height, 0, padded_.width - size_.width,
-                       cv::BORDER_REPLICATE);
-    writer_.write(p);
-  }
-  ++frames_;
-}
-
-void MovieWriter::finish() {
-  writer_.release();
-  if (!fs::exists(tmp_)) throw std::runtime_error(path_.string() + ": the encoder wrote no file");
-  fs::rename(tmp_, path_);
-  noteRunOutput(path_);
-  finished_ = true;
-}
-
 FrameSequence::FrameSequence(const fs::path& dir) : final_(dir / "frames") {
   if (!fs::is_directory(dir)) throw inputError(dir.string(), 0, "output directory does not exist");
   removeStaleTemps(dir);

@@ -3,7 +3,7 @@
 # insert --video, flythrough and segment, each SIGKILLed 20 times at random
 # moments of a run into the same folder. After each kill the folder holds
 # only complete files (the same bytes as an uninterrupted run; JSON files
-# parse; movies decode to all their frames) and at most temp files of killed
+# parse; movies too are byte-identical) and at most temp files of killed
 # runs (".<name>.tmp<pid>[.ext]", kept until a later run writes there); the
 # rerun succeeds, gives the same files and removes every temp. KILLS
 # (default 20) sets the kills per command, COMMANDS (default all) which.
@@ -14,10 +14,6 @@ RANDOM=12  # reproducible kill moments
 
 output_commands 500
 
-frames() {
-  ffprobe -v error -select_streams v:0 -count_frames -show_entries stream=nb_read_frames \
-    -of csv=p=0 "$1" 2>/dev/null
-}
 
 # compare REF DIR PIDS: DIR's files are complete (REF's bytes; JSON parses) or temps of PIDS.
 compare() {
@@ -36,10 +32,7 @@ compare() {
       continue
     fi
     [ -f "$ref/$rel" ] || fail "$dir: $rel is not an output of a complete run"
-    if [[ $rel == *.mp4 ]]; then  # complete: decodes to the reference's frames (the bytes of
-      # flythrough's last frames vary between runs, a renderer matter: see the closing note)
-      [ "$(frames "$f")" = "$(frames "$ref/$rel")" ] || fail "$dir: $rel is not a complete movie"
-    elif [[ $rel == *.json ]]; then
+    if [[ $rel == *.json ]]; then
       python3 -c "import json,sys; json.load(open(sys.argv[1]))" "$f" 2>/dev/null ||
         fail "$dir: $rel is not complete JSON"
     else

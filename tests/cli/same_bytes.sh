@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Same input, same bytes, whatever the thread count (global --threads 1, 2,
 # 8): plan (protocol.json minus timings_ms, scans.csv, protocol.pdf, every
-# PNG), segment (every output; segment.json minus its timings) and insert's
-# JSON (JSON files minus wall-clock timings). Every file of the 1-thread run must exist and match in the others.
+# PNG), segment (every output; segment.json minus its timings), insert's
+# JSON and movie, flythrough's movie (JSON files minus wall-clock timings;
+# MP4s byte for byte: render/movie_writer encodes with one thread). Every file of the 1-thread run must exist and match in the others.
 EG=$1 SRC=$2
 source "$SRC/tests/cli/lib.sh"
 
@@ -16,8 +17,10 @@ for t in 1 2 8; do
   "$EG" --threads $t plan "$TMP/case.json" --out "$TMP/plan-$t" >/dev/null || fail "plan --threads $t"
   "$EG" --threads $t segment "$TMP/ct.nii.gz" --lesion-seed "$LESION" --out "$TMP/seg-$t" \
     >/dev/null || fail "segment --threads $t"
-  "$EG" --threads $t insert "$TMP/route.json" --from 200 --to 240 --step 4 --out "$TMP/ins-$t" \
+  "$EG" --threads $t insert "$TMP/route.json" --from 200 --to 240 --step 4 --video --out "$TMP/ins-$t" \
     >/dev/null || fail "insert --threads $t"
+  "$EG" --threads $t flythrough "$TMP/route.json" --to 1715 --frames 12 --out "$TMP/fly-$t" \
+    >/dev/null || fail "flythrough --threads $t"
 done
 
 # same A B: every file under A is in B with the same bytes (JSON: minus the timing keys).
@@ -29,7 +32,7 @@ same() {
     if [[ $rel == *.json ]]; then
       python3 - "$f" "$b/$rel" <<'PY' || fail "$rel differs between $a and $b"
 import json, sys
-TIMINGS = {"timings_ms", "elapsed_ms", "stages_ms", "total_ms"}  # wall clock, at any depth
+TIMINGS = {"timings_ms", "elapsed_ms", "stages_ms", "total_ms", "render_fps"}  # wall clock, at any depth
 def strip(d):
     if isinstance(d, dict):
         return {k: strip(v) for k, v in d.items() if k not in TIMINGS}
@@ -51,7 +54,9 @@ for t in 2 8; do
   same "$TMP/plan-1" "$TMP/plan-$t"
   same "$TMP/seg-1" "$TMP/seg-$t"
   same "$TMP/ins-1" "$TMP/ins-$t"
+  same "$TMP/fly-1" "$TMP/fly-$t"
 done
+[ -s "$TMP/ins-1/insertion.mp4" ] && [ -s "$TMP/fly-1/flythrough.mp4" ] || fail "no movie written"
 for f in protocol.json protocol.pdf scans.csv; do [ -s "$TMP/plan-1/$f" ] || fail "plan wrote no $f"; done
 ls "$TMP"/plan-1/views/*.png >/dev/null || fail "plan wrote no PNG"
 echo "same bytes: ok"
