@@ -1,5 +1,6 @@
 #include "model/anatomy/branch_table.h"
 
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -49,10 +50,12 @@ struct FieldReader {
   const std::vector<std::string>& names;
 
   double number(std::size_t i) const {
-    const char* s = fields[i].c_str();
-    char* end = nullptr;
-    const double v = std::strtod(s, &end);
-    if (fields[i].empty() || *end != '\0' || !std::isfinite(v))
+    // Decimal only (from_chars, not strtod: "0x10" is not 16), locale-free.
+    const std::string& f = fields[i];
+    const char* first = f.data() + (f.size() > 1 && f[0] == '+' ? 1 : 0);
+    double v = 0;
+    const auto [end, error] = std::from_chars(first, f.data() + f.size(), v);
+    if (f.empty() || error != std::errc() || end != f.data() + f.size() || !std::isfinite(v))
       throw inputError(file, line,
                        "field '" + names[i] + "': not a finite number: '" + fields[i] + "'");
     return v;

@@ -191,6 +191,10 @@ CtVolume readNifti(const std::string& path) {
   for (int a = 1; a <= 3; ++a)
     if (!(h->GetPixDim(a) > 0))
       throw inputError(path, 0, "missing voxel spacing (pixdim[" + std::to_string(a) + "] = 0)");
+  // A NaN slope made every voxel NaN -> 0 HU, and the scan "had no trachea".
+  if (!std::isfinite(h->GetSclSlope()) || !std::isfinite(h->GetSclInter()))
+    throw inputError(path, 0,
+                     "scl_slope / scl_inter not finite numbers: the voxels have no HU values");
   const double slope = reader->GetRescaleSlope() != 0 ? reader->GetRescaleSlope() : 1.0;
   imageToHu(reader->GetOutput(), path, slope, reader->GetRescaleIntercept(), ct);
   double s[3], o[3];

@@ -53,13 +53,13 @@ PY
 # Broken input.
 python3 - "$TMP" <<'PY'
 import struct, sys, gzip
-def nifti(path, dims, pixdim, value):
+def nifti(path, dims, pixdim, value, slope=1.0):
     h = bytearray(352)
     struct.pack_into("<i", h, 0, 348)
     struct.pack_into("<8h", h, 40, 3, *dims, 1, 1, 1, 1)
     struct.pack_into("<hh", h, 70, 4, 16)
     struct.pack_into("<8f", h, 76, 1, pixdim, pixdim, pixdim, 1, 1, 1, 1)
-    struct.pack_into("<fff", h, 108, 352, 1, 0)
+    struct.pack_into("<fff", h, 108, 352, slope, 0)
     h[344:348] = b"n+1\0"
     n = dims[0] * dims[1] * dims[2]
     open(path, "wb").write(bytes(h) + struct.pack("<%dh" % n, *([value] * n)))
@@ -67,6 +67,7 @@ d = sys.argv[1]
 nifti(d + "/flat2d.nii", (64, 64, 1), 0.8, -1000)
 nifti(d + "/nospacing.nii", (32, 32, 32), 0.0, -1000)
 nifti(d + "/noair.nii", (32, 32, 32), 0.8, 40)
+nifti(d + "/nanslope.nii", (32, 32, 32), 0.8, -1000, float("nan"))
 PY
 head -c 3000000 "$TMP/ct.nii.gz" >"$TMP/truncated.nii.gz"
 echo "not an image" >"$TMP/text.nii"
@@ -81,6 +82,7 @@ expect_input_error "text" "NIfTI" "$OUT" -- segment "$TMP/text.nii" --out "$OUT"
 expect_input_error "2D" "2D" "$OUT" -- segment "$TMP/flat2d.nii" --out "$OUT"
 expect_input_error "no spacing" "spacing" "$OUT" -- segment "$TMP/nospacing.nii" --out "$OUT"
 expect_input_error "no air" "no air" "$OUT" -- segment "$TMP/noair.nii" --out "$OUT"
+expect_input_error "NaN slope" "nanslope.nii: scl_slope / scl_inter not finite" "$OUT" -- segment "$TMP/nanslope.nii" --out "$OUT"
 expect_input_error "mixed series" "mixed DICOM series" "$OUT" -- segment "$TMP/mixed" --out "$OUT"
 expect_input_error "missing" "not found" "$OUT" -- segment "$TMP/none.nii.gz" --out "$OUT"
 expect_input_error "seed outside" "outside the volume" "$OUT" -- segment "$TMP/ct.nii.gz" --seed 0,0,-500 --out "$OUT"
