@@ -2,6 +2,7 @@
 
 #include <sys/mman.h>
 
+#include <algorithm>
 #include <cstdint>
 
 namespace endoguide {
@@ -26,7 +27,18 @@ Eigen::Vector3d SdfGrid::gradient(const Eigen::Vector3d& p) const {
   return Eigen::Vector3d(dx, dy, dz) / spacing;
 }
 
-SdfGrid makeGrid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double spacing, float band) {
+namespace {
+
+// Voxels to add below and above so that `grid`'s lattice covers [lo, hi].
+void coverage(const SdfGrid& grid, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+              Eigen::Vector3i& addLo, Eigen::Vector3i& addHi) {
+  const double h = grid.spacing;
+  addLo = ((grid.origin - lo) / h).array().ceil().cast<int>().max(0);
+  addHi = ((hi - grid.maxCorner()) / h).array().ceil().cast<int>().max(0);
+}
+
+// The lattice of makeGrid: origin, spacing, dims; no values.
+SdfGrid lattice(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double spacing, float band) {
   SdfGrid grid;
   const double margin = band + 2 * spacing;
   grid.spacing = spacing;
@@ -34,16 +46,60 @@ SdfGrid makeGrid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double sp
   grid.origin = lo.array() - margin;
   const Eigen::Vector3d extent = (hi - lo).array() + 2 * margin;
   grid.dims = (extent / spacing).array().ceil().cast<int>() + 1;
+  return grid;
+}
+
+// Every value = band.
+void allocate(SdfGrid& grid) {
   const std::size_t n = std::size_t(grid.dims.cast<std::int64_t>().prod());
   // Large grids: ask for transparent huge pages before the first touch;
   // page faults dominate the fill otherwise (about 2x on this machine).
+  grid.values.clear();
+  grid.values.shrink_to_fit();
   grid.values.reserve(n);
   const std::uintptr_t page = 1 << 21,
                        begin = (std::uintptr_t(grid.values.data()) + page - 1) & ~(page - 1);
   const std::uintptr_t end = (std::uintptr_t(grid.values.data() + n)) & ~(page - 1);
   if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-  grid.values.assign(n, band);
+  grid.values.assign(n, grid.band);
+}
+
+}  // namespace
+
+SdfGrid makeGrid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double spacing, float band) {
+  SdfGrid grid = lattice(lo, hi, spacing, band);
+  allocate(grid);
   return grid;
+}
+
+SdfGrid makeGrid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double spacing, float band,
+                 const Eigen::AlignedBox3d& also) {
+  SdfGrid grid = lattice(lo, hi, spacing, band);
+  if (!also.isEmpty()) {
+    Eigen::Vector3i addLo, addHi;
+    coverage(grid, also.min(), also.max(), addLo, addHi);
+    grid.origin -= spacing * addLo.cast<double>();
+    grid.dims += addLo + addHi;
+  }
+  allocate(grid);
+  return grid;
+}
+
+void growGrid(SdfGrid& grid, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  Eigen::Vector3i addLo, addHi;
+  coverage(grid, lo, hi, addLo, addHi);
+  if (addLo.isZero() && addHi.isZero()) return;
+  SdfGrid grown;
+  grown.spacing = grid.spacing;
+  grown.band = grid.band;
+  grown.origin = grid.origin - grid.spacing * addLo.cast<double>();
+  grown.dims = grid.dims + addLo + addHi;
+  allocate(grown);
+  for (int k = 0; k < grid.dims.z(); ++k)
+    for (int j = 0; j < grid.dims.y(); ++j)
+      std::copy_n(grid.values.begin() + grid.index(0, j, k), grid.dims.x(),
+                  grown.values.begin() + grown.index(addLo.x(), j + addLo.y(), k + addLo.z()));
+  grid = std::move(grown);
 }
 
 }  // namespace endoguide

@@ -3,6 +3,7 @@
 // inside the lumen. Values beyond the narrow band around the wall are clamped
 // to +-band; queries outside the grid return +band (outside the lumen).
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -61,5 +62,15 @@ struct SdfGrid {
 
 // An empty grid covering [lo, hi] (mm) plus a margin, every value = band.
 SdfGrid makeGrid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double spacing, float band);
+// The grid makeGrid(lo, hi, ...) then growGrid(also) would give (the same
+// lattice, whole voxels added), allocated once: sized up front for what is
+// written later (the proximal extension), so no grown copy is made. An empty
+// `also` adds nothing.
+SdfGrid makeGrid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double spacing, float band,
+                 const Eigen::AlignedBox3d& also);
+// Grows `grid` on its own lattice by whole voxels until it covers [lo, hi]
+// (mm): old values are kept (copied, not resampled), new ones are +band.
+// Nothing is copied when the grid covers [lo, hi] already.
+void growGrid(SdfGrid& grid, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);
 
 }  // namespace endoguide

@@ -1,0 +1,68 @@
+// SDF grids made to size (issue 11: the proximal extension's grown copy):
+// makeGrid with `also` gives the lattice makeGrid then growGrid gives,
+// growGrid keeps the old values on their lattice points and copies nothing
+// when the grid covers the box already.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "model/geometry/sdf_grid.h"
+
+namespace endoguide {
+namespace {
+
+TEST(SdfGrid, MadeUpFrontEqualsGrownAfterwards) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-30, 30);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::Vector3d lo(u(rng), u(rng), u(rng));
+    const Eigen::Vector3d hi = lo + Eigen::Vector3d(10 + u(rng) + 30, 40, 5 + u(rng) + 30);
+    const double h = 0.5 + 0.05 * trial;
+    const Eigen::Vector3d alsoLo(u(rng), u(rng), u(rng) - 40), alsoHi = alsoLo.array() + 20;
+    SdfGrid grown = makeGrid(lo, hi, h, 4.0f);
+    // Something written before growing stays on its lattice point.
+    std::uniform_int_distribution<int> pick(0, int(grown.values.size()) - 1);
+    std::vector<std::pair<Eigen::Vector3d, float>> written;
+    for (int i = 0; i < 50; ++i) {
+      const int n = pick(rng);
+      const int x = n % grown.dims.x(), y = (n / grown.dims.x()) % grown.dims.y(),
+                z = n / (grown.dims.x() * grown.dims.y());
+      grown.values[std::size_t(n)] = -float(i) / 16;
+      written.emplace_back(grown.voxelCenter(x, y, z), -float(i) / 16);
+    }
+    growGrid(grown, alsoLo, alsoHi);
+    const SdfGrid upFront = makeGrid(lo, hi, h, 4.0f, Eigen::AlignedBox3d(alsoLo, alsoHi));
+    EXPECT_EQ(upFront.dims, grown.dims);
+    EXPECT_EQ(upFront.origin, grown.origin);  // bit for bit: the same arithmetic
+    EXPECT_EQ(upFront.values.size(), grown.values.size());
+    // Both cover the box and the original one.
+    for (const Eigen::Vector3d& p : {lo, hi, alsoLo, alsoHi}) {
+      EXPECT_TRUE((p.array() >= upFront.origin.array() - 1e-9).all());
+      EXPECT_TRUE((p.array() <= upFront.maxCorner().array() + 1e-9).all());
+    }
+    for (const auto& [p, v] : written) {
+      const Eigen::Vector3d g = (p - grown.origin) / h;
+      const Eigen::Vector3i ijk = g.array().round().cast<int>();
+      EXPECT_LT((g - ijk.cast<double>()).norm(), 1e-6);  // still a lattice point
+      EXPECT_EQ(grown.at(ijk.x(), ijk.y(), ijk.z()), v);
+    }
+    EXPECT_EQ(std::count(upFront.values.begin(), upFront.values.end(), 4.0f),
+              std::ptrdiff_t(upFront.values.size()));
+  }
+}
+
+TEST(SdfGrid, GrowingACoveredBoxCopiesNothing) {
+  SdfGrid grid = makeGrid({0, 0, 0}, {20, 10, 30}, 0.5, 3.0f);
+  grid.values[17] = -1;
+  const float* data = grid.values.data();
+  const Eigen::Vector3i dims = grid.dims;
+  growGrid(grid, {1, 1, 1}, {19, 9, 29});
+  EXPECT_EQ(grid.values.data(), data);
+  EXPECT_EQ(grid.dims, dims);
+  EXPECT_EQ(grid.values[17], -1);
+  const SdfGrid same = makeGrid({0, 0, 0}, {20, 10, 30}, 0.5, 3.0f, Eigen::AlignedBox3d());
+  EXPECT_EQ(same.dims, dims);
+}
+
+}  // namespace
+}  // namespace endoguide
