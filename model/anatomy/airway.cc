@@ -63,7 +63,13 @@ Airway airwayFromCenterline(CenterlineGraph graph, const std::string& source,
   const double preferred = std::clamp(rootRadius / 15.5, 0.1, 2.0);
   const double spacing =
       chooseSpacing(box.sizes(), options.sdfSpacing, preferred, options.maxVoxels, source);
-  SdfGrid sdf = makeGrid(box.min(), box.max(), spacing, options.band);
+  // Sized up front for the proximal extension finishAirway adds: no grown copy.
+  const ProximalExtension planned =
+      !options.entry && options.referenceAboveCarinaMm > 0
+          ? planProximalExtension(graph, options.referenceAboveCarinaMm)
+          : ProximalExtension{};
+  SdfGrid sdf = makeGrid(box.min(), box.max(), spacing, options.band,
+                         extensionBox(planned, spacing, options.band));
   rasterizeCapsuleUnion(capsules, sdf);  // exact at branch points too
   Airway airway = finishAirway(std::move(sdf), std::move(graph), {}, source, options);
   airway.buildMs =

@@ -91,26 +91,24 @@ double extensionDistance(const ProximalExtension& e, const Eigen::Vector3d& p) {
   return std::hypot(std::max(radial, 0.0), std::max(axial, 0.0));
 }
 
-void extendSdf(const ProximalExtension& e, SdfGrid& sdf) {
-  if (e.lengthMm <= 0) return;
-  const double h = sdf.spacing, reach = e.radius + sdf.band + 2 * h;
+Eigen::AlignedBox3d extensionBox(const ProximalExtension& e, double spacing, float band) {
+  if (e.lengthMm <= 0) return {};
+  const double reach = e.radius + band + 2 * spacing;
   const Eigen::Vector3d a = e.cut - kOverlapMm * e.axis;
   const Eigen::Vector3d b = e.reference + capBeyond(e) * e.axis;
-  const Eigen::Vector3d boxLo = a.cwiseMin(b).array() - reach,
-                        boxHi = a.cwiseMax(b).array() + reach;
-  // Grow on the grid's own lattice: old values are copied, not resampled.
-  const Eigen::Vector3i addLo = ((sdf.origin - boxLo) / h).array().ceil().cast<int>().max(0);
-  const Eigen::Vector3i addHi = ((boxHi - sdf.maxCorner()) / h).array().ceil().cast<int>().max(0);
-  SdfGrid grown;
-  grown.spacing = h;
-  grown.band = sdf.band;
-  grown.origin = sdf.origin - h * addLo.cast<double>();
-  grown.dims = sdf.dims + addLo + addHi;
-  grown.values.assign(std::size_t(grown.dims.cast<std::int64_t>().prod()), sdf.band);
-  for (int k = 0; k < sdf.dims.z(); ++k)
-    for (int j = 0; j < sdf.dims.y(); ++j)
-      std::copy_n(sdf.values.begin() + sdf.index(0, j, k), sdf.dims.x(),
-                  grown.values.begin() + grown.index(addLo.x(), j + addLo.y(), k + addLo.z()));
+  return {Eigen::Vector3d(a.cwiseMin(b).array() - reach),
+          Eigen::Vector3d(a.cwiseMax(b).array() + reach)};
+}
+
+void extendSdf(const ProximalExtension& e, SdfGrid& sdf) {
+  if (e.lengthMm <= 0) return;
+  const double h = sdf.spacing;
+  const Eigen::AlignedBox3d box = extensionBox(e, h, sdf.band);
+  const Eigen::Vector3d boxLo = box.min(), boxHi = box.max();
+  // Grow on the grid's own lattice: old values are copied, not resampled
+  // (nothing is copied when the grid was made to cover the box).
+  growGrid(sdf, boxLo, boxHi);
+  SdfGrid& grown = sdf;
   const Eigen::Vector3i lo = ((boxLo - grown.origin) / h).array().floor().cast<int>().max(0);
   const Eigen::Vector3i hi =
       ((boxHi - grown.origin) / h).array().ceil().cast<int>().min(grown.dims.array() - 1);
@@ -123,7 +121,6 @@ void extendSdf(const ProximalExtension& e, SdfGrid& sdf) {
         v = std::min(v, float(std::clamp(d, -double(sdf.band), double(sdf.band))));
       }
   });
-  sdf = std::move(grown);
 }
 
 void extendSurface(const ProximalExtension& e, TriangleMesh& surface) {

@@ -11,6 +11,7 @@
 // Pang et al., Anaesth Intensive Care 2010;38:1029-33), rounded down by
 // about half a standard deviation so that r is never assumed above the cords.
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <string>
 
 #include "model/anatomy/centerline.h"
@@ -54,8 +55,13 @@ void extendCenterline(const ProximalExtension& e, CenterlineGraph& graph);
 // cut, max(kCapBeyondReferenceMm, radius + 2) beyond r), mm, negative inside; exact.
 double extensionDistance(const ProximalExtension& e, const Eigen::Vector3d& p);
 
-// The grid grown (on its own lattice) to hold the tube, which joins the lumen
-// (union: the minimum of the two distances).
+// The box extendSdf writes the tube into, on a grid of `spacing` and `band`
+// (mm); empty when nothing is added. A grid made to cover it up front
+// (makeGrid's `also`) is not copied by extendSdf.
+Eigen::AlignedBox3d extensionBox(const ProximalExtension& e, double spacing, float band);
+
+// The grid grown (on its own lattice, growGrid) to hold the tube, which joins
+// the lumen (union: the minimum of the two distances).
 void extendSdf(const ProximalExtension& e, SdfGrid& sdf);
 
 // A surface of the source (a mesh whose cut is capped): drops its triangles
