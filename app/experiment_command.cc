@@ -30,6 +30,17 @@ Action addExperimentCommand(CLI::App& cli) {
                   "worker threads (0 = all cores; results other than timings do not depend on it)");
   sub->add_option("--max-links", o->experiment.maxLinks, "complexity: n = 1..N (default 31)")
       ->check(CLI::Range(1, 60));
+  sub->add_option("--scenario", o->experiment.scenario,
+                  "kcp: scenario file (default: assets/scenarios/demo-lung-gif100.json)");
+  sub->add_option("--p", o->experiment.workspaceSize,
+                  "kcp: candidate shapes |P| (default 283, the text's; 0 = the scenario's)")
+      ->check(CLI::Range(0, 100000));
+  sub->add_option("--workspace", o->experiment.workspaceMode,
+                  "kcp: workspace mode, beam (default) or last_segment; '' = the scenario's")
+      ->check(CLI::IsMember({"", "beam", "last_segment"}));
+  sub->add_option("--cover", o->experiment.coverGoal,
+                  "kcp: greedy steps until this share of P is covered (default 0.999)")
+      ->check(CLI::Range(0.01, 1.0));
   sub->add_option("--source-dir", o->experiment.sourceDir,
                   "source tree with assets/scenarios (default: the build's)");
   return [o] {

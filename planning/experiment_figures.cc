@@ -11,6 +11,7 @@
 #include "model/instrument/instrument_model.h"
 #include "model/scenario/instrument_scenario.h"
 #include "model/scenario/scenario.h"
+#include "planning/experiment_kcp.h"
 #include "planning/plot.h"
 
 namespace endoguide {
@@ -293,7 +294,7 @@ std::vector<std::filesystem::path> insertionTable(const ExperimentOptions& o,
 }  // namespace
 
 std::vector<std::string> experimentNames() {
-  return {"complexity", "insertion-table"};
+  return {"complexity", "insertion-table", "kcp"};
 }
 
 std::vector<std::filesystem::path> runExperiment(const std::string& name,
@@ -302,6 +303,7 @@ std::vector<std::filesystem::path> runExperiment(const std::string& name,
                                                  std::string& summary) {
   if (name == "complexity") return complexity(options, dir, summary);
   if (name == "insertion-table") return insertionTable(options, dir, summary);
+  if (name == "kcp") return kcpExperiment(options, dir, summary);
   throw InputError("experiment: unknown name '" + name + "'");
 }
 

@@ -14,6 +14,7 @@
 //   (lung phantom GIF-100 active and passive, catheter in the bent vessel):
 //   a self-contained ~FST per step (total, per ~FST, last only) and the
 //   continuous insertion (Section 1.6) with its frame rate.
+// kcp: Experiment 2.5 and Figures 2.5-2.7 (planning/experiment_kcp.h).
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -24,6 +25,11 @@ struct ExperimentOptions {
   std::string sourceDir;  // the source tree (assets/scenarios for insertion-table)
   int threads = 0;        // worker threads of the instrument model; 0 = hardware
   int maxLinks = 31;      // complexity: n = 1..maxLinks
+  // kcp: the scenario ("" = the experiment's default under sourceDir).
+  std::string scenario;
+  int workspaceSize = 283;             // kcp: |P| (model.p); 0 = the scenario's
+  std::string workspaceMode = "beam";  // kcp: model.workspace; "" = the scenario's
+  double coverGoal = 0.999;            // kcp: greedy steps until this share of P is covered
 };
 
 // The experiment names `runExperiment` knows, in the order --help lists them.

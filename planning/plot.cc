@@ -1,5 +1,6 @@
 #include "planning/plot.h"
 
+#include <cairo-pdf.h>
 #include <cairo-svg.h>
 #include <cairo.h>
 #include <pango/pangocairo.h>
@@ -7,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 #include "model/base/atomic_file.h"
 #include "model/base/error.h"
@@ -78,6 +80,10 @@ void drawPanel(cairo_t* cr, const PlotPanel& panel, double x0, double y0, double
   for (const PlotSeries& s : panel.series)
     for (const Eigen::Vector2d& p : s.xy) rx.add(p.x()), ry.add(p.y());
   rx.pad(), ry.pad();
+  if (panel.xRange.allFinite() && panel.xRange[0] < panel.xRange[1])
+    rx.lo = panel.xRange[0], rx.hi = panel.xRange[1];
+  if (panel.yRange.allFinite() && panel.yRange[0] < panel.yRange[1])
+    ry.lo = panel.yRange[0], ry.hi = panel.yRange[1];
   const double left = x0 + kMarginL, top = y0 + kMarginT;
   const double pw = w - kMarginL - kMarginR, ph = h - kMarginT - kMarginB;
   double sx = pw / (rx.hi - rx.lo), sy = ph / (ry.hi - ry.lo);
@@ -125,6 +131,7 @@ void drawPanel(cairo_t* cr, const PlotPanel& panel, double x0, double y0, double
   for (const PlotSeries& s : panel.series) {
     setColour(cr, s.colour);
     if (s.style == PlotStyle::Segments) {
+      cairo_set_line_cap(cr, s.buttEnds ? CAIRO_LINE_CAP_BUTT : CAIRO_LINE_CAP_ROUND);
       for (size_t i = 0; i + 1 < s.xy.size(); i += 2) {
         const double wd =
             i / 2 < s.segmentWidth.size() ? std::max(1.0, s.segmentWidth[i / 2] * sx) : s.widthPx;
@@ -133,6 +140,31 @@ void drawPanel(cairo_t* cr, const PlotPanel& panel, double x0, double y0, double
         cairo_line_to(cr, X(s.xy[i + 1].x()), Y(s.xy[i + 1].y()));
         cairo_stroke(cr);
       }
+      cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+      continue;
+    }
+    if (s.style == PlotStyle::Polygons) {
+      cairo_set_line_width(cr, s.widthPx);
+      auto flush = [&](bool& open) {
+        if (!open) return;
+        cairo_close_path(cr);
+        cairo_fill_preserve(cr);
+        cairo_set_source_rgba(cr, s.colour.r, s.colour.g, s.colour.b,
+                              std::min(1.0, s.colour.a * 2.5));  // a darker rim
+        cairo_stroke(cr);
+        setColour(cr, s.colour);
+        open = false;
+      };
+      bool open = false;
+      for (const Eigen::Vector2d& p : s.xy) {
+        if (!p.allFinite()) {
+          flush(open);
+          continue;
+        }
+        open ? cairo_line_to(cr, X(p.x()), Y(p.y())) : cairo_move_to(cr, X(p.x()), Y(p.y()));
+        open = true;
+      }
+      flush(open);
       continue;
     }
     if (s.style == PlotStyle::Line || s.style == PlotStyle::LinePoints) {
@@ -157,13 +189,19 @@ void drawPanel(cairo_t* cr, const PlotPanel& panel, double x0, double y0, double
       }
     }
   }
+  for (const PlotLabel& l : panel.labels) {
+    setColour(cr, l.colour);
+    text(cr, l.text, X(l.at.x()), Y(l.at.y()), l.sizePx, 0.5, 0.5, false, l.bold);
+  }
   cairo_restore(cr);
   // Legend and notes, top left inside the frame.
   double ly = top + 8;
   if (panel.legend)
     for (const PlotSeries& s : panel.series) {
       if (s.label.empty()) continue;
-      setColour(cr, s.colour);
+      PlotColour c = s.colour;
+      c.a = std::max(c.a, 0.6);  // translucent fills still show in the legend
+      setColour(cr, c);
       cairo_set_line_width(cr, 3);
       cairo_move_to(cr, left + 10, ly + 7), cairo_line_to(cr, left + 32, ly + 7), cairo_stroke(cr);
       cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
@@ -234,6 +272,24 @@ void writePlotSvg(const PlotFigure& figure, const std::string& path) {
         cairo_svg_surface_create(tmp.c_str(), figure.widthPx, figure.heightPx);
     cairo_t* cr = cairo_create(surface);
     draw(cr, figure);
+    cairo_destroy(cr);
+    cairo_surface_finish(surface);
+    const cairo_status_t status = cairo_surface_status(surface);
+    cairo_surface_destroy(surface);
+    check(status, path);
+  });
+}
+
+void writePlotPdf(const std::vector<PlotFigure>& pages, const std::string& path) {
+  if (pages.empty()) throw std::logic_error("writePlotPdf: no pages");
+  writeAtomically(path, [&](const std::filesystem::path& tmp) {
+    cairo_surface_t* surface =
+        cairo_pdf_surface_create(tmp.c_str(), pages[0].widthPx, pages[0].heightPx);
+    cairo_t* cr = cairo_create(surface);
+    for (const PlotFigure& f : pages) {
+      draw(cr, f);
+      cairo_show_page(cr);
+    }
     cairo_destroy(cr);
     cairo_surface_finish(surface);
     const cairo_status_t status = cairo_surface_status(surface);
