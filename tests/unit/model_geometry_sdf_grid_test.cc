@@ -6,6 +6,11 @@
 
 #include <random>
 
+#include "model/anatomy/airway.h"
+#include "model/anatomy/branch_table.h"
+#include "model/anatomy/phantoms.h"
+#include "model/anatomy/proximal_extension.h"
+#include "model/geometry/capsule_union_sdf.h"
 #include "model/geometry/sdf_grid.h"
 
 namespace endoguide {
@@ -62,6 +67,45 @@ TEST(SdfGrid, GrowingACoveredBoxCopiesNothing) {
   EXPECT_EQ(grid.values[17], -1);
   const SdfGrid same = makeGrid({0, 0, 0}, {20, 10, 30}, 0.5, 3.0f, Eigen::AlignedBox3d());
   EXPECT_EQ(same.dims, dims);
+}
+
+// The real tree with r 200 mm above the carina (the source shows less: a
+// 76 mm extension): airwayFromCenterline's grid, sized up front, holds the
+// same values, bit for bit, as the grid made for the capsules and then grown
+// by extendSdf (the flow before).
+TEST(SdfGrid, TreeAirwaySizedUpFrontEqualsTheGrownOne) {
+  const CenterlineGraph tree = readBranchTable(builtinTreePath());
+  AirwayOptions o;
+  o.sdfSpacing = 1.0;
+  o.buildSurface = false;
+  o.referenceAboveCarinaMm = 200;
+  const Airway airway = airwayFromCenterline(tree, "tree", o);
+  ASSERT_GT(airway.proximal.lengthMm, 10);
+  std::vector<Capsule> capsules;
+  Eigen::AlignedBox3d box;
+  for (const Branch& b : tree.branches)
+    for (std::size_t i = 0; i + 1 < b.points.size(); ++i) {
+      const double r = std::max(b.radii[i], b.radii[i + 1]);
+      capsules.push_back({b.points[i], b.points[i + 1], r});
+      for (const Eigen::Vector3d& p : {b.points[i], b.points[i + 1]})
+        box.extend(p - Eigen::Vector3d::Constant(r)).extend(p + Eigen::Vector3d::Constant(r));
+    }
+  SdfGrid grown = makeGrid(box.min(), box.max(), o.sdfSpacing, o.band);
+  rasterizeCapsuleUnion(capsules, grown);
+  const Eigen::Vector3i before = grown.dims;
+  extendSdf(planProximalExtension(tree, o.referenceAboveCarinaMm), grown);
+  EXPECT_NE(grown.dims, before);  // the old flow grows (copies)
+  EXPECT_EQ(airway.sdf.dims, grown.dims);
+  EXPECT_EQ(airway.sdf.origin, grown.origin);
+  ASSERT_EQ(airway.sdf.values.size(), grown.values.size());
+  std::size_t differ = 0;
+  float worst = 0;
+  for (std::size_t i = 0; i < grown.values.size(); ++i)
+    if (airway.sdf.values[i] != grown.values[i]) {
+      ++differ;
+      worst = std::max(worst, std::abs(airway.sdf.values[i] - grown.values[i]));
+    }
+  EXPECT_EQ(differ, 0u) << "largest difference " << worst << " mm";
 }
 
 }  // namespace
