@@ -15,7 +15,7 @@ Action addReachCommand(CLI::App& cli) {
   struct Options {
     std::string scenario, out, endoscope;
     ReachOptions reach;
-    bool quiet = false;
+    bool quiet = false, activeBending = false;
   };
   auto o = std::make_shared<Options>();
   CLI::App* sub = cli.add_subcommand(
@@ -38,6 +38,9 @@ Action addReachCommand(CLI::App& cli) {
                       "bounding tube margin around each route, mm (default: route.margin_mm or 2)");
   sub->add_option("--threads", o->reach.threads,
                   "branches in parallel (0 = all cores; results do not depend on it)");
+  sub->add_flag("--active-bending", o->activeBending,
+                "steer the bending section actively (model.active_bending: its joints get the "
+                "spec's active range, as the bronchoscopist turns the wheel)");
   sub->add_flag("--quiet", o->quiet, "no progress on stderr");
   return [o, gen, step, margin] {
     if (gen->count() && o->reach.generations < 0)
@@ -52,6 +55,7 @@ Action addReachCommand(CLI::App& cli) {
     const Airway airway = loadScenarioAnatomy(scenario, options);
     InstrumentScenario instrument = readInstrumentScenario(scenario, airway);
     if (!o->endoscope.empty()) instrument.spec = readEndoscopeSpec(o->endoscope);
+    if (o->activeBending) instrument.params.activeBending = true;
     if (!step->count() && instrument.stepMm) o->reach.stepMm = *instrument.stepMm;
     if (!margin->count() && instrument.tube) o->reach.tubeMarginMm = instrument.tube->margin();
     const ReachMap map =
@@ -61,7 +65,8 @@ Action addReachCommand(CLI::App& cli) {
                          std::fprintf(stderr, "\rreach: %d / %d branches", done, total);
                      });
     if (!o->quiet) std::fprintf(stderr, "\n");
-    const nlohmann::json json = reachJson(map, airway, instrument.spec.name, o->reach);
+    nlohmann::json json = reachJson(map, airway, instrument.spec.name, o->reach);
+    json["active_bending"] = instrument.params.activeBending;
     writeReachOutputs(map, airway, json,
                       instrument.spec.name + ": reachability to generation " +
                           std::to_string(o->reach.generations),

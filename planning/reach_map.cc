@@ -4,6 +4,7 @@
 #include <map>
 #include <tuple>
 
+#include "model/anatomy/airway_labels.h"
 #include "model/base/atomic_file.h"
 #include "model/base/json_fields.h"
 #include "planning/plot.h"
@@ -24,22 +25,26 @@ std::string csvText(const std::string& s) {
   return s.find(',') == std::string::npos ? s : '"' + s + '"';
 }
 
-std::string branchesCsv(const ReachMap& map, const Airway& airway) {
+std::string branchesCsv(const ReachMap& map, const Airway& airway, const AirwayLabels& labels) {
   std::string out =
-      "branch,id,generation,lobe,segment,lobe_name,reach,reason,reached_fraction,deepest_depth_mm,"
+      "branch,id,generation,lobe,segment,lobe_name,name,within,reach,reason,reached_fraction,"
+      "deepest_depth_mm,"
       "deepest_arc_mm,branch_start_arc_mm,branch_end_arc_mm,tip_x_mm,tip_y_mm,tip_z_mm,stop_branch,"
       "lumen_radius_ahead_mm,turn_ahead_deg,simulated,from_mm,recursive_calls\n";
   char row[512];
   for (const BranchReach& r : map.branches) {
     const Branch& b = airway.centerline.branches[r.branch];
-    std::snprintf(row, sizeof row,
-                  "%d,%d,%d,%d,%d,%s,%s,%s,%.3f,%.1f,%.2f,%.2f,%.2f,%.2f,%.2f,%.2f,%d,%.3f,%.1f,%d,"
-                  "%.1f,%ld\n",
-                  r.branch, b.id, b.generation, b.lobe, b.segment, lobeName(b.lobe).c_str(),
-                  reachName(r.reach), csvText(stopReasonName(r.reason)).c_str(), r.reachedFraction,
-                  r.deepestDepthMm, r.deepestArcMm, r.routeStartMm, r.routeEndMm, r.deepestTip.x(),
-                  r.deepestTip.y(), r.deepestTip.z(), r.stopBranch, r.lumenRadiusAheadMm,
-                  r.turnAheadDeg, int(r.simulated), r.fromMm, r.recursiveCalls);
+    std::snprintf(
+        row, sizeof row,
+        "%d,%d,%d,%d,%d,%s,%s,%s,%s,%s,%.3f,%.1f,%.2f,%.2f,%.2f,%.2f,%.2f,%.2f,%d,%.3f,%.1f,%d,"
+        "%.1f,%ld\n",
+        r.branch, b.id, b.generation, b.lobe, b.segment, lobeName(b.lobe).c_str(),
+        csvText(labels.branches[r.branch].name).c_str(),
+        csvText(labels.branches[r.branch].within).c_str(), reachName(r.reach),
+        csvText(stopReasonName(r.reason)).c_str(), r.reachedFraction, r.deepestDepthMm,
+        r.deepestArcMm, r.routeStartMm, r.routeEndMm, r.deepestTip.x(), r.deepestTip.y(),
+        r.deepestTip.z(), r.stopBranch, r.lumenRadiusAheadMm, r.turnAheadDeg, int(r.simulated),
+        r.fromMm, r.recursiveCalls);
     out += row;
   }
   return out;
@@ -148,10 +153,15 @@ std::string lobeName(int lobe) {
 
 nlohmann::json reachJson(const ReachMap& map, const Airway& airway, const std::string& endoscope,
                          const ReachOptions& options) {
+  // Bronchial names (model/anatomy/airway_labels): the source's, else matched to the atlas.
+  const AirwayLabels labels = labelAirway(airway.centerline);
   nlohmann::json branches = nlohmann::json::array();
   for (const BranchReach& r : map.branches) {
     const Branch& b = airway.centerline.branches[r.branch];
+    const BranchLabel& label = labels.branches[r.branch];
     branches.push_back({{"branch", r.branch},
+                        {"name", label.name},
+                        {"within", label.within},
                         {"id", b.id},
                         {"generation", b.generation},
                         {"lobe", b.lobe},
@@ -184,6 +194,7 @@ nlohmann::json reachJson(const ReachMap& map, const Airway& airway, const std::s
                        {"never", x.never},
                        {"deepest_generation_reached", x.deepestGeneration}});
   return {{"anatomy", airway.source},
+          {"labels", labels.method},
           {"endoscope", endoscope},
           {"generations", options.generations},
           {"step_mm", options.stepMm},
@@ -209,7 +220,7 @@ std::vector<std::filesystem::path> writeReachOutputs(const ReachMap& map, const 
   std::vector<std::filesystem::path> paths = {dir / "reach.json", dir / "branches.csv",
                                               dir / "summary.csv"};
   writeTextAtomically(paths[0], json.dump(1) + "\n");
-  writeTextAtomically(paths[1], branchesCsv(map, airway));
+  writeTextAtomically(paths[1], branchesCsv(map, airway, labelAirway(airway.centerline)));
   writeTextAtomically(paths[2], summaryCsv(map, airway));
   for (bool side : {false, true}) {
     const PlotFigure f = reachFigure(map, airway, title, side);

@@ -18,6 +18,8 @@ d = json.load(open(sys.argv[1]))
 b = {x["branch"]: x for x in d["branches"]}
 assert d["branch_count"] == len(b) == d["reached"] + d["partial"] + d["never"] == 7, d["branch_count"]
 assert b[0]["reach"] == "reached" and b[0]["reason"] == "none"
+assert b[0]["name"] == "trachea" and d["labels"] == "source" and d["active_bending"] is False
+assert sorted(x["name"] for x in d["branches"] if x["generation"] == 1) == ["LMB", "RMB"]
 for x in d["branches"]:
     assert x["reach"] in ("reached", "partial", "never")
     assert (x["reach"] == "reached") == (x["reason"] == "none"), x
@@ -28,6 +30,9 @@ for x in d["branches"]:
 assert sum(s["branches"] for s in d["summary"]) == d["branch_count"]
 PY
 [ "$(wc -l <"$TMP/r1/branches.csv")" -eq 8 ] || fail "branches.csv rows"
+head -1 "$TMP/r1/branches.csv" | grep -q ",lobe_name,name,within,reach," || fail "branches.csv header"
+"$EG" reach "$SC" --generations 1 --step 4 --active-bending --quiet --out "$TMP/r3" >/dev/null || fail "reach --active-bending"
+[ "$(json_get "$TMP/r3/reach.json" 'd["active_bending"]')" = True ] || fail "active_bending not recorded"
 expect_input_error "generations" "--generations" "$TMP/x/reach.json" -- reach "$SC" --generations -1 --out "$TMP/x"
 expect_input_error "step" "--step" "$TMP/x/reach.json" -- reach "$SC" --step 0 --out "$TMP/x"
 expect_input_error "scenario" "nope.json" "$TMP/x/reach.json" -- reach "$TMP/nope.json" --out "$TMP/x"
