@@ -33,19 +33,22 @@ const RealTree& tree() {
   return t;
 }
 
-// Arg: 0 = thin 5 mm (the scenario's), 1 = BF-1TH190.
+// Arg 0: 0 = thin 5 mm (the scenario's), 1 = BF-1TH190; arg 1: active bending (reach
+// --active-bending: the bending section's joints get the spec's active range).
 void BM_Reach_RealTree_Gen8(benchmark::State& state) {
   const RealTree& t = tree();
   const EndoscopeSpec spec = state.range(0) == 0
                                  ? t.instrument.spec
                                  : readEndoscopeSpec(asset("endoscopes/olympus-bf-1th190.json"));
+  ModelParams params = t.instrument.params;
+  params.activeBending = state.range(1) != 0;
   ReachOptions o;
   o.generations = 8;
   o.stepMm = 2;
   o.tubeMarginMm = 2;
   ReachMap m;
   for (auto _ : state) {
-    m = reachability(t.airway, spec, t.instrument.params, t.instrument.start, o);
+    m = reachability(t.airway, spec, params, t.instrument.start, o);
     benchmark::DoNotOptimize(m.branches.data());
   }
   state.counters["branches"] = double(m.branches.size());
@@ -55,7 +58,13 @@ void BM_Reach_RealTree_Gen8(benchmark::State& state) {
   state.counters["insertions"] = m.simulatedBranches;
   state.counters["calls"] = double(m.recursiveCalls);
 }
-BENCHMARK(BM_Reach_RealTree_Gen8)->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK(BM_Reach_RealTree_Gen8)
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Args({0, 1})
+    ->Args({1, 1})
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1);
 
 void BM_RegisterMarkers(benchmark::State& state) {
   Points3 curve{Eigen::Vector3d::Zero()};
