@@ -125,6 +125,7 @@ struct Renderer::Impl {
   GlProgram wet{kWetVs, kWetFs};
   GlProgram instance{kInstanceVs, kInstanceFs};
   GlProgram line{kLineVs, kLineFs};
+  GlProgram fxaa{kFxaaVs, kFxaaFs};
   GlBuffer instances;
   UnitMesh cylinder, sphere;
   GlVertexArray lineVao;
@@ -132,6 +133,9 @@ struct Renderer::Impl {
   GLuint fbo = 0, colorRb = 0, depthRb = 0;        // single-sampled, read back
   GLuint msFbo = 0, msColorRb = 0, msDepthRb = 0;  // multisampled, resolved into fbo
   int msSamples = 0;
+  GLuint aaFbo = 0,
+         aaTexture = 0;    // FXAA: the picture copied into a texture, filtered back into fbo
+  GlVertexArray emptyVao;  // the full-screen triangle has no attributes
   std::vector<int> chunks;
   std::vector<GLsizei> counts;
   std::vector<const void*> offsets;
@@ -176,6 +180,44 @@ struct Renderer::Impl {
       glDeleteRenderbuffers(1, &msColorRb);
       glDeleteRenderbuffers(1, &msDepthRb);
     }
+    if (aaFbo) {
+      glDeleteFramebuffers(1, &aaFbo);
+      glDeleteTextures(1, &aaTexture);
+    }
+  }
+
+  // FXAA over fbo's colour (the scissor window, if any): copy it into a
+  // texture, then draw it back through the filter. Depth stays as drawn.
+  void antiAlias() {
+    const int w = width, h = height;
+    if (!aaFbo) {
+      glGenTextures(1, &aaTexture);
+      glBindTexture(GL_TEXTURE_2D, aaTexture);
+      glTexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA8, w, h);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+      glGenFramebuffers(1, &aaFbo);
+      glBindFramebuffer(GL_FRAMEBUFFER, aaFbo);
+      glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, aaTexture, 0);
+      if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        throw std::runtime_error("OpenGL framebuffer incomplete (FXAA)");
+    }
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, aaFbo);
+    glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    glDisable(GL_DEPTH_TEST);
+    glDepthMask(GL_FALSE);
+    glUseProgram(fxaa.id());
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, aaTexture);
+    glUniform1i(fxaa.uniform("picture"), 0);
+    glBindVertexArray(emptyVao.id);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glDepthMask(GL_TRUE);
+    glEnable(GL_DEPTH_TEST);
   }
 
   static void makeFramebuffer(GLuint& f, GLuint& c, GLuint& d, int w, int h, int samples) {
@@ -392,7 +434,7 @@ struct Renderer::Impl {
     glDisable(GL_BLEND);
   }
 
-  // Resolves the multisampled picture, reads colour (the window, if any) and
+  // Resolves the multisampled picture (or filters it: FXAA), reads colour (the window, if any) and
   // depth back, and applies the lens distortion.
   void readBack(const Camera& camera, const ViewStyle& style, bool withDepth, RenderedImage& out) {
     const int w = width, h = height;
@@ -402,6 +444,7 @@ struct Renderer::Impl {
       glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT,
                         GL_NEAREST);
     }
+    if (style.fxaa) antiAlias();
     glBindFramebuffer(GL_FRAMEBUFFER, fbo);
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     const cv::Rect rect = window ? *window : cv::Rect(0, 0, w, h);

@@ -114,10 +114,15 @@ std::vector<Eigen::Vector3f> sliceContours(const TriangleMesh& mesh, double step
   return lines;
 }
 
+// Anti-aliased by FXAA, not MSAA: with multisampling llvmpipe rasterizes and
+// depth-tests every triangle per sample (2x cost what 4x did), ~44 ms more
+// CPU for a 512 x 512 tip view of the real tree (~116k triangles drawn), ~36
+// ms of it with an empty fragment shader; the FXAA pass costs ~5 ms
+// (tests/bench/bench_render, LP_NUM_THREADS=0).
 ViewStyle tipViewStyle() {
   ViewStyle s;
   s.look = TissueLook::Wet;
-  s.samples = 4;
+  s.fxaa = true;
   return s;
 }
 

@@ -64,12 +64,13 @@ struct ViewStyle {
   bool instrumentStripe = true;  // the white line on every link (torsion, Figure 1.25)
   Eigen::Vector3f background = Eigen::Vector3f::Zero();  // RGB in [0, 1]
   int samples = 0;                                       // multisampling (0 = off)
-  TissueLook look = TissueLook::Plain;                   // AirwayStyle::Tissue only
-  double ringPeriodMm = 4;                               // wet: cartilage ring period, mm
+  bool fxaa = false;  // anti-aliasing by a post pass over the picture (FXAA), not multisampling
+  TissueLook look = TissueLook::Plain;  // AirwayStyle::Tissue only
+  double ringPeriodMm = 4;              // wet: cartilage ring period, mm
   bool fromLumen = true;  // perspective tip views: the camera kept inside the lumen (lumen_camera)
 };
 
-ViewStyle tipViewStyle();       // wet tissue, headlight, black background, 4x multisampling
+ViewStyle tipViewStyle();       // wet tissue, headlight, black background, FXAA
 ViewStyle plainTipViewStyle();  // tipViewStyle() with the plain look, no multisampling
 ViewStyle externalViewStyle();  // translucent airway, white background, 4x multisampling
 

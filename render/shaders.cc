@@ -185,4 +185,47 @@ uniform vec4 lineColor;
 out vec4 color;
 void main() { color = lineColor; })";
 
+// FXAA (after Lottes' FXAA 3.11 "console" variant, with the diagonal
+// neighbours fetched unfiltered): where the luma of the four diagonal
+// neighbours spans more than the local contrast threshold, blend along the
+// edge direction found from them. On the gamma-encoded picture (luma as seen).
+// One full-screen triangle, no vertex attributes.
+const char* const kFxaaVs = R"(#version 450 core
+void main() {
+  vec2 p = vec2((gl_VertexID << 1) & 2, gl_VertexID & 2);
+  gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
+})";
+
+const char* const kFxaaFs = R"(#version 450 core
+uniform sampler2D picture;
+out vec4 color;
+float luma(vec3 c) { return dot(c, vec3(0.299, 0.587, 0.114)); }
+void main() {
+  vec2 texel = 1.0 / vec2(textureSize(picture, 0));
+  vec2 uv = gl_FragCoord.xy * texel;
+  ivec2 p = ivec2(gl_FragCoord.xy);
+  vec3 m = texelFetch(picture, p, 0).rgb;
+  float lm = luma(m);
+  ivec2 top = textureSize(picture, 0) - 1;  // unfiltered fetches clamped to the picture
+  float nw = luma(texelFetch(picture, clamp(p + ivec2(-1, 1), ivec2(0), top), 0).rgb);
+  float ne = luma(texelFetch(picture, clamp(p + ivec2(1, 1), ivec2(0), top), 0).rgb);
+  float sw = luma(texelFetch(picture, clamp(p + ivec2(-1, -1), ivec2(0), top), 0).rgb);
+  float se = luma(texelFetch(picture, clamp(p + ivec2(1, -1), ivec2(0), top), 0).rgb);
+  float lo = min(lm, min(min(nw, ne), min(sw, se)));
+  float hi = max(lm, max(max(nw, ne), max(sw, se)));
+  if (hi - lo < max(0.05, 0.125 * hi)) {
+    color = vec4(m, 1.0);
+    return;
+  }
+  vec2 dir = vec2((sw + se) - (nw + ne), (nw + sw) - (ne + se));
+  float reduce = max(0.03125 * (nw + ne + sw + se), 1.0 / 128.0);
+  dir = clamp(dir / (min(abs(dir.x), abs(dir.y)) + reduce), -8.0, 8.0) * texel;
+  vec3 a = 0.5 * (texture(picture, uv + dir * (1.0 / 3.0 - 0.5)).rgb +
+                  texture(picture, uv + dir * (2.0 / 3.0 - 0.5)).rgb);
+  vec3 b = 0.5 * a + 0.25 * (texture(picture, uv - 0.5 * dir).rgb +
+                             texture(picture, uv + 0.5 * dir).rgb);
+  float lb = luma(b);
+  color = vec4(lb < lo || lb > hi ? a : b, 1.0);
+})";
+
 }  // namespace endoguide

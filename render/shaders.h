@@ -1,7 +1,7 @@
 #pragma once
 // The renderer's GLSL 4.50 sources: airway (plain: lit per vertex, opaque
 // tissue under the headlight, or translucent; wet: lit per fragment),
-// instanced links and spheres, lines.
+// instanced links and spheres, lines, the FXAA post pass.
 namespace endoguide {
 
 extern const char* const kAirwayVs;
@@ -12,5 +12,7 @@ extern const char* const kInstanceVs;
 extern const char* const kInstanceFs;
 extern const char* const kLineVs;
 extern const char* const kLineFs;
+extern const char* const kFxaaVs;
+extern const char* const kFxaaFs;
 
 }  // namespace endoguide

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -80,34 +81,50 @@ BENCHMARK(BM_TipView512RealTree)
     ->MinTime(3)
     ->UseRealTime();
 
-// The wet look (the default, 4x MSAA) against the plain one, at 512 x 512 and
-// 1280 x 720 (issue 13); samples >= 0 overrides the style's multisampling.
+// The wet look (the default) against the plain one, at 512 x 512 and
+// 1280 x 720 (issue 13); samples >= 0 replaces the style's anti-aliasing
+// (FXAA) by that multisampling (0: none, 4: llvmpipe's 4x MSAA).
+// An iteration draws the same 30 frames spread over the whole route
+// (trachea to a segmental bronchus), after one untimed frame that uploads the
+// mesh, so runs of different lengths time the same frames. cpu_ms is the
+// process's CPU time per frame: with LP_NUM_THREADS=0 llvmpipe renders in the
+// calling thread and that is the whole render work, whatever the load.
 void BM_TipViewLookRealTree(benchmark::State& state) {
   RealTree& t = tree();
   const int w = int(state.range(0)), h = int(state.range(1));
   ViewStyle style = state.range(2) ? tipViewStyle() : plainTipViewStyle();
-  if (state.range(3) >= 0) style.samples = int(state.range(3));
+  if (state.range(3) >= 0) style.samples = int(state.range(3)), style.fxaa = false;
   Renderer r(w, h);
   Scene s;
   s.airway = &t.render;
-  std::size_t k = 0;
-  for (auto _ : state) {
-    const RenderedImage f = r.render(s, t.path[k++ % t.path.size()], style);
-    benchmark::DoNotOptimize(f.color.data);
-  }
-  state.counters["fps"] =
-      benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+  std::vector<Camera> frames;
+  for (std::size_t k = 0; k < t.path.size(); k += 8) frames.push_back(t.path[k]);
+  r.render(s, frames[0], style);
+  long tris = 0;
+  const std::clock_t cpu0 = std::clock();
+  for (auto _ : state)
+    for (const Camera& c : frames) {
+      const RenderedImage f = r.render(s, c, style);
+      benchmark::DoNotOptimize(f.color.data);
+      tris += f.triangles;
+    }
+  const double n = double(state.iterations() * frames.size());
+  state.counters["cpu_ms"] = 1000.0 * double(std::clock() - cpu0) / CLOCKS_PER_SEC / n;
+  state.counters["fps"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
+  state.counters["triangles_drawn"] = double(tris) / n;
 }
 BENCHMARK(BM_TipViewLookRealTree)
     ->Args({512, 512, 1, -1})
+    ->Args({512, 512, 1, 4})
     ->Args({512, 512, 1, 0})
     ->Args({512, 512, 0, -1})
     ->Args({1280, 720, 1, -1})
+    ->Args({1280, 720, 1, 4})
     ->Args({1280, 720, 1, 0})
     ->Args({1280, 720, 0, -1})
     ->ArgNames({"w", "h", "wet", "samples"})
     ->Unit(benchmark::kMillisecond)
-    ->MinTime(3)
+    ->MinTime(2)
     ->UseRealTime();
 
 // Both renderers on the same mesh, path and size, one after the other in this

@@ -122,6 +122,47 @@ TEST(RenderTissue, TracheaRingsHaveTheSetPeriod) {
       << "the plain look has no rings";
 }
 
+// Tip views are anti-aliased by FXAA (render/scene.cc says why not MSAA):
+// it blends across edges, so the picture's total variation drops, and it
+// leaves pixels in flat regions (a 3x3 grey range under 10 levels, below
+// the filter's contrast threshold of 0.05) bit for bit alone.
+TEST(RenderTissue, FxaaSmoothsEdgesAndLeavesFlatWallsAlone) {
+  const Airway& a = test::realTree();
+  const RenderAirway ra(a);
+  Renderer r(256, 256);
+  Scene s;
+  s.airway = &ra;
+  const Eigen::Vector3d axis = a.centerline.branches[0].direction();
+  const Camera cam = tracheaPose(a, 10, axis, defaultUp(axis));
+  ViewStyle off = tipViewStyle();
+  ASSERT_TRUE(off.fxaa);
+  off.fxaa = false;
+  const cv::Mat with = r.render(s, cam, tipViewStyle()).color,
+                without = r.render(s, cam, off).color;
+  auto variation = [](const cv::Mat& bgr) {
+    cv::Mat g = gray(bgr), dx, dy;
+    cv::absdiff(g.colRange(1, g.cols), g.colRange(0, g.cols - 1), dx);
+    cv::absdiff(g.rowRange(1, g.rows), g.rowRange(0, g.rows - 1), dy);
+    return cv::sum(dx)[0] + cv::sum(dy)[0];
+  };
+  EXPECT_LT(variation(with), 0.97 * variation(without));
+  cv::Mat diff, changed;
+  cv::absdiff(with, without, diff);
+  cv::cvtColor(diff, changed, cv::COLOR_BGR2GRAY);
+  const double fraction = cv::countNonZero(changed) / double(changed.total());
+  EXPECT_GT(fraction, 0.001) << "FXAA changed nothing";
+  EXPECT_LT(fraction, 0.5) << "FXAA should touch edges only";
+  const cv::Mat g = gray(without);
+  cv::Mat lo, hi;
+  cv::erode(g, lo, cv::Mat::ones(3, 3, CV_8U));
+  cv::dilate(g, hi, cv::Mat::ones(3, 3, CV_8U));
+  const cv::Mat flat = (hi - lo) < 10;
+  ASSERT_GT(cv::countNonZero(flat), int(g.total() / 10));
+  cv::Mat flatChanged;
+  cv::bitwise_and(changed > 0, flat, flatChanged);
+  EXPECT_EQ(cv::countNonZero(flatChanged), 0);
+}
+
 TEST(RenderTissue, RingsOnlyInTheTracheaAndMainBronchiAndOpenPosteriorly) {
   const Airway& a = test::realTree();
   const RenderAirway ra(a);
