@@ -105,7 +105,11 @@ void main() {
   vec3 albedo = mix(vec3(0.62, 0.12, 0.09), vec3(0.80, 0.25, 0.19), blotch);
   albedo = mix(albedo, vec3(0.85, 0.55, 0.45), 0.5 * ridge);
   float vein = vnoise(wpos * 0.8 + vec3(3.1)) + 0.5 * vnoise(wpos * 2.3);
-  albedo = mix(albedo, vec3(0.30, 0.015, 0.02), 0.6 * (1.0 - smoothstep(0.0, 0.03, abs(vein - 0.75))));
+  // The vessel line box-filtered over the pixel: wider by the noise's change
+  // across it, fainter by as much (far walls would speckle otherwise).
+  float fw = fwidth(vein);
+  float line = (1.0 - smoothstep(0.0, 0.03 + fw, abs(vein - 0.75))) * 0.03 / (0.03 + fw);
+  albedo = mix(albedo, vec3(0.30, 0.015, 0.02), 0.6 * line);
   float ndl = max(dot(n, l), 0.0);
   vec3 wrap = vec3(0.45, 0.12, 0.08);
   float fall = headlight == 1 ? min(lightDistance * lightDistance / (d * d), 3.0) : 1.0;
