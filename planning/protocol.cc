@@ -2,15 +2,19 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "model/base/error.h"
+#include "model/ct/ct_io.h"
 #include "model/instrument/tip_alignment.h"
 #include "model/scenario/instrument_scenario.h"
+#include "planning/execution_error.h"
 #include "planning/needle_grid.h"
 #include "planning/needle_scans.h"
 #include "planning/protocol_views.h"
 #include "planning/registration.h"
+#include "planning/vessel_clearance.h"
 #include "render/instrument_view.h"
 #include "render/renderer.h"
 
@@ -88,37 +92,97 @@ void findBiopsyDepth(const Airway& airway, const InstrumentScenario& instrument,
   p.tipToSiteMm = bestDist;
 }
 
-// Lines 10-25 of Algorithm 2.1 and the comparisons.
-void chooseNeedles(const CoverageProblem& pr, Protocol& p, Stopwatch& watch) {
+// The first sleeves' frames of the candidate shapes (the needle's start, Eq. 1.24).
+std::vector<Eigen::Isometry3d> sleeve1Frames(const std::vector<InstrumentShape>& workspace) {
+  std::vector<Eigen::Isometry3d> frames;
+  for (const InstrumentShape& s : workspace)
+    frames.push_back(s.worldFromLink[s.firstLink(LinkPart::Sleeve1)]);
+  return frames;
+}
+
+// The protocol's needles for the chosen cells, in that order: Algorithm 2.1's
+// probabilities (viewpoints newly covered) and those under the execution error.
+void fillNeedles(const CoverageProblem& pr, const std::vector<int>& cells,
+                 const NeedlesUnderError& err, Protocol& p) {
   const int P = pr.viewpoints;
-  const int goal = int(std::ceil(p.settings.coverage * P - 1e-9));
-  const CoverageSolution greedy = greedyUntil(pr, p.settings.k, goal);
-  watch.lap("kcp_greedy");
-  p.coverable = coverableViewpoints(pr);
   std::vector<char> taken(P, 0);
   double cumulative = 0;
-  for (std::size_t i = 0; i < greedy.cells.size(); ++i) {
+  for (std::size_t i = 0; i < cells.size(); ++i) {
     ProtocolNeedle n;
     n.index = int(i) + 1;
-    const Eigen::Vector3d c = pr.center(greedy.cells[i]);
+    const Eigen::Vector3d c = pr.center(cells[i]);
     // The cell's centre, alpha wrapped into (-180, 180] (cells near the
     // seam can be centred beyond it).
     n.alphaDeg = std::remainder(c.x(), 360.0), n.betaDeg = c.y(), n.dMm = c.z();
     if (n.alphaDeg <= -180) n.alphaDeg += 360;
     n.wheelDeg = wheelAngleForTip(p.spec, n.betaDeg);
-    n.viewpoints = greedy.gained[i];
-    n.probability = double(greedy.gained[i]) / P;
+    // The newly covered viewpoint of lowest energy (shapes are sorted) for its tip view;
+    // any covered one if none is new (objective "expected" can pick such a cell).
+    n.representative = -1;
+    int anyCovered = -1;
+    const std::uint64_t* set = pr.set(cells[i]);
+    for (int v = 0; v < P; ++v)
+      if (set[v / 64] >> (v % 64) & 1) {
+        if (anyCovered < 0) anyCovered = v;
+        if (taken[v]) continue;
+        if (n.representative < 0) n.representative = v;
+        ++n.viewpoints, taken[v] = 1;
+      }
+    if (n.representative < 0) n.representative = anyCovered;
+    n.probability = double(n.viewpoints) / P;
     cumulative += n.probability;
     n.cumulative = cumulative;
-    n.representative = -1;
-    const std::uint64_t* set = pr.set(greedy.cells[i]);
-    for (int v = 0; v < P; ++v)  // the covered viewpoint of lowest energy (shapes are sorted)
-      if (!taken[v] && (set[v / 64] >> (v % 64) & 1)) {
-        if (n.representative < 0) n.representative = v;
-        taken[v] = 1;
-      }
+    n.probabilityWithError = err.probability[i];
+    n.cumulativeWithError = err.cumulative[i];
+    n.aloneWithError = err.alone[i];
     p.needles.push_back(n);
   }
+}
+
+// Each needle's least vessel clearance over the scans in its cell (its planned tracks).
+void vesselClearances(const CoverageProblem& pr, const std::vector<int>& cells, Protocol& p) {
+  std::vector<double> least(cells.size(), std::numeric_limits<double>::infinity());
+  for (std::size_t r = 0; r < p.scans.rows(); ++r) {
+    const Eigen::Vector3i i =
+        pr.grid.nearest({p.scans.alphaDeg[r], p.scans.betaDeg[r], p.scans.dMm[r]});
+    for (std::size_t n = 0; n < cells.size(); ++n)
+      if (i == pr.index[cells[n]]) least[n] = std::min(least[n], double(p.scanClearanceMm[r]));
+  }
+  for (std::size_t n = 0; n < cells.size(); ++n)
+    if (std::isfinite(least[n])) p.needles[n].vesselClearanceMm = least[n];
+}
+
+// Lines 10-25 of Algorithm 2.1 (or the expected coverage under the execution error) and the
+// comparisons.
+void chooseNeedles(const CoverageProblem& pr, const TipGeometry& tip, Protocol& p,
+                   Stopwatch& watch) {
+  const int P = pr.viewpoints;
+  const int goal = int(std::ceil(p.settings.coverage * P - 1e-9));
+  const CoverageSolution greedy = greedyUntil(pr, p.settings.k, goal);
+  watch.lap("kcp_greedy");
+  p.coverable = coverableViewpoints(pr);
+  const std::vector<Eigen::Isometry3d> frames = sleeve1Frames(p.workspace);
+  ExecutionGeometry geometry;
+  geometry.tip = &tip;
+  geometry.worldFromSleeve1 = &frames;
+  geometry.spec = &p.spec;
+  geometry.alphaZeroDeg = p.rollZeroDeg;
+  geometry.alphaWindowCenterDeg = p.alphaWindowDeg;
+  const ExecutionError& error = p.settings.executionError;
+  std::vector<int> cells = greedy.cells;
+  if (p.settings.expectedObjective) {
+    const NeedlesUnderError g = needlesUnderError(pr, greedy.cells, error, geometry);
+    for (int c : greedy.cells) p.greedyNeedles.push_back(pr.center(c));
+    p.greedyNominal = double(greedy.covered) / P;
+    p.greedyWithError = g.cumulative.empty() ? 0 : g.cumulative.back();
+    cells = expectedKCoverage(pr, p.settings.k, p.settings.coverage, error, geometry);
+    watch.lap("expected_coverage");
+  }
+  const NeedlesUnderError err = needlesUnderError(pr, cells, error, geometry);
+  p.errorSamples = err.samples;
+  fillNeedles(pr, cells, err, p);
+  if (p.vesselsChecked) vesselClearances(pr, cells, p);
+  watch.lap("execution_error");
   p.exactK = std::max(1, int(greedy.cells.size()));
   p.greedyCovered = greedy.covered;
   const CoverageSolution exact = exactKCoverage(pr, p.exactK);
@@ -140,11 +204,12 @@ struct Inputs {
   RenderSettings render;
   Airway airway;
   InstrumentScenario instrument;
+  std::optional<CtVolume> ct;  // the CT anatomy's volume, for its vessels (nullopt: not a CT)
 };
 
 // Stage 0: the scenario, the anatomy, the scope; what every target's block shares.
 Inputs readInputs(const std::string& path, const PlanOptions& options, Protocol& p) {
-  Inputs in{readScenario(path), {}, {}, {}};
+  Inputs in{readScenario(path), {}, {}, {}, std::nullopt};
   p.scenarioPath = path;
   p.name = in.scenario.fields().string("name", std::filesystem::path(path).stem().string());
   p.primarySide = readPrimarySide(in.scenario);
@@ -159,6 +224,7 @@ Inputs readInputs(const std::string& path, const PlanOptions& options, Protocol&
   tipGeometry(in.instrument.spec);  // InputError now for a scope without a bendable tip
   p.patient = options.patient, p.author = options.author;
   p.ct = scenarioCtMetadata(in.scenario);
+  if (const std::string ct = scenarioCtPath(in.scenario); !ct.empty()) in.ct = readCtVolume(ct);
   p.labels = labelAirway(in.airway.centerline);
   const nlohmann::json& j = in.scenario.json;
   if (!(j.contains("model") && j["model"].contains("p")))
@@ -234,6 +300,33 @@ void scanWorkspace(const Inputs& in, const TipGeometry& tip, Protocol& p) {
                           "): the target is out of the needle's reach from this biopsy site");
 }
 
+// Scans whose needle track passes within the margin of a vessel of the contrast CT are
+// left out before k-coverage (a non-contrast CT, or no CT: nothing checked, said so).
+void excludeVesselScans(const Inputs& in, const TipGeometry& tip, Protocol& p) {
+  p.alphaWindowDeg = alphaWindowCenter(p.scans);
+  if (!in.ct) {
+    p.vesselNote = "the anatomy is not a CT: vessels not checked";
+    return;
+  }
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& t : p.targetPoints) center += t / double(p.targetPoints.size());
+  const VesselMap map = mapVessels(*in.ct, center);
+  p.vesselNote = map.note;
+  if (!map.contrast) return;
+  const VesselCheck check = checkVessels(map, *in.ct, tip, sleeve1Frames(p.workspace), p.scans,
+                                         p.rollZeroDeg, p.settings.vesselMarginMm);
+  p.vesselsChecked = true;
+  p.vesselScansBefore = int(p.scans.rows());
+  p.vesselScansRejected = check.rejected;
+  p.vesselNoGo = noGoSectors(check);
+  for (std::size_t r = 0; r < p.scans.rows(); ++r)
+    if (check.clearanceMm[r] >= check.marginMm) p.scanClearanceMm.push_back(check.clearanceMm[r]);
+  p.scans = scansClearOfVessels(p.scans, check);
+  if (p.scans.rows() == 0)
+    throw InfeasibleError("every needle track to the target from the biopsy site passes within " +
+                          mm(p.settings.vesselMarginMm) + " of a vessel (" + map.note + ")");
+}
+
 // Each needle's puncture, in clinical words, from its representative shape.
 void describeNeedleSites(const Inputs& in, const TipGeometry& tip, Protocol& p) {
   for (const ProtocolNeedle& n : p.needles) {
@@ -266,12 +359,14 @@ void planTarget(const Inputs& in, const CarinaRegistration& reg, const TipGeomet
   stage(4, "scans");
   scanWorkspace(in, tip, p);
   watch.lap("scans");
+  excludeVesselScans(in, tip, p);
+  watch.lap("vessels");
 
   stage(5, "needles");
   const CoverageProblem problem = buildCoverage(p.scans, p.settings.cell);
   p.cells = problem.cells();
   watch.lap("binning");
-  chooseNeedles(problem, p, watch);
+  chooseNeedles(problem, tip, p, watch);
   describeNeedleSites(in, tip, p);
   writeInstructions(p);
 

@@ -37,6 +37,13 @@ struct ProtocolNeedle {
   double cumulative = 0;   // sum of the probabilities so far
   int viewpoints = 0;      // |V_i|, viewpoints newly covered
   int representative = 0;  // covered viewpoint of lowest energy (0-based), for its tip view
+  // Under the execution error (planning/execution_error.h), Monte Carlo:
+  double probabilityWithError = 0;  // hits, and no earlier needle did
+  double cumulativeWithError = 0;   // any needle so far hits
+  double aloneWithError = 0;        // this needle's own hit probability
+  // The least clearance of its planned tracks (the scans in its cell) from a vessel of the
+  // contrast CT, mm (capped at the map's 40 mm); none without a vessel check.
+  std::optional<double> vesselClearanceMm = std::nullopt;
 };
 
 struct ProtocolView {
@@ -99,6 +106,18 @@ struct Protocol {
   int cells = 0;      // non-empty cells of N^Delta
   int coverable = 0;  // viewpoints any cell covers
   std::vector<ProtocolNeedle> needles;
+  int errorSamples = 0;  // Monte Carlo samples behind the *WithError figures
+  // needles.objective "expected": the plain greedy's needles for comparison (cells' centres
+  // alpha, beta, d; nominal and under-error coverage of P).
+  std::vector<Eigen::Vector3d> greedyNeedles;
+  double greedyNominal = 0, greedyWithError = 0;
+  // Vessels (contrast CT, model/ct/ct_vessels.h, planning/vessel_clearance.h).
+  bool vesselsChecked = false;  // false: not a CT, or no contrast (vesselNote says which)
+  std::string vesselNote;       // what the vessel map found, or why there was none
+  int vesselScansRejected = 0, vesselScansBefore = 0;  // scans within the margin, of all
+  std::string vesselNoGo;              // clock hours where most tracks pass a vessel ("" if none)
+  std::vector<float> scanClearanceMm;  // (scans rows, after exclusion) each track's, mm
+  double alphaWindowDeg = 0;  // the scans' alpha window centre (needle_scans.h), before exclusion
   std::vector<NeedleSite> needleSites;  // (needles) where each goes, in clinical words
   int exactK = 0;                       // the greedy-vs-exact comparison at this k
   int greedyCovered = 0, exactCovered = 0;

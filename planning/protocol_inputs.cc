@@ -183,11 +183,70 @@ BiopsySiteInput readBiopsySite(const JsonFields& root, const Airway& airway,
   return b;
 }
 
+namespace {
+
+// "execution_error": {"preset", "rotation_zero_deg", "alpha_deg", "wheel_deg", "needle_mm",
+// "depth_mm", "scale", "samples", "seed"}: a preset (Experiment 3.6's "average" or "worst",
+// or "none"), then each standard deviation given replaces the preset's, then all times "scale".
+ExecutionError readExecutionError(const JsonFields& needles, const ExecutionError& fallback) {
+  const JsonFields f = needles.object("execution_error");
+  f.allowOnly({"preset", "rotation_zero_deg", "alpha_deg", "wheel_deg", "needle_mm", "depth_mm",
+               "scale", "samples", "seed"});
+  ExecutionError e = fallback;
+  if (f.has("preset")) {
+    const std::string preset = f.string("preset");
+    if (preset == "average")
+      e = experiment36Average();
+    else if (preset == "worst")
+      e = experiment36Worst();
+    else if (preset == "none")
+      e = ExecutionError{}, e.source = "";
+    else
+      f.fail("preset", "expected \"average\", \"worst\" or \"none\" (Experiment 3.6)");
+    e.samples = fallback.samples, e.seed = fallback.seed;
+  }
+  std::string given;
+  const std::pair<const char*, double*> sds[] = {{"rotation_zero_deg", &e.rotationZeroDeg},
+                                                 {"alpha_deg", &e.alphaDeg},
+                                                 {"wheel_deg", &e.wheelDeg},
+                                                 {"needle_mm", &e.needleMm},
+                                                 {"depth_mm", &e.depthMm}};
+  for (const auto& [key, value] : sds) {
+    if (!f.has(key)) continue;
+    *value = f.number(key);
+    if (!(*value >= 0 && *value <= 45)) f.fail(key, "a standard deviation in [0, 45]");
+    given += std::string(given.empty() ? "" : ", ") + key;
+  }
+  if (f.has("scale")) {
+    const double s = f.number("scale");
+    if (!(s >= 0 && s <= 10)) f.fail("scale", "must be in [0, 10]");
+    const std::string source = e.source;
+    e = e.scaled(s);
+    char b[64];
+    std::snprintf(b, sizeof b, "all times %g", s);
+    e.source = source + (source.empty() ? "" : "; ") + b;
+  }
+  if (!given.empty()) e.source += (e.source.empty() ? "" : "; ") + given + " set by the scenario";
+  if (f.has("samples")) {
+    e.samples = f.integer("samples", 0);
+    if (e.samples < 100 || e.samples > 10'000'000) f.fail("samples", "must be in [100, 1e7]");
+  }
+  if (f.has("seed")) {
+    const int seed = f.integer("seed", 1);
+    if (seed < 0) f.fail("seed", "must be >= 0");
+    e.seed = std::uint64_t(seed);
+  }
+  return e;
+}
+
+}  // namespace
+
 NeedleSettings readNeedleSettings(const JsonFields& root, const NeedleSettings& fallback) {
   NeedleSettings n = fallback;  // a target's "needles" overrides the scenario's key by key
   if (!root.has("needles")) return n;
   const JsonFields f = root.object("needles");
-  f.allowOnly({"k", "cell", "coverage", "tip_model", "wall_margin_mm"});
+  f.allowOnly({"k", "cell", "coverage", "tip_model", "wall_margin_mm", "execution_error",
+               "objective", "vessel_margin_mm"});
   if (f.has("k")) {
     n.k = f.integer("k", n.k);
     if (n.k <= 0 || n.k > 100) f.fail("k", "must be an integer in [1, 100]");
@@ -217,6 +276,19 @@ NeedleSettings readNeedleSettings(const JsonFields& root, const NeedleSettings& 
     f.fail("tip_model", "expected \"collision\" or \"free\"");
   n.wallMarginMm = f.number("wall_margin_mm", n.wallMarginMm);
   if (n.wallMarginMm < 0) f.fail("wall_margin_mm", "must be >= 0");
+  n.vesselMarginMm = f.number("vessel_margin_mm", n.vesselMarginMm);
+  if (!(n.vesselMarginMm >= 0 && n.vesselMarginMm <= 20))
+    f.fail("vessel_margin_mm", "must be in [0, 20] mm");
+  if (f.has("execution_error")) n.executionError = readExecutionError(f, n.executionError);
+  const std::string objective = f.string("objective", n.expectedObjective ? "expected" : "greedy");
+  if (objective == "greedy")
+    n.expectedObjective = false;
+  else if (objective == "expected")
+    n.expectedObjective = true;
+  else
+    f.fail("objective",
+           "expected \"greedy\" (Algorithm 2.1) or \"expected\" (under the "
+           "execution error)");
   return n;
 }
 

@@ -11,6 +11,7 @@
 
 #include "model/anatomy/airway.h"
 #include "model/scenario/scenario.h"
+#include "planning/execution_error.h"
 #include "planning/needle_grid.h"
 #include "planning/needle_scans.h"
 #include "planning/target.h"
@@ -42,6 +43,12 @@ struct NeedleSettings {
   double coverage = 0.99;  // stop once the cumulative probability reaches this; set-cover goal
   TipModel tipModel = TipModel::Collision;  // "tip_model": "collision" (f_coll) | "free" (f_free)
   double wallMarginMm = 0;                  // f_coll: clearance of the tip's axis from the wall, mm
+  // "execution_error": the operator's error the needles are assessed (and, with objective
+  // "expected", chosen) under; default Experiment 3.6's average ranges.
+  ExecutionError executionError = experiment36Average();
+  bool expectedObjective = false;  // "objective": "greedy" (Algorithm 2.1) | "expected"
+  double vesselMarginMm = 2;       // "vessel_margin_mm": scans whose track comes closer to a vessel
+                                   // of the contrast CT are left out, mm
 };
 
 // "target" (required). InputError for a missing or malformed field.
@@ -56,7 +63,8 @@ std::vector<Eigen::Vector3d> targetPoints(const TargetInput& target, const Scena
 BiopsySiteInput readBiopsySite(const JsonFields& holder, const Airway& airway,
                                const Eigen::Vector3d& targetCenter);
 
-// "needles": {"k", "cell", "coverage", "tip_model", "wall_margin_mm"}; each key absent:
+// "needles": {"k", "cell", "coverage", "tip_model", "wall_margin_mm", "execution_error",
+// "objective", "vessel_margin_mm"}; each key absent:
 // `fallback`'s (a target's "needles" over the scenario's, over the defaults).
 NeedleSettings readNeedleSettings(const JsonFields& holder, const NeedleSettings& fallback = {});
 

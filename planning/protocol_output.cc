@@ -81,6 +81,23 @@ std::string fmt0(const char* f, double v) {
   return b;
 }
 
+// The vessel check in words for the sheet (markup).
+std::string vesselLine(const Protocol& p) {
+  if (!p.vesselsChecked)
+    return "<b>Vessels not checked</b>: " + escapeMarkup(p.vesselNote) +
+           ". Check the vessels near the target on a contrast CT before the puncture.";
+  char b[300];
+  std::snprintf(
+      b, sizeof b,
+      "<b>Vessels</b> (contrast CT): %s; needle tracks passing within %.1f mm of a vessel "
+      "left out before choosing the needles (%d of %d scans). ",
+      escapeMarkup(p.vesselNote).c_str(), p.settings.vesselMarginMm, p.vesselScansRejected,
+      p.vesselScansBefore);
+  return b + (p.vesselNoGo.empty() ? std::string("No clock sector at the site is no-go.")
+                                   : "<b>No-go at the site: " + escapeMarkup(p.vesselNoGo) +
+                                         "</b> (most tracks to the target there pass a vessel).");
+}
+
 // One line under the needle's row on the sheet.
 std::string siteLine(const NeedleSite& s) {
   if (!s.reachesWall)
@@ -322,10 +339,38 @@ nlohmann::json targetJson(const Protocol& p) {
                        {"probability", n.probability},
                        {"cumulative", n.cumulative},
                        {"viewpoints", n.viewpoints},
+                       {"probability_with_error", n.probabilityWithError},
+                       {"cumulative_with_error", n.cumulativeWithError},
+                       {"alone_with_error", n.aloneWithError},
+                       {"vessel_clearance_mm", orNull(n.vesselClearanceMm)},
                        {"site", i < p.needleSites.size() ? siteJson(p.needleSites[i])
                                                          : nlohmann::json(nullptr)}});
   }
   j["needles"] = needles;
+  const ExecutionError& e = p.settings.executionError;
+  j["execution_error"] = {{"rotation_zero_deg", e.rotationZeroDeg},
+                          {"alpha_deg", e.alphaDeg},
+                          {"wheel_deg", e.wheelDeg},
+                          {"needle_mm", e.needleMm},
+                          {"depth_mm", e.depthMm},
+                          {"samples", p.errorSamples},
+                          {"seed", e.seed},
+                          {"source", e.source},
+                          {"in_words", describeExecutionError(e)}};
+  j["objective"] = p.settings.expectedObjective ? "expected" : "greedy";
+  j["vessels"] = {{"checked", p.vesselsChecked},
+                  {"note", p.vesselNote},
+                  {"margin_mm", p.settings.vesselMarginMm},
+                  {"scans_before", p.vesselScansBefore},
+                  {"scans_excluded", p.vesselScansRejected},
+                  {"no_go_clock_hours", p.vesselNoGo}};
+  if (p.settings.expectedObjective) {
+    nlohmann::json g = nlohmann::json::array();
+    for (const Eigen::Vector3d& c : p.greedyNeedles) g.push_back(toJson(c));
+    j["greedy_for_comparison"] = {{"needles_alpha_beta_d", g},
+                                  {"coverage", p.greedyNominal},
+                                  {"coverage_with_error", p.greedyWithError}};
+  }
   j["k"] = p.settings.k;
   j["coverage_requested"] = p.settings.coverage;
   j["greedy_vs_exact"] = {{"k", p.exactK},
@@ -401,18 +446,37 @@ ProtocolSheet protocolSheet(const Protocol& p) {
   s.conventions = escapeMarkup(p.conventions);
   for (std::size_t i = 0; i < p.needles.size(); ++i) {
     const ProtocolNeedle& n = p.needles[i];
+    std::string site = i < p.needleSites.size() ? siteLine(p.needleSites[i]) : "";
+    if (n.vesselClearanceMm)
+      site += (site.empty() ? "" : " · ") + fmt0("nearest vessel ≥ %.1f mm", *n.vesselClearanceMm);
     s.needles.push_back({n.index, n.alphaDeg, n.betaDeg, n.wheelDeg, n.dMm, n.probability,
-                         n.cumulative, i < p.needleSites.size() ? siteLine(p.needleSites[i]) : ""});
+                         n.cumulative, n.probabilityWithError, n.cumulativeWithError, site});
   }
   const double P = double(p.workspace.size());
-  char b[400];
+  const double planned = p.needles.empty() ? 0 : p.needles.back().cumulative;
+  const double withError = p.needles.empty() ? 0 : p.needles.back().cumulativeWithError;
+  char b[600];
   std::snprintf(b, sizeof b,
-                "%d needle(s) cover %s of %d candidate positions (%s can reach the target at all). "
-                "Greedy k = %d: %s, exact: %s%s.",
-                int(p.needles.size()), pct(p.greedyCovered / P).c_str(), int(P),
-                pct(p.coverable / P).c_str(), p.exactK, pct(p.greedyCovered / P).c_str(),
+                "%d needle(s) cover %s of %d candidate positions (%s can reach the target at all), "
+                "%s with the execution error. Greedy k = %d: %s, exact: %s%s.",
+                int(p.needles.size()), pct(planned).c_str(), int(P), pct(p.coverable / P).c_str(),
+                pct(withError).c_str(), p.exactK, pct(p.greedyCovered / P).c_str(),
                 pct(p.exactCovered / P).c_str(), p.exactOptimal ? "" : " (search budget reached)");
   s.summary = b;
+  if (p.settings.expectedObjective) {
+    std::snprintf(b, sizeof b,
+                  " Needles chosen for the most expected hits under the execution error; the plain "
+                  "greedy's %d needle(s) would cover %s, %s with the error.",
+                  int(p.greedyNeedles.size()), pct(p.greedyNominal).c_str(),
+                  pct(p.greedyWithError).c_str());
+    s.summary += b;
+  }
+  std::snprintf(b, sizeof b,
+                " With-error probabilities: Monte Carlo over the candidate positions, %d samples "
+                "(±0.5 %% at 95 %%), seed %llu.",
+                p.errorSamples, (unsigned long long)p.settings.executionError.seed);
+  s.errorNote = escapeMarkup(describeExecutionError(p.settings.executionError) + b);
+  s.vesselNote = vesselLine(p);
   if (!p.spec.wheelCalibrationMeasured)
     s.wheelNote = escapeMarkup(
         "Bending wheel not calibrated for the " + p.spec.name +
@@ -522,11 +586,12 @@ std::string protocolSummaryText(const Protocol& p) {
   std::snprintf(b, sizeof b, "%zu candidate positions, %zu scan rows, %d cells\n",
                 p.workspace.size(), p.scans.rows(), p.cells);
   o << b;
-  o << "needle  alpha  wheel  (beta)   d mm   prob    cum\n";
+  o << "needle  alpha  wheel  (beta)   d mm   prob    cum  prob+err cum+err\n";
   for (const ProtocolNeedle& n : p.needles) {
-    std::snprintf(b, sizeof b, "%6d %+6.0f %+6.0f  (%4.0f) %6.0f %6.1f%% %6.1f%%\n", n.index,
-                  n.alphaDeg, n.wheelDeg, n.betaDeg, n.dMm, 100 * n.probability,
-                  100 * n.cumulative);
+    std::snprintf(b, sizeof b,
+                  "%6d %+6.0f %+6.0f  (%4.0f) %6.0f %6.1f%% %6.1f%%  %6.1f%% %6.1f%%\n", n.index,
+                  n.alphaDeg, n.wheelDeg, n.betaDeg, n.dMm, 100 * n.probability, 100 * n.cumulative,
+                  100 * n.probabilityWithError, 100 * n.cumulativeWithError);
     o << b;
   }
   const double P = double(p.workspace.size());

@@ -19,6 +19,7 @@ namespace {
 constexpr double kPageW = 595.276, kPageH = 841.89, kMargin = 34;
 constexpr double kContentW = kPageW - 2 * kMargin;
 constexpr double kFooterH = 46;
+constexpr double kFirstColumnW = 36;  // the needle table's first column; site lines start after it
 const char* kFont = "DejaVu Sans";
 
 struct Rgb {
@@ -56,6 +57,22 @@ class Writer {
     setColor(color);
     cairo_move_to(cr_, x, y);
     pango_cairo_show_layout(cr_, layout);
+    pango_font_description_free(font);
+    g_object_unref(layout);
+    return double(h) / PANGO_SCALE;
+  }
+
+  // The height `markup` takes in a box of `width` (text() without drawing).
+  double height(double width, const std::string& markup, double size) {
+    PangoLayout* layout = pango_cairo_create_layout(cr_);
+    PangoFontDescription* font = pango_font_description_from_string(kFont);
+    pango_font_description_set_absolute_size(font, size * PANGO_SCALE);
+    pango_layout_set_font_description(layout, font);
+    pango_layout_set_width(layout, int(width * PANGO_SCALE));
+    pango_layout_set_wrap(layout, PANGO_WRAP_WORD_CHAR);
+    pango_layout_set_markup(layout, markup.c_str(), -1);
+    int w = 0, h = 0;
+    pango_layout_get_size(layout, &w, &h);
     pango_font_description_free(font);
     g_object_unref(layout);
     return double(h) / PANGO_SCALE;
@@ -128,11 +145,15 @@ class Writer {
     return used;
   }
 
-  // Cumulative probability (line) and per-needle probability (bars) against needles.
+  // Cumulative probability (line; dashed: with the execution error) and per-needle
+  // probability (bars) against needles.
   void chart(double x, double y, double w, double h) {
     const auto& n = s_.needles;
     const double th =
-        text(x, y, w, "<b>Probability of success</b> · line: cumulative · bars: each needle", 7);
+        text(x, y, w,
+             "<b>Probability of success</b> · line: cumulative (dashed: with execution error) · "
+             "bars: each needle",
+             7);
     const double left = x + 30, bottom = y + h - 16, top = y + th + 8, right = x + w - 6;
     cairo_set_line_width(cr_, 0.4);
     for (int pct = 0; pct <= 100; pct += 25) {
@@ -161,6 +182,16 @@ class Writer {
       i == 0 ? cairo_move_to(cr_, cx, cy) : cairo_line_to(cr_, cx, cy);
     }
     cairo_stroke(cr_);
+    const double dash[] = {3, 2};
+    cairo_set_dash(cr_, dash, 2, 0);
+    cairo_new_path(cr_);
+    for (int i = 0; i < int(n.size()); ++i) {
+      const double cx = left + step * (i + 0.5),
+                   cy = bottom - (bottom - top) * n[i].cumulativeWithError;
+      i == 0 ? cairo_move_to(cr_, cx, cy) : cairo_line_to(cr_, cx, cy);
+    }
+    cairo_stroke(cr_);
+    cairo_set_dash(cr_, nullptr, 0, 0);
     for (int i = 0; i < int(n.size()); ++i) {
       const double cx = left + step * (i + 0.5), cy = bottom - (bottom - top) * n[i].cumulative;
       cairo_new_sub_path(cr_);
@@ -178,15 +209,17 @@ class Writer {
 
   // The needle table, each needle with its site line below; returns its height.
   double table(double x, double y) {
-    const char* heads[] = {"Needle",          "Shaft rotation α", "Bending wheel", "(tip angle β)",
-                           "Needle length d", "Probability",      "Cumulative",    "Passes · ROSE"};
-    const double widths[] = {40, 84, 70, 58, 76, 60, 60, 79};
+    const char* heads[] = {"Needle",        "Shaft rotation α", "Wheel",
+                           "(tip angle β)", "Needle d",         "p",
+                           "Cumulative",    "p with error",     "Passes · ROSE"};
+    const double widths[] = {kFirstColumnW, 74, 50, 60, 52, 44, 58, 74, 79};
+    constexpr int kCols = 9;
     const double rowH = 14.5;
     double cx = x;
     cairo_set_source_rgb(cr_, 0.90, 0.93, 0.97);
     cairo_rectangle(cr_, x, y, kContentW, rowH + 2);
     cairo_fill(cr_);
-    for (int c = 0; c < 8; ++c) {
+    for (int c = 0; c < kCols; ++c) {
       const std::string mark = c == 2 && !s_.wheelNote.empty() ? "*" : "";
       text(cx, y + 3, widths[c] - 4, std::string("<b>") + heads[c] + mark + "</b>", 7.5, kInk,
            PANGO_ALIGN_RIGHT);
@@ -201,9 +234,10 @@ class Writer {
                                    fmt("%.0f mm", n.dMm),
                                    fmt("%.1f %%", 100 * n.probability),
                                    fmt("%.1f %%", 100 * n.cumulative),
+                                   fmt("%.1f %%", 100 * n.probabilityWithError),
                                    "☐ ☐ ☐ · ☐"};
       cx = x;
-      for (int c = 0; c < 8; ++c) {
+      for (int c = 0; c < kCols; ++c) {
         text(cx, yy + 2.5, widths[c] - 4, c == 0 ? "<b>" + cells[c] + "</b>" : cells[c], 9,
              c == 3 ? kGrey : kInk, PANGO_ALIGN_RIGHT, c == 1 || c == 2 || c == 4);
         cx += widths[c];
@@ -362,13 +396,20 @@ class Layout {
   }
 
   void needleTable() {
-    const double h = 16.5 + 25 * s_.needles.size() + 30;
+    // The table, its notes and the heading kept on one page: measured, not guessed.
+    double h = 16 + 16.5 + 3 + 4;
+    for (const SheetNeedle& n : s_.needles)
+      h += 14.5 + (n.site.empty() ? 0 : w_.height(kContentW - kFirstColumnW, n.site, 7.2) + 2);
+    for (const std::string* note : {&s_.summary, &s_.errorNote, &s_.vesselNote, &s_.wheelNote})
+      if (!note->empty()) h += w_.height(kContentW, "* " + *note, 7.5) + 4;
     ensure(h);
     y_ +=
         w_.text(kMargin, y_, kContentW, "<b>Needles</b> (steps 8-10, in this order)", 10, kAccent) +
         3;
     y_ += w_.table(kMargin, y_) + 3;
     if (!s_.summary.empty()) y_ += w_.text(kMargin, y_, kContentW, s_.summary, 7.5, kGrey) + 4;
+    if (!s_.errorNote.empty()) y_ += w_.text(kMargin, y_, kContentW, s_.errorNote, 7.5, kInk) + 4;
+    if (!s_.vesselNote.empty()) y_ += w_.text(kMargin, y_, kContentW, s_.vesselNote, 7.5, kInk) + 4;
     if (!s_.wheelNote.empty())
       y_ += w_.text(kMargin, y_, kContentW, "* " + s_.wheelNote, 7.5, kInk) + 4;
     y_ += 4;

@@ -19,14 +19,16 @@
 namespace endoguide {
 
 struct SheetNeedle {
-  int index = 0;           // 1-based, in the order to execute
-  double alphaDeg = 0;     // shaft rotation from rotation zero, deg
-  double betaDeg = 0;      // tip angle from a straight tip, deg
-  double wheelDeg = 0;     // bending-wheel angle, deg
-  double dMm = 0;          // needle beyond the outlet, mm
-  double probability = 0;  // in [0, 1]
-  double cumulative = 0;   // in [0, 1]
-  std::string site;        // where it goes, clinical words (pango markup; "" = no line)
+  int index = 0;                    // 1-based, in the order to execute
+  double alphaDeg = 0;              // shaft rotation from rotation zero, deg
+  double betaDeg = 0;               // tip angle from a straight tip, deg
+  double wheelDeg = 0;              // bending-wheel angle, deg
+  double dMm = 0;                   // needle beyond the outlet, mm
+  double probability = 0;           // in [0, 1]
+  double cumulative = 0;            // in [0, 1]
+  double probabilityWithError = 0;  // in [0, 1], under the execution error (Monte Carlo)
+  double cumulativeWithError = 0;   // in [0, 1]
+  std::string site;                 // where it goes, clinical words (pango markup; "" = no line)
 };
 
 struct SheetImage {
@@ -47,6 +49,8 @@ struct ProtocolSheet {
   std::vector<SheetNeedle> needles;
   std::string summary;               // one line under the table (coverage, greedy vs exact)
   std::string wheelNote;             // "" if the wheel table is measured; else why not (marked *)
+  std::string errorNote;             // the execution error assumed, in words (markup; "" = none)
+  std::string vesselNote;            // the vessel check or why there was none (markup; "" = none)
   SheetImage carinaView;             // registration view, carina vertical
   SheetImage overview;               // external view of workspace and target
   std::vector<SheetImage> tipViews;  // (needles) tip view per needle

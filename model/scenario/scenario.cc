@@ -102,6 +102,11 @@ std::optional<CtMetadata> scenarioCtMetadata(const Scenario& scenario) {
   return readCtMetadata(scenario.resolve(a.string("ct")));
 }
 
+std::string scenarioCtPath(const Scenario& scenario) {
+  const JsonFields a = scenario.fields().object("anatomy");
+  return a.has("ct") ? scenario.resolve(a.string("ct")) : "";
+}
+
 Airway loadAnatomyFile(const std::string& path, AirwayOptions options, double scale) {
   if (!fs::exists(path)) throw inputError(path, 0, "file not found");
   if (!(scale >= 0)) throw inputError(path, 0, "field 'scale': must be > 0");

@@ -32,6 +32,9 @@ Airway loadScenarioAnatomy(const Scenario& scenario, AirwayOptions options = {},
 // nullopt if the anatomy is not a CT.
 std::optional<CtMetadata> scenarioCtMetadata(const Scenario& scenario);
 
+// The scenario's CT file ("anatomy.ct", resolved), or "" if the anatomy is not a CT.
+std::string scenarioCtPath(const Scenario& scenario);
+
 // An Airway straight from an anatomy file: branch table (.csv), mesh, or a
 // scenario (.json). `scale` > 0 scales it.
 Airway loadAnatomyFile(const std::string& path, AirwayOptions options = {}, double scale = 0);

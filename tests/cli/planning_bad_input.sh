@@ -34,6 +34,13 @@ scenario "$TMP/cov.json" "$GOOD" "$SITE" '{"coverage": 1.01}'
 expect_input_error "coverage > 1" "needles.coverage" "$TMP/o5" -- plan "$TMP/cov.json" --out "$TMP/o5"
 scenario "$TMP/key.json" "$GOOD" "$SITE" '{"needle": 3}'
 expect_input_error "unknown key" "needles.needle" "$TMP/o6" -- plan "$TMP/key.json" --out "$TMP/o6"
+# Execution error and objective (issue 15): bad values name the key.
+scenario "$TMP/obj.json" "$GOOD" "$SITE" '{"objective": "safest"}'
+expect_input_error "objective" "needles.objective" "$TMP/o6" -- plan "$TMP/obj.json" --out "$TMP/o6"
+scenario "$TMP/err.json" "$GOOD" "$SITE" '{"execution_error": {"alpha_deg": -2}}'
+expect_input_error "execution_error sd < 0" "needles.execution_error.alpha_deg" "$TMP/o6" -- plan "$TMP/err.json" --out "$TMP/o6"
+scenario "$TMP/errk.json" "$GOOD" "$SITE" '{"execution_error": {"beta_deg": 2}}'
+expect_input_error "execution_error unknown key" "needles.execution_error.beta_deg" "$TMP/o6" -- plan "$TMP/errk.json" --out "$TMP/o6"
 # The target inside the lumen (at the biopsy site), outside the anatomy.
 scenario "$TMP/lumen.json" '[327.6, 228.4, 349.8]' "$SITE" '{}'
 expect_input_error "target in the lumen" "inside the airway lumen" "$TMP/o7" -- plan "$TMP/lumen.json" --out "$TMP/o7"

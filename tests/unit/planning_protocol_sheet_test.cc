@@ -33,7 +33,8 @@ ProtocolSheet exampleSheet(int needles) {
   for (int i = 0; i < needles; ++i) {
     const double p = 0.4 / (i + 1);
     cumulative += p;
-    s.needles.push_back({i + 1, -30.0 + 10 * i, 20.0 + i, 21.0 + i, 8.0 + i, p, cumulative, ""});
+    s.needles.push_back({i + 1, -30.0 + 10 * i, 20.0 + i, 21.0 + i, 8.0 + i, p, cumulative, 0.8 * p,
+                         0.8 * cumulative, ""});
     s.tipViews.push_back(
         {view, "needle " + std::to_string(i + 1), Eigen::Vector2d(64 + 5 * i, 40), false});
   }
