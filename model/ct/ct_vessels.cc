@@ -115,7 +115,7 @@ VesselMap mapVessels(const CtVolume& ct, const Eigen::Vector3d& target, const Ve
   if (largest < o.contrastVolumeMm3) {
     std::snprintf(b, sizeof b,
                   "no contrast-filled vessel: no connected region of %+.0f..%+.0f HU of at least "
-                  "%.0f mm^3 within %.0f mm of the target (a non-contrast CT?)",
+                  "%.0f mm³ within %.0f mm of the target (a non-contrast CT?)",
                   o.loHu, o.hiHu, o.contrastVolumeMm3, o.radiusMm);
     m.note = b;
     m.mask.clear();
@@ -124,8 +124,8 @@ VesselMap mapVessels(const CtVolume& ct, const Eigen::Vector3d& target, const Ve
   }
   m.contrast = true;
   std::snprintf(b, sizeof b,
-                "%d vessel region(s), %.1f cm^3, of %+.0f..%+.0f HU within %.0f mm of the target "
-                "(%d smaller than %.0f mm^3 and %d enclosed by bone left out)",
+                "%d vessel region(s), %.1f cm³, of %+.0f..%+.0f HU within %.0f mm of the target "
+                "(%d smaller than %.0f mm³ and %d enclosed by bone left out)",
                 m.regions, m.volumeMm3 / 1000, o.loHu, o.hiHu, o.radiusMm, m.rejectedSmall,
                 o.minVolumeMm3, m.rejectedBone);
   m.note = b;
