@@ -177,6 +177,14 @@ void chooseNeedles(const CoverageProblem& pr, const TipGeometry& tip, Protocol& 
     p.greedyWithError = g.cumulative.empty() ? 0 : g.cumulative.back();
     cells = expectedKCoverage(pr, p.settings.k, p.settings.coverage, error, geometry);
     watch.lap("expected_coverage");
+    // Both judged again on draws neither was chosen on (the next seed): the expected
+    // objective's own samples flatter it.
+    ExecutionError fresh = error;
+    fresh.seed = error.seed + 1;
+    const NeedlesUnderError gf = needlesUnderError(pr, greedy.cells, fresh, geometry);
+    const NeedlesUnderError ef = needlesUnderError(pr, cells, fresh, geometry);
+    p.greedyWithErrorFresh = gf.cumulative.empty() ? 0 : gf.cumulative.back();
+    p.expectedWithErrorFresh = ef.cumulative.empty() ? 0 : ef.cumulative.back();
   }
   const NeedlesUnderError err = needlesUnderError(pr, cells, error, geometry);
   p.errorSamples = err.samples;

@@ -111,6 +111,8 @@ struct Protocol {
   // alpha, beta, d; nominal and under-error coverage of P).
   std::vector<Eigen::Vector3d> greedyNeedles;
   double greedyNominal = 0, greedyWithError = 0;
+  // Both needle sets under the error on fresh draws (seed + 1), for an unbiased comparison.
+  double greedyWithErrorFresh = 0, expectedWithErrorFresh = 0;
   // Vessels (contrast CT, model/ct/ct_vessels.h, planning/vessel_clearance.h).
   bool vesselsChecked = false;  // false: not a CT, or no contrast (vesselNote says which)
   std::string vesselNote;       // what the vessel map found, or why there was none

@@ -369,7 +369,11 @@ nlohmann::json targetJson(const Protocol& p) {
     for (const Eigen::Vector3d& c : p.greedyNeedles) g.push_back(toJson(c));
     j["greedy_for_comparison"] = {{"needles_alpha_beta_d", g},
                                   {"coverage", p.greedyNominal},
-                                  {"coverage_with_error", p.greedyWithError}};
+                                  {"coverage_with_error", p.greedyWithError},
+                                  {"fresh_seed",
+                                   {{"seed", p.settings.executionError.seed + 1},
+                                    {"greedy_with_error", p.greedyWithErrorFresh},
+                                    {"expected_with_error", p.expectedWithErrorFresh}}}};
   }
   j["k"] = p.settings.k;
   j["coverage_requested"] = p.settings.coverage;

@@ -7,6 +7,7 @@
 
 #include "model/instrument/endoscope_spec.h"
 #include "model/instrument/tip_alignment.h"
+#include "planning/execution_error.h"
 #include "planning/k_coverage.h"
 #include "planning/needle_grid.h"
 #include "planning/needle_scans.h"
@@ -145,6 +146,38 @@ void BM_SetCover99(benchmark::State& state) {
   state.counters["optimal"] = s.optimal;
 }
 BENCHMARK(BM_SetCover99)->Unit(benchmark::kMillisecond);
+
+// Five needles under Experiment 3.6's error (38 416 samples, depth error included: f-bar then f
+// per sample and needle), and the error-aware choice of 5 over the 160 largest cells.
+ExecutionGeometry geometryOf(const Instance& in) {
+  ExecutionGeometry g;
+  g.tip = &in.tip, g.worldFromSleeve1 = &in.frames;
+  g.alphaWindowCenterDeg = alphaWindowCenter(in.scans);
+  return g;
+}
+
+void BM_NeedlesUnderError(benchmark::State& state) {
+  const Instance& in = instance();
+  const CoverageSolution g = greedyKCoverage(in.problem, 5);
+  const ExecutionGeometry geo = geometryOf(in);
+  NeedlesUnderError e;
+  for (auto _ : state)
+    benchmark::DoNotOptimize(e = needlesUnderError(in.problem, g.cells, experiment36Average(), geo,
+                                                   int(state.range(0))));
+  state.counters["samples"] = e.samples;
+  state.counters["hit_tests"] = double(e.samples) * double(g.cells.size());
+}
+BENCHMARK(BM_NeedlesUnderError)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
+void BM_ExpectedKCoverage(benchmark::State& state) {
+  const Instance& in = instance();
+  const ExecutionGeometry geo = geometryOf(in);
+  for (auto _ : state)
+    benchmark::DoNotOptimize(
+        expectedKCoverage(in.problem, 5, 1, experiment36Average(), geo, int(state.range(0))));
+  state.counters["candidates"] = std::min(kExpectedCandidates, in.problem.cells());
+}
+BENCHMARK(BM_ExpectedKCoverage)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 }  // namespace endoguide
