@@ -87,24 +87,34 @@ std::string summaryCsv(const ReachMap& map, const Airway& airway) {
 }
 
 // The tree's own frame: up the trachea, right -> left, and front -> back.
-void treeAxes(const Airway& airway, Eigen::Vector3d& lr, Eigen::Vector3d& up, Eigen::Vector3d& ap) {
+// Returns true when right and left are the patient's (the named main bronchi).
+bool treeAxes(const Airway& airway, Eigen::Vector3d& lr, Eigen::Vector3d& up, Eigen::Vector3d& ap) {
   const Landmarks& l = airway.landmarks;
   up = -l.tracheaAxis.normalized();
   lr = l.hasCarina ? Eigen::Vector3d(l.mainBronchusDirection[1] - l.mainBronchusDirection[0])
                    : up.unitOrthogonal();
+  const AirwayLabels labels = labelAirway(airway.centerline);
+  const bool named = labels.rightMainBronchus >= 0 && labels.leftMainBronchus >= 0;
+  if (named)
+    lr = airway.centerline.branches[labels.leftMainBronchus].points.back() -
+         airway.centerline.branches[labels.rightMainBronchus].points.back();
   lr -= lr.dot(up) * up;
   lr = lr.norm() > 1e-9 ? lr.normalized() : up.unitOrthogonal();
   ap = up.cross(lr);
+  return named;
 }
 
 PlotFigure reachFigure(const ReachMap& map, const Airway& airway, const std::string& title,
                        bool side) {
   Eigen::Vector3d lr, up, ap;
-  treeAxes(airway, lr, up, ap);
+  const bool named = treeAxes(airway, lr, up, ap);
   const Eigen::Vector3d across = side ? ap : lr;
   PlotPanel p;
-  p.title = side ? "from the side" : "from the front";
-  p.xLabel = side ? "along main-bronchus normal (mm)" : "main bronchus 1 -> 2 (mm)";
+  p.title = side ? (named ? "from the patient's left" : "from the side") : "from the front";
+  if (named)  // the patient's right on the viewer's left, as facing the patient
+    p.xLabel = side ? "anterior -> posterior (mm)" : "patient's right (RMB) -> left (LMB) (mm)";
+  else
+    p.xLabel = side ? "along main-bronchus normal (mm)" : "main bronchus 1 -> 2 (mm)";
   p.yLabel = "up the trachea (mm)";
   p.equalAspect = true;
   auto project = [&](const Eigen::Vector3d& q) {
