@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <assimp/Importer.hpp>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -23,6 +24,7 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <vector>
 
 #include "model/base/atomic_file.h"
 #include "model/base/error.h"
@@ -107,11 +109,100 @@ void checkObj(const std::string& path) {
   }
 }
 
+// Printable ASCII and tabs only.
+bool isAsciiText(const std::string& line) {
+  return std::all_of(line.begin(), line.end(),
+                     [](char c) { return c == '\t' || (c >= 0x20 && c <= 0x7e); });
+}
+
+bool isPlyType(const std::string& type) {
+  static const std::set<std::string> kTypes = {
+      "char", "uchar", "short", "ushort", "int",   "uint",   "float",   "double",
+      "int8", "uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"};
+  return kTypes.count(type) > 0;
+}
+
 int plyTypeSize(const std::string& type) {
   if (type == "char" || type == "uchar" || type == "int8" || type == "uint8") return 1;
   if (type == "short" || type == "ushort" || type == "int16" || type == "uint16") return 2;
   if (type == "double" || type == "float64") return 8;
   return 4;
+}
+
+// One element of a PLY header: its rows and properties (a list: count and item types).
+struct PlyProperty {
+  std::string type, itemType;  // itemType empty: a scalar
+  bool faceCorners;            // the list of a face's vertex indices
+};
+struct PlyElement {
+  std::string name;
+  std::uintmax_t rows;
+  std::vector<PlyProperty> properties;
+};
+
+// A binary PLY value of an integer type at p, in the file's byte order.
+double plyInteger(const unsigned char* p, const std::string& type, bool bigEndian) {
+  const int n = plyTypeSize(type);
+  std::uint64_t u = 0;
+  for (int i = 0; i < n; ++i) u = (u << 8) | p[bigEndian ? i : n - 1 - i];
+  const bool isSigned = type == "char" || type == "int8" || type == "short" || type == "int16" ||
+                        type == "int" || type == "int32";
+  if (isSigned && (u >> (8 * n - 1))) return double(std::int64_t(u) - (std::int64_t(1) << (8 * n)));
+  return double(u);
+}
+
+// Walks the PLY body row by row: every list fits in the file, and every face
+// has at least 3 corners (assimp 5.2 aborts, an ai_assert in its
+// triangulation, on a face of 0-2; fuzz_mesh).
+void checkPlyRows(const std::string& path, const std::string& body, const std::string& format,
+                  const std::vector<PlyElement>& layout) {
+  const bool ascii = format == "ascii", big = format == "binary_big_endian";
+  std::size_t at = 0;
+  std::uintmax_t row = 0;
+  auto fail = [&](const std::string& what) {
+    throw inputError(path, 0, "PLY data row " + std::to_string(row + 1) + ": " + what);
+  };
+  // The next value: ASCII, a token; binary, `bytes` of them. Returns its number (lists' counts).
+  auto next = [&](const std::string& type, bool wanted) -> double {
+    if (ascii) {
+      at = body.find_first_not_of(" \t\r\n", at);
+      if (at == std::string::npos) fail("the file ends before the rows the header declares");
+      const std::size_t end = std::min(body.find_first_of(" \t\r\n", at), body.size());
+      double v = 0;
+      if (wanted) {
+        const auto [stop, error] = std::from_chars(body.data() + at, body.data() + end, v);
+        if (error != std::errc() || stop != body.data() + end) fail("a list count is not a number");
+      }
+      at = end;
+      return v;
+    }
+    const std::size_t n = std::size_t(plyTypeSize(type));
+    if (body.size() - at < n) fail("the file ends before the rows the header declares");
+    const double v =
+        wanted ? plyInteger(reinterpret_cast<const unsigned char*>(body.data()) + at, type, big)
+               : 0;
+    at += n;
+    return v;
+  };
+  for (const PlyElement& e : layout)
+    for (std::uintmax_t r = 0; r < e.rows; ++r, ++row)
+      for (const PlyProperty& p : e.properties) {
+        if (p.itemType.empty()) {
+          next(p.type, false);
+          continue;
+        }
+        const double n = next(p.type, true);
+        if (!(n >= 0 && n <= 1e6 && n == std::floor(n))) fail("a list count out of range");
+        if (p.faceCorners && n < 3)
+          fail("a face of " + std::to_string(int(n)) + " vertices (at least 3)");
+        if (!ascii && double(body.size() - at) < n * plyTypeSize(p.itemType))
+          fail("the file ends before the rows the header declares");
+        if (!ascii) {
+          at += std::size_t(n) * std::size_t(plyTypeSize(p.itemType));
+        } else {
+          for (int i = 0; i < int(n); ++i) next(p.itemType, false);
+        }
+      }
 }
 
 // A PLY file must hold everything its header declares (assimp 5.2 hangs on
@@ -122,11 +213,16 @@ void checkPly(const std::string& path, std::uintmax_t size) {
   std::uintmax_t minimum = 0, elements = 0, perElement = 0, count = 0;
   bool ended = false;
   std::set<std::string> elementNames;
+  std::vector<PlyElement> layout;
   auto closeElement = [&] {
     minimum += count * perElement, elements += count, perElement = 0, count = 0;
   };
   for (int number = 1; std::getline(in, line) && number < 10000; ++number) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
+    // assimp 5.2 aborts (an ai_assert in its triangulation) on a header
+    // whose property lines hold NUL bytes (fuzz_mesh).
+    if (!isAsciiText(line))
+      throw inputError(path, number, "PLY header: a byte that is not printable ASCII");
     std::istringstream ss(line);
     std::string word;
     ss >> word;
@@ -138,7 +234,16 @@ void checkPly(const std::string& path, std::uintmax_t size) {
       throw inputError(path, number, "PLY header: not a PLY keyword at the start of the line");
     if (word == "property" && elementNames.empty())
       throw inputError(path, number, "PLY header: a property before any element");
-    if (word == "format") ss >> format;
+    if (word == "format") {
+      std::string version;
+      ss >> format >> version;
+      if ((format != "ascii" && format != "binary_little_endian" &&
+           format != "binary_big_endian") ||
+          version != "1.0")
+        throw inputError(path, number,
+                         "PLY header: format must be ascii, binary_little_endian or "
+                         "binary_big_endian, version 1.0");
+    }
     if (word == "element") {
       closeElement();
       std::string name, text;
@@ -149,15 +254,25 @@ void checkPly(const std::string& path, std::uintmax_t size) {
       if (!(declared >= 0)) throw inputError(path, number, "PLY: element " + name + ": bad count");
       checkCount(path, "PLY element '" + name + "' count", declared);
       count = std::uintmax_t(declared);
+      layout.push_back({name, count, {}});
     }
     if (word == "property") {
-      std::string type, countType, itemType;
+      std::string type, countType, itemType, name, extra;
       ss >> type;
-      if (type == "list")
-        ss >> countType >> itemType,
-            perElement += plyTypeSize(countType) + 3 * plyTypeSize(itemType);
-      else
-        perElement += plyTypeSize(type);
+      const bool list = type == "list";
+      if (list) ss >> countType >> itemType;
+      ss >> name >> extra;
+      if (name.empty() || !extra.empty() || !isPlyType(list ? countType : type) ||
+          (list && !isPlyType(itemType)))
+        throw inputError(path, number,
+                         "PLY header: expected 'property TYPE NAME' or 'property list TYPE "
+                         "TYPE NAME' with a PLY type");
+      perElement += list ? plyTypeSize(countType) + 3 * plyTypeSize(itemType) : plyTypeSize(type);
+      if (list && (countType == "float" || countType == "double" || countType == "float32" ||
+                   countType == "float64"))
+        throw inputError(path, number, "PLY header: a list's count type must be an integer type");
+      layout.back().properties.push_back(
+          {list ? countType : type, itemType, name == "vertex_indices" || name == "vertex_index"});
     }
     if (word == "end_header") {
       ended = true;
@@ -169,8 +284,14 @@ void checkPly(const std::string& path, std::uintmax_t size) {
   const std::uintmax_t body = size - std::uintmax_t(in.tellg());
   if (format == "ascii") {
     std::uintmax_t lines = 0;
-    while (std::getline(in, line))
-      if (line.find_first_not_of(" \t\r") != std::string::npos) ++lines;
+    for (int number = 1; std::getline(in, line); ++number) {
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      if (!isAsciiText(line))
+        throw inputError(path, 0,
+                         "PLY: data line " + std::to_string(number) +
+                             " after the header holds a byte that is not ASCII text");
+      if (line.find_first_not_of(" \t") != std::string::npos) ++lines;
+    }
     if (lines < elements)
       throw inputError(path, 0,
                        "truncated PLY: " + std::to_string(elements) + " elements declared, " +
@@ -180,6 +301,11 @@ void checkPly(const std::string& path, std::uintmax_t size) {
                      "truncated PLY: the header needs at least " + std::to_string(minimum) +
                          " bytes of data, the file has " + std::to_string(body));
   }
+  in.clear();
+  in.seekg(std::streamoff(size - body));
+  std::string bytes(std::size_t(body), '\0');
+  in.read(bytes.data(), std::streamsize(body));
+  checkPlyRows(path, bytes, format, layout);
 }
 
 // An OFF file must hold the vertices and faces its counts line declares.

@@ -90,8 +90,10 @@ void rasterizeSlab(const std::vector<Capsule>& capsules, SdfGrid& grid, int k0, 
         const Eigen::Vector3d q = grid.voxelCenter(0, j, k);
         double sLo, sHi;
         if (!rowInterval(q, c, far, 2 * h, sLo, sHi)) continue;
-        const int i0 = std::max(ilo.x(), int(std::floor(sLo / h)));
-        const int i1 = std::min(ihi.x(), int(std::ceil(sHi / h)));
+        // Clamped as doubles: the interval can be unbounded (+-inf), and an
+        // infinite double converted to int is undefined (UBSan found it).
+        const int i0 = int(std::clamp(std::floor(sLo / h), double(ilo.x()), ihi.x() + 1.0));
+        const int i1 = int(std::clamp(std::ceil(sHi / h), ilo.x() - 1.0, double(ihi.x())));
         if (i0 > i1) continue;
         float* row = grid.values.data() + grid.index(0, j, k);
         // Along the row, |ap|^2 and ap . ab change by fixed steps: no division per voxel.
