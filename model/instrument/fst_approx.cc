@@ -189,6 +189,12 @@ FstOutcome runApproxFst(const FstSetup& setup, const ChainFrame& start, int nPri
   if (cache) {
     while (h < int(cache->beams.size()) && cacheable(h)) ++h;
     if (h > 0) beam = cache->beams[h - 1];
+    for (int r = 0; r < h; ++r) {  // the reused segments' tentacles, from their beams
+      const BeamState& b = cache->beams[r].front();
+      out.tentaclePaths.push_back(b.path);
+      out.tentaclePaths.back().insert(out.tentaclePaths.back().end(), b.tail.begin(), b.tail.end());
+      out.tentacleFirst.push_back(r * k);
+    }
     cache->beams.resize(h);
     cache->calls.resize(h);
     out.reusedSegments = h;
@@ -204,6 +210,10 @@ FstOutcome runApproxFst(const FstSetup& setup, const ChainFrame& start, int nPri
       budgetExceeded(budget);
     }
     if (beam.empty()) return out;  // stuck
+    out.tentaclePaths.push_back(beam.front().path);
+    out.tentaclePaths.back().insert(out.tentaclePaths.back().end(), beam.front().tail.begin(),
+                                    beam.front().tail.end());
+    out.tentacleFirst.push_back(h * k);
     if (cache && cacheable(h) && int(cache->beams.size()) == h) {
       cache->beams.push_back(beam);
       cache->calls.push_back(out.calls - before);

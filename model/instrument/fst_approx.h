@@ -51,6 +51,11 @@ struct FstOutcome {
   long calls = 0;                 // recursive calls made (reused segments cost none)
   int segments = 0;               // m
   int reusedSegments = 0;         // taken from the cache
+  // ~FST's sub-instruments (Figures 1.24/1.27), one per segment h: the best
+  // partial instrument after h with the tentacle it was cut from in full
+  // (path so far + tail); the tentacle is links [first[h], path[h].size()).
+  std::vector<std::vector<JointChoice>> tentaclePaths;
+  std::vector<int> tentacleFirst;
 };
 
 // Throws InfeasibleError naming "max_recursive_calls" when `budget` is passed.

@@ -102,7 +102,9 @@ void prepare(const Airway& airway, const EndoscopeSpec& spec, const ModelParams&
   out.start.top = start.worldFromStart.translation();
 }
 
-InstrumentShape shapeOf(const Prepared& pr, const BeamState& s) {
+// The chain of `path` (every link from the start); only links from `first`
+// on go into the shape (a tentacle), the energies over all of them.
+InstrumentShape shapeOf(const Prepared& pr, const std::vector<JointChoice>& path, int first = 0) {
   InstrumentShape shape;
   const LinkLayout& L = pr.layout;
   ChainFrame f = pr.start;
@@ -113,18 +115,20 @@ InstrumentShape shapeOf(const Prepared& pr, const BeamState& s) {
   replay.alpha = pr.setup.alpha;
   replay.beta = pr.setup.beta;
   shape.minClearance = INFINITY;
-  for (int i = 0; i < L.links(); ++i) {
-    const JointChoice c = s.path[i];
+  for (int i = 0; i < int(path.size()) && i < L.links(); ++i) {
+    const JointChoice c = path[i];
     const JointTable& t = *pr.setup.full.table[L.table[i]];
     const Eigen::Vector3d z0 = f.rotation.col(2);
     const ChainFrame g = attachLink(f, replay, i, c);
-    Eigen::Isometry3d worldFromLink = Eigen::Isometry3d::Identity();
-    worldFromLink.linear() = g.rotation;
-    worldFromLink.translation() = f.top;
-    shape.worldFromLink.push_back(worldFromLink);
-    shape.length.push_back(L.length[i]);
-    shape.diameter.push_back(2 * L.radius[i]);
-    shape.part.push_back(L.part[i]);
+    if (i >= first) {
+      Eigen::Isometry3d worldFromLink = Eigen::Isometry3d::Identity();
+      worldFromLink.linear() = g.rotation;
+      worldFromLink.translation() = f.top;
+      shape.worldFromLink.push_back(worldFromLink);
+      shape.length.push_back(L.length[i]);
+      shape.diameter.push_back(2 * L.radius[i]);
+      shape.part.push_back(L.part[i]);
+    }
     shape.bendingEnergy += pr.setup.alpha * t.kappa2[c];
     shape.torsionEnergy += pr.setup.beta * torsionSquared(z0, g.rotation.col(2), c != 0, torsion);
     const GeometryFilter& geo = pr.setup.geometry;
@@ -154,7 +158,10 @@ SimulationResult simulatePrepared(const Prepared& pr, const ModelParams& p, Appr
                                           pLast, p.maxRecursiveCalls, cache, p.closureLinks);
   r.recursiveCalls = o.calls;
   r.segments = o.segments;
-  for (const BeamState& s : o.shapes) r.shapes.push_back(shapeOf(pr, s));
+  for (const BeamState& s : o.shapes) r.shapes.push_back(shapeOf(pr, s.path));
+  if (p.keepTentacles)
+    for (std::size_t h = 0; h < o.tentaclePaths.size(); ++h)
+      r.tentacles.push_back(shapeOf(pr, o.tentaclePaths[h], o.tentacleFirst[h]));
   r.stuck = r.shapes.empty();
   r.elapsedMs = msSince(t0);
   return r;

@@ -49,6 +49,10 @@ struct SimulationResult {
   double depthMm = 0;                   // the insertion depth simulated, mm
   int links = 0;                        // links of each shape
   int segments = 0;                     // ~FST sub-instruments m (Eq. 1.9); 1 for exact
+  // With ModelParams::keepTentacles, ~FST only: per segment the best
+  // tentacle in full (Figure 1.24 top, 1.27 left), its links only (from the
+  // segment's first link), lowest-energy partial instrument of that segment.
+  std::vector<InstrumentShape> tentacles;
 };
 
 // The shapes at `depthMm`. Throws InputError for a depth beyond the

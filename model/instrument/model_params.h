@@ -42,6 +42,9 @@ struct ModelParams {
   // FST pruning by the bend still needed and, at p = 1, the previous tentacle as
   // a hint (FstProblem::hint): exact (tests compare with off).
   bool bendBound = true;
+  // Keep ~FST's sub-instruments in SimulationResult::tentacles (pictures
+  // only: Figures 1.24/1.27); no effect on the shapes.
+  bool keepTentacles = false;
 };
 
 // The joint a simulation uses (Def. 1.4.4-1.4.6): the parameters'
