@@ -31,7 +31,9 @@ Action addExperimentCommand(CLI::App& cli) {
   sub->add_option("--max-links", o->experiment.maxLinks, "complexity: n = 1..N (default 31)")
       ->check(CLI::Range(1, 60));
   sub->add_option("--scenario", o->experiment.scenario,
-                  "kcp: scenario file (default: assets/scenarios/demo-lung-gif100.json)");
+                  "kcp: scenario file (default: assets/scenarios/demo-lung-gif100.json); "
+                  "tentacles: a ~FST scenario drawn at insertion.depth_mm (default: the M-path "
+                  "and the lung phantom, Figures 1.24/1.27)");
   sub->add_option("--p", o->experiment.workspaceSize,
                   "kcp: candidate shapes |P| (default 283, the text's; 0 = the scenario's)")
       ->check(CLI::Range(0, 100000));

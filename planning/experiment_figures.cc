@@ -12,6 +12,7 @@
 #include "model/scenario/instrument_scenario.h"
 #include "model/scenario/scenario.h"
 #include "planning/experiment_kcp.h"
+#include "planning/experiment_tentacles.h"
 #include "planning/plot.h"
 
 namespace endoguide {
@@ -294,7 +295,7 @@ std::vector<std::filesystem::path> insertionTable(const ExperimentOptions& o,
 }  // namespace
 
 std::vector<std::string> experimentNames() {
-  return {"complexity", "insertion-table", "kcp"};
+  return {"complexity", "insertion-table", "kcp", "tentacles"};
 }
 
 std::vector<std::filesystem::path> runExperiment(const std::string& name,
@@ -304,6 +305,7 @@ std::vector<std::filesystem::path> runExperiment(const std::string& name,
   if (name == "complexity") return complexity(options, dir, summary);
   if (name == "insertion-table") return insertionTable(options, dir, summary);
   if (name == "kcp") return kcpExperiment(options, dir, summary);
+  if (name == "tentacles") return tentaclesExperiment(options, dir, summary);
   throw InputError("experiment: unknown name '" + name + "'");
 }
 

@@ -15,6 +15,7 @@
 //   a self-contained ~FST per step (total, per ~FST, last only) and the
 //   continuous insertion (Section 1.6) with its frame rate.
 // kcp: Experiment 2.5 and Figures 2.5-2.7 (planning/experiment_kcp.h).
+// tentacles: Figures 1.24/1.27 (planning/experiment_tentacles.h).
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -25,7 +26,7 @@ struct ExperimentOptions {
   std::string sourceDir;  // the source tree (assets/scenarios for insertion-table)
   int threads = 0;        // worker threads of the instrument model; 0 = hardware
   int maxLinks = 31;      // complexity: n = 1..maxLinks
-  // kcp: the scenario ("" = the experiment's default under sourceDir).
+  // kcp, tentacles: the scenario ("" = the experiment's default under sourceDir).
   std::string scenario;
   int workspaceSize = 283;             // kcp: |P| (model.p); 0 = the scenario's
   std::string workspaceMode = "beam";  // kcp: model.workspace; "" = the scenario's
