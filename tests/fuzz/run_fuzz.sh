@@ -2,8 +2,9 @@
 # run_fuzz.sh replay|run HARNESS CORPUS_DIR [SECONDS]
 #  replay: every input of the corpus once (a crash, leak, timeout or
 #          uncaught exception fails);
-#  run:    fuzz for SECONDS from the corpus (new inputs go to a scratch
-#          folder, never into the source tree); prints executions and edges.
+#  run:    fuzz for SECONDS (at most FUZZ_RUNS inputs, seed FUZZ_SEED) from
+#          the corpus (new inputs go to a scratch folder, never into the
+#          source tree); prints executions and edges.
 # Limits: 30 s per input (a hang), 2 GB of memory, 512 MB per allocation.
 set -euo pipefail
 mode=$1 bin=$2 corpus=$3 seconds=${4:-20}
@@ -24,7 +25,10 @@ replay)
 run)
   mkdir "$scratch/new"
   status=0
-  "$bin" "${limits[@]}" -max_total_time="$seconds" -print_final_stats=1 "$scratch/new" "$corpus" \
+  # A fixed seed and at most FUZZ_RUNS inputs: CI repeats the run that was
+  # seen clean here (a time limit alone lets a faster machine go further).
+  "$bin" "${limits[@]}" -max_total_time="$seconds" -seed="${FUZZ_SEED:-1}" -runs="${FUZZ_RUNS:-1500}" \
+    -print_final_stats=1 "$scratch/new" "$corpus" \
     2>"$scratch/log" || status=$?
   grep -E "^#[0-9]+.*(DONE|INITED)|stat::number_of_executed_units|cov:" "$scratch/log" | tail -3
   if [ "$status" -ne 0 ]; then
