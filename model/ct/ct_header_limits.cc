@@ -107,10 +107,27 @@ void checkNifti(const std::string& path, bool gz) {
     dims.push_back(two ? field<std::int64_t>(h.data(), 16 + 8 * a, swap)
                        : field<std::int16_t>(h.data(), 40 + 2 * a, swap));
   checkDims(path, "dim", dims);
+  // VTK allocates by the magic and datatype, not by bitpix: a file with
+  // neither (fuzz_ct_header: datatype 192, no "n+1") made it allocate 9 GB.
+  const char* magic = reinterpret_cast<const char*>(h.data()) + (two ? 4 : 344);
+  if (two ? std::memcmp(magic, "n+2\0\r\n\032\n", 8) != 0
+          : std::memcmp(magic, "n+1\0", 4) != 0 && std::memcmp(magic, "ni1\0", 4) != 0)
+    throw inputError(path, 0, "not a NIfTI file (field 'magic' is not n+1, ni1 or n+2)");
+  const int datatype =
+      two ? field<std::int16_t>(h.data(), 12, swap) : field<std::int16_t>(h.data(), 70, swap);
+  static const std::map<int, int> kBitsOfDatatype = {
+      {2, 8},      {4, 16},     {8, 32},     {16, 32},  {32, 64},   {64, 64},
+      {128, 24},   {256, 8},    {512, 16},   {768, 32}, {1024, 64}, {1280, 64},
+      {1536, 128}, {1792, 128}, {2048, 256}, {2304, 32}};
+  const auto known = kBitsOfDatatype.find(datatype);
+  if (known == kBitsOfDatatype.end())
+    throw inputError(path, 0, "field 'datatype': " + std::to_string(datatype) + " (no NIfTI type)");
   const int bitpix =
       two ? field<std::int16_t>(h.data(), 14, swap) : field<std::int16_t>(h.data(), 72, swap);
-  if (bitpix < 1 || bitpix > 256 || bitpix % 8 != 0)
-    throw inputError(path, 0, "field 'bitpix': " + std::to_string(bitpix) + " (not a voxel size)");
+  if (bitpix != known->second)
+    throw inputError(path, 0,
+                     "field 'bitpix': " + std::to_string(bitpix) + " (datatype " +
+                         std::to_string(datatype) + " has " + std::to_string(known->second) + ")");
   checkSize(path, "dim", dims, bitpix / 8.0);
   const double offset = two ? double(field<std::int64_t>(h.data(), 168, swap))
                             : double(field<float>(h.data(), 108, swap));
