@@ -132,6 +132,16 @@ struct Box {
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
 };
 
+// An empty panel of projection q (kAxes) of the box: titles, labels, ranges.
+PlotPanel projectionPanel(const Box& box, int q) {
+  PlotPanel panel;
+  const int ax = kAxes[q][0], ay = kAxes[q][1];
+  panel.title = std::string(kAxisName[ay]) + " against " + kAxisName[ax];
+  panel.xLabel = kAxisLabel[ax], panel.yLabel = kAxisLabel[ay];
+  panel.xRange = {box.lo[ax], box.hi[ax]}, panel.yRange = {box.lo[ay], box.hi[ay]};
+  return panel;
+}
+
 // The cell boundaries of N^Delta within the box, as a thin grey line series.
 PlotSeries cellGrid(const NeedleGrid& grid, const Box& box, int q) {
   PlotSeries s =
@@ -190,11 +200,8 @@ PlotFigure stepFigure(const Hulls& hulls, const std::vector<char>& remaining,
                        : "after needle " + std::to_string(step) + ", " + std::to_string(left) +
                              " of " + std::to_string(P) + " candidate shapes not yet covered";
   for (int q = 0; q < 3; ++q) {
-    PlotPanel panel;
+    PlotPanel panel = projectionPanel(box, q);
     const int ax = kAxes[q][0], ay = kAxes[q][1];
-    panel.title = std::string(kAxisName[ay]) + " against " + kAxisName[ax];
-    panel.xLabel = kAxisLabel[ax], panel.yLabel = kAxisLabel[ay];
-    panel.xRange = {box.lo[ax], box.hi[ax]}, panel.yRange = {box.lo[ay], box.hi[ay]};
     if (q == 0)  // room above the data for the legend and the notes
       panel.yRange[1] += 0.45 * (box.hi[ay] - box.lo[ay]);
     panel.series.push_back(cellGrid(pr.grid, box, q));
@@ -258,11 +265,7 @@ PlotFigure tenScans(const Hulls& hulls, const std::vector<int>& shown,
   f.heightPx = 620;
   f.title = title;
   for (int q = 0; q < 3; ++q) {
-    PlotPanel panel;
-    const int ax = kAxes[q][0], ay = kAxes[q][1];
-    panel.title = std::string(kAxisName[ay]) + " against " + kAxisName[ax];
-    panel.xLabel = kAxisLabel[ax], panel.yLabel = kAxisLabel[ay];
-    panel.xRange = {box.lo[ax], box.hi[ax]}, panel.yRange = {box.lo[ay], box.hi[ay]};
+    PlotPanel panel = projectionPanel(box, q);
     for (std::size_t i = 0; i < shown.size(); ++i) {
       // The plot cycle has 8 colours: two more for ten scans.
       PlotColour c = i < 8    ? plotColour(int(i))
