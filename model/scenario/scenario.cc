@@ -32,7 +32,7 @@ Airway loadMesh(const std::string& path, double scale, AirwayOptions options) {
 Airway loadPhantom(const JsonFields& a, const AirwayOptions& options) {
   const std::string name = a.string("phantom");
   a.allowOnly({"phantom", "length_mm", "radius_mm", "bend_radius_mm", "angle_deg", "entry_mm",
-               "sdf_spacing_mm", "reference_above_carina_mm"});
+               "sdf_spacing_mm", "reference_above_carina_mm", "breathing"});
   TubeParameters p;
   p.length = a.positive("length_mm", name == "bent" ? 100 : p.length);
   p.radius = a.positive("radius_mm", p.radius);
@@ -86,11 +86,14 @@ Airway loadScenarioAnatomy(const Scenario& scenario, AirwayOptions options, doub
   if (sources != 1) a.fail("tree", "exactly one of 'tree', 'mesh', 'phantom', 'ct' is needed");
   if (a.has("phantom")) return loadPhantom(a, options);
   if (a.has("ct")) {
-    a.allowOnly({"ct", "seed_mm", "entry_mm", "sdf_spacing_mm", "reference_above_carina_mm"});
+    a.allowOnly(
+        {"ct", "seed_mm", "entry_mm", "sdf_spacing_mm", "reference_above_carina_mm", "breathing"});
     const auto seed = a.has("seed_mm") ? std::optional(a.vector3("seed_mm")) : std::nullopt;
     return loadCtAnatomy(scenario.resolve(a.string("ct")), seed, options);
   }
-  a.allowOnly({"tree", "mesh", "scale", "entry_mm", "sdf_spacing_mm", "reference_above_carina_mm"});
+  // "breathing" is the planner's (planning/breathing.h): the Airway is the CT's phase.
+  a.allowOnly({"tree", "mesh", "scale", "entry_mm", "sdf_spacing_mm", "reference_above_carina_mm",
+               "breathing"});
   const double s = scale > 0 ? scale : a.positive("scale", 1.0);
   if (a.has("tree")) return loadTree(scenario.resolve(a.string("tree")), s, options);
   return loadMesh(scenario.resolve(a.string("mesh")), s, options);
