@@ -1,5 +1,6 @@
 // endoguide: model-based planning of transbronchial needle aspiration.
 #include <CLI/CLI.hpp>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <vector>
@@ -10,6 +11,7 @@
 #include "model/base/error.h"
 #include "model/base/parallel_tasks.h"
 #include "model/base/resource_limits.h"
+#include "model/scenario/anatomy_cache.h"
 
 int main(int argc, char** argv) {
   using namespace endoguide;
@@ -27,6 +29,15 @@ int main(int argc, char** argv) {
   cli.add_option("--max-memory", maxMemory,
                  "memory budget, e.g. 8G (default: the machine's memory); inputs that would "
                  "need more are refused (exit 2)");
+  std::string cacheDir, cacheMax;
+  bool noCache = false;
+  cli.add_option("--cache", cacheDir,
+                 "anatomy cache folder (default: $XDG_CACHE_HOME/endoguide, else "
+                 "~/.cache/endoguide): an anatomy is built once, then loaded");
+  cli.add_flag("--no-cache", noCache, "build every anatomy, read and write no cache");
+  cli.add_option("--cache-max", cacheMax,
+                 "the anatomy cache's size bound, e.g. 4G (default: $ENDOGUIDE_CACHE_MAX, "
+                 "else 2G); least recently used files go first");
   cli.fallthrough();
   std::vector<std::pair<CLI::App*, app::Action>> commands;
   auto add = [&](app::Action (*make)(CLI::App&)) {
@@ -61,6 +72,14 @@ int main(int argc, char** argv) {
   try {
     setDefaultThreads(threads);
     if (!maxMemory.empty()) setMemoryBudget(parseByteSize("--max-memory", maxMemory));
+    AnatomyCacheSettings cache;
+    cache.dir = cacheDir.empty() ? defaultAnatomyCacheDir() : std::filesystem::path(cacheDir);
+    cache.enabled = !noCache && !cache.dir.empty();
+    if (!cacheMax.empty())
+      cache.maxBytes = parseByteSize("--cache-max", cacheMax);
+    else if (const char* env = std::getenv("ENDOGUIDE_CACHE_MAX"); env && *env)
+      cache.maxBytes = parseByteSize("ENDOGUIDE_CACHE_MAX", env);
+    setAnatomyCache(cache);
     for (auto& [sub, action] : commands)
       if (sub->parsed()) action();
     return 0;

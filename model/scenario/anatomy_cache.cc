@@ -1,0 +1,708 @@
+#include "model/scenario/anatomy_cache.h"
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <zstd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include "endoguide/version.h"
+#include "model/anatomy/phantoms.h"
+#include "model/base/atomic_file.h"
+#include "model/base/error.h"
+
+namespace endoguide {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::mutex settingsMutex;
+AnatomyCacheSettings settings;
+thread_local AnatomyCacheEvent lastEvent;
+
+constexpr char kMagic[8] = {'E', 'G', 'A', 'I', 'R', 'W', 'A', 'Y'};
+// Bounds a file's sizes are checked against before anything is allocated.
+constexpr std::uint64_t kMaxKeyBytes = 1 << 20;
+constexpr std::uint64_t kMaxPayloadBytes = std::uint64_t(64) << 30;
+
+// --- XXH64 ---------------------------------------------------------------
+constexpr std::uint64_t P1 = 0x9E3779B185EBCA87ULL, P2 = 0xC2B2AE3D27D4EB4FULL,
+                        P3 = 0x165667B19E3779F9ULL, P4 = 0x85EBCA77C2B2AE63ULL,
+                        P5 = 0x27D4EB2F165667C5ULL;
+inline std::uint64_t rotl(std::uint64_t x, int r) {
+  return (x << r) | (x >> (64 - r));
+}
+inline std::uint64_t read64(const unsigned char* p) {
+  std::uint64_t v;
+  std::memcpy(&v, p, 8);
+  return v;  // little-endian hosts (x86-64, arm64)
+}
+inline std::uint32_t read32(const unsigned char* p) {
+  std::uint32_t v;
+  std::memcpy(&v, p, 4);
+  return v;
+}
+inline std::uint64_t round64(std::uint64_t acc, std::uint64_t input) {
+  acc += input * P2;
+  return rotl(acc, 31) * P1;
+}
+inline std::uint64_t merge64(std::uint64_t acc, std::uint64_t v) {
+  acc ^= round64(0, v);
+  return acc * P1 + P4;
+}
+
+// --- the payload ------------------------------------------------------------
+struct Out {
+  std::string s;
+  template <class T>
+  void pod(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    s.append(reinterpret_cast<const char*>(&v), sizeof v);
+  }
+  void v3(const Eigen::Vector3d& v) {
+    for (int i = 0; i < 3; ++i) pod(v[i]);
+  }
+  void str(const std::string& t) {
+    pod(std::uint64_t(t.size()));
+    s.append(t);
+  }
+  template <class T>
+  void array(const std::vector<T>& v) {  // plain values (Eigen's fixed vectors are too)
+    pod(std::uint64_t(v.size()));
+    s.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+  }
+  void varint(std::uint64_t v) {
+    while (v >= 0x80) {
+      s.push_back(char(v | 0x80));
+      v >>= 7;
+    }
+    s.push_back(char(v));
+  }
+};
+
+[[noreturn]] void bad(const std::string& what) {
+  throw std::runtime_error(what);
+}
+
+struct In {
+  std::string_view s;
+  std::size_t pos = 0;
+  void need(std::uint64_t n) const {
+    if (n > s.size() - pos) bad("payload truncated");
+  }
+  template <class T>
+  T pod() {
+    need(sizeof(T));
+    T v;
+    std::memcpy(&v, s.data() + pos, sizeof v);
+    pos += sizeof v;
+    return v;
+  }
+  Eigen::Vector3d v3() {
+    Eigen::Vector3d v;
+    for (int i = 0; i < 3; ++i) v[i] = pod<double>();
+    return v;
+  }
+  std::string str() {
+    const auto n = pod<std::uint64_t>();
+    need(n);
+    std::string t(s.substr(pos, n));
+    pos += n;
+    return t;
+  }
+  template <class T>
+  std::vector<T> array() {
+    const auto n = pod<std::uint64_t>();
+    if (n > (s.size() - pos) / sizeof(T)) bad("payload truncated (array)");
+    std::vector<T> v(n);
+    std::memcpy(static_cast<void*>(v.data()), s.data() + pos, n * sizeof(T));
+    pos += n * sizeof(T);
+    return v;
+  }
+  std::uint64_t varint() {
+    std::uint64_t v = 0;
+    for (int shift = 0; shift < 64; shift += 7) {
+      need(1);
+      const auto b = static_cast<unsigned char>(s[pos++]);
+      v |= std::uint64_t(b & 0x7f) << shift;
+      if (!(b & 0x80)) return v;
+    }
+    bad("bad run length");
+  }
+};
+
+// The SDF: its lattice and runs in storage order, varint(length << 2 |
+// kind), kind 0 = +band, 1 = -band, 2 = literal values. The literals go to
+// their own section of the file, stored as they are (distances do not
+// compress), read in place.
+enum RunKind { kPlus = 0, kMinus = 1, kLiteral = 2 };
+
+void writeSdf(Out& out, std::vector<float>& literals, const SdfGrid& g) {
+  out.v3(g.origin);
+  out.pod(g.spacing);
+  for (int i = 0; i < 3; ++i) out.pod(std::int32_t(g.dims[i]));
+  const float* v = g.values.data();
+  const std::size_t n = g.values.size();
+  // The bit patterns, so -0.0f and NaN round-trip as they are.
+  std::uint32_t plus, minus;
+  const float mb = -g.band;
+  std::memcpy(&plus, &g.band, 4);
+  std::memcpy(&minus, &mb, 4);
+  auto kindOf = [&](std::size_t i) {
+    std::uint32_t b;
+    std::memcpy(&b, v + i, 4);
+    return b == plus ? kPlus : b == minus ? kMinus : kLiteral;
+  };
+  Out runs;
+  std::uint64_t count = 0;
+  for (std::size_t i = 0; i < n;) {
+    const RunKind kind = kindOf(i);
+    std::size_t j = i + 1;
+    while (j < n && kindOf(j) == kind) ++j;
+    runs.varint(std::uint64_t(j - i) << 2 | kind);
+    if (kind == kLiteral) literals.insert(literals.end(), v + i, v + j);
+    ++count;
+    i = j;
+  }
+  out.pod(count);
+  out.s.append(runs.s);
+}
+
+// The lattice and runs (checked against the grid's n voxels and the
+// literals' count); the values are filled in later (applyRuns).
+struct SdfRuns {
+  SdfGrid grid;  // without values
+  std::vector<std::uint64_t> runs;
+};
+
+SdfRuns readSdf(In& in, std::uint64_t n, std::uint64_t literalCount) {
+  SdfRuns r;
+  SdfGrid& g = r.grid;
+  g.origin = in.v3();
+  g.spacing = in.pod<double>();
+  for (int i = 0; i < 3; ++i) g.dims[i] = in.pod<std::int32_t>();
+  if (g.dims.minCoeff() < 0 || n != std::uint64_t(g.dims.cast<std::int64_t>().prod()))
+    bad("SDF dims and value count disagree");
+  if (!(g.spacing > 0) || !std::isfinite(g.spacing)) bad("SDF spacing not > 0");
+  const auto count = in.pod<std::uint64_t>();
+  if (count > in.s.size() - in.pos) bad("payload truncated (runs)");
+  r.runs.reserve(count);
+  std::uint64_t total = 0, literals = 0;
+  for (std::uint64_t k = 0; k < count; ++k) {
+    const std::uint64_t run = in.varint();
+    const std::uint64_t length = run >> 2;
+    if ((run & 3) > kLiteral || length == 0 || length > n - total) bad("bad SDF run");
+    total += length;
+    if ((run & 3) == kLiteral) literals += length;
+    r.runs.push_back(run);
+  }
+  if (total != n) bad("SDF runs do not cover the grid");
+  if (literals != literalCount) bad("SDF literal count does not match");
+  return r;
+}
+
+// Writes the runs' -band and literal values into v (already +band), the
+// runs [r0, r1) starting at voxel `at` and literal `lit`.
+void applyRuns(const std::vector<std::uint64_t>& runs, std::size_t r0, std::size_t r1, float* v,
+               const char* lit, float band) {
+  for (std::size_t k = r0; k < r1; ++k) {
+    const std::uint64_t run = runs[k];
+    const std::size_t length = std::size_t(run >> 2);
+    if ((run & 3) == kMinus)
+      std::fill(v, v + length, -band);
+    else if ((run & 3) == kLiteral) {
+      std::memcpy(v, lit, length * 4);
+      lit += length * 4;
+    }
+    v += length;
+  }
+}
+
+void writeGraph(Out& out, const CenterlineGraph& g) {
+  out.pod(std::uint64_t(g.branches.size()));
+  for (const Branch& b : g.branches) {
+    out.pod(std::int32_t(b.id));
+    out.pod(std::int32_t(b.parent));
+    out.array(b.children);
+    out.pod(std::int32_t(b.generation));
+    out.pod(std::int32_t(b.lobe));
+    out.pod(std::int32_t(b.segment));
+    out.array(b.points);
+    out.array(b.radii);
+  }
+}
+
+CenterlineGraph readGraph(In& in) {
+  CenterlineGraph g;
+  const auto n = in.pod<std::uint64_t>();
+  if (n > in.s.size() - in.pos) bad("payload truncated (branches)");
+  g.branches.resize(n);
+  for (Branch& b : g.branches) {
+    b.id = in.pod<std::int32_t>();
+    b.parent = in.pod<std::int32_t>();
+    b.children = in.array<int>();
+    b.generation = in.pod<std::int32_t>();
+    b.lobe = in.pod<std::int32_t>();
+    b.segment = in.pod<std::int32_t>();
+    b.points = in.array<Eigen::Vector3d>();
+    b.radii = in.array<double>();
+    if (b.radii.size() != b.points.size()) bad("branch points and radii disagree");
+    if (b.parent < -1 || b.parent >= std::int64_t(n)) bad("branch parent out of range");
+    for (int c : b.children)
+      if (c < 0 || c >= std::int64_t(n)) bad("branch child out of range");
+  }
+  return g;
+}
+
+void writeLandmarks(Out& out, const Landmarks& l) {
+  out.v3(l.entry);
+  out.v3(l.tracheaAxis);
+  out.v3(l.carina);
+  out.v3(l.carinaRidge);
+  out.pod(std::int32_t(l.trachea));
+  out.pod(std::uint8_t(l.hasCarina));
+  for (int i = 0; i < 2; ++i) out.pod(std::int32_t(l.mainBronchi[i]));
+  for (int i = 0; i < 2; ++i) out.v3(l.mainBronchusDirection[i]);
+}
+
+Landmarks readLandmarks(In& in) {
+  Landmarks l;
+  l.entry = in.v3();
+  l.tracheaAxis = in.v3();
+  l.carina = in.v3();
+  l.carinaRidge = in.v3();
+  l.trachea = in.pod<std::int32_t>();
+  const auto has = in.pod<std::uint8_t>();
+  if (has > 1) bad("bad landmark flag");
+  l.hasCarina = has == 1;
+  for (int i = 0; i < 2; ++i) l.mainBronchi[i] = in.pod<std::int32_t>();
+  for (int i = 0; i < 2; ++i) l.mainBronchusDirection[i] = in.v3();
+  return l;
+}
+
+void writeMesh(Out& out, const TriangleMesh& m) {
+  out.array(m.vertices);
+  out.array(m.normals);
+  out.array(m.triangles);
+}
+
+TriangleMesh readMesh(In& in) {
+  TriangleMesh m;
+  m.vertices = in.array<Eigen::Vector3f>();
+  m.normals = in.array<Eigen::Vector3f>();
+  m.triangles = in.array<Eigen::Vector3i>();
+  if (!m.normals.empty() && m.normals.size() != m.vertices.size())
+    bad("mesh normals and vertices disagree");
+  const int nv = int(m.vertices.size());
+  for (const auto& t : m.triangles)
+    if (t.minCoeff() < 0 || t.maxCoeff() >= nv) bad("mesh triangle index out of range");
+  return m;
+}
+
+void writeProximal(Out& out, const ProximalExtension& e) {
+  out.v3(e.cut);
+  out.v3(e.reference);
+  out.v3(e.axis);
+  out.pod(e.radius);
+  out.pod(e.lengthMm);
+  out.pod(e.sourceTracheaMm);
+}
+
+ProximalExtension readProximal(In& in) {
+  ProximalExtension e;
+  e.cut = in.v3();
+  e.reference = in.v3();
+  e.axis = in.v3();
+  e.radius = in.pod<double>();
+  e.lengthMm = in.pod<double>();
+  e.sourceTracheaMm = in.pod<double>();
+  return e;
+}
+
+std::string hex16(std::uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+double msSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// A file mapped read-only (MAP_POPULATE: one call maps it all), or empty if
+// it cannot be opened or mapped. Cache files are replaced by rename and
+// removed by unlink, never truncated in place, so the mapping stays whole.
+struct MappedFile {
+  void* data = MAP_FAILED;
+  std::size_t size = 0;
+  explicit MappedFile(const fs::path& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return;
+    struct stat st {};
+    if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+      size = std::size_t(st.st_size);
+      data = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+    }
+    ::close(fd);
+  }
+  ~MappedFile() {
+    if (data != MAP_FAILED) ::munmap(data, size);
+  }
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+  bool ok() const { return data != MAP_FAILED; }
+  std::string_view bytes() const { return {static_cast<const char*>(data), size}; }
+};
+
+// The folder's cache files beyond maxBytes go, least recently used first;
+// `keep` (the file just written) last of all.
+void evict(const fs::path& dir, std::int64_t maxBytes, const fs::path& keep) {
+  struct Entry {
+    fs::file_time_type time;
+    std::int64_t size;
+    fs::path path;
+  };
+  std::vector<Entry> entries;
+  std::int64_t total = 0;
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (it->path().extension() != ".airway") continue;
+    std::error_code e1, e2;
+    const auto size = std::int64_t(it->file_size(e1));
+    const auto time = it->last_write_time(e2);
+    if (e1 || e2) continue;  // gone meanwhile (another process evicting)
+    entries.push_back({it->path() == keep ? fs::file_time_type::max() : time, size, it->path()});
+    total += size;
+  }
+  std::sort(entries.begin(), entries.end(),
+            [](const Entry& a, const Entry& b) { return a.time < b.time; });
+  for (const Entry& e : entries) {
+    if (total <= maxBytes) break;
+    std::error_code ignored;
+    fs::remove(e.path, ignored);
+    total -= e.size;
+  }
+}
+
+// Writes bytes to path through a temp file beside it (removed on failure);
+// false if anything fails. Not a run output: a failed run keeps its cache.
+bool storeFile(const fs::path& path, const std::string& bytes) {
+  std::error_code ec;
+  fs::create_directories(path.parent_path(), ec);
+  if (ec) return false;
+  removeStaleTemps(path.parent_path());
+  // A name of its own per write (threads of one process share the pid):
+  // .<hash>-<n>.tmp<pid>.airway, which removeStaleTemps knows.
+  static std::atomic<unsigned> counter{0};
+  const fs::path tmp = atomicTempPath(
+      path.parent_path() / (path.stem().string() + "-" + std::to_string(counter++) + ".airway"));
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), std::streamsize(bytes.size()));
+    out.close();
+    if (!out) {
+      fs::remove(tmp, ec);
+      return false;
+    }
+  }
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    return false;
+  }
+  return true;
+}
+
+std::string programIdentity() {
+  // The running program's size and modification time: a rebuild (a
+  // developer's, between version numbers) changes them.
+  struct stat st {};
+  std::string exe = "unknown";
+  if (::stat("/proc/self/exe", &st) == 0)
+    exe = std::to_string(st.st_size) + "@" + std::to_string(st.st_mtim.tv_sec) + "." +
+          std::to_string(st.st_mtim.tv_nsec);
+  std::string atlas = "none";
+  try {
+    atlas = contentHash(builtinTreePath());
+  } catch (const std::exception&) {
+  }
+  return "{\"format\":" + std::to_string(kAnatomyCacheFormat) + ",\"version\":\"" + kVersion +
+         "\",\"program\":\"" + exe + "\",\"atlas\":\"" + atlas + "\"}";
+}
+
+}  // namespace
+
+std::uint64_t xxh64(std::string_view bytes, std::uint64_t seed) {
+  const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
+  const std::size_t len = bytes.size();
+  const unsigned char* const end = p + len;
+  std::uint64_t h;
+  if (len >= 32) {
+    std::uint64_t v1 = seed + P1 + P2, v2 = seed + P2, v3 = seed, v4 = seed - P1;
+    const unsigned char* const limit = end - 32;
+    do {
+      v1 = round64(v1, read64(p));
+      v2 = round64(v2, read64(p + 8));
+      v3 = round64(v3, read64(p + 16));
+      v4 = round64(v4, read64(p + 24));
+      p += 32;
+    } while (p <= limit);
+    h = rotl(v1, 1) + rotl(v2, 7) + rotl(v3, 12) + rotl(v4, 18);
+    h = merge64(h, v1);
+    h = merge64(h, v2);
+    h = merge64(h, v3);
+    h = merge64(h, v4);
+  } else {
+    h = seed + P5;
+  }
+  h += std::uint64_t(len);
+  while (p + 8 <= end) {
+    h ^= round64(0, read64(p));
+    h = rotl(h, 27) * P1 + P4;
+    p += 8;
+  }
+  if (p + 4 <= end) {
+    h ^= std::uint64_t(read32(p)) * P1;
+    h = rotl(h, 23) * P2 + P3;
+    p += 4;
+  }
+  while (p < end) {
+    h ^= std::uint64_t(*p) * P5;
+    h = rotl(h, 11) * P1;
+    ++p;
+  }
+  h ^= h >> 33;
+  h *= P2;
+  h ^= h >> 29;
+  h *= P3;
+  h ^= h >> 32;
+  return h;
+}
+
+std::string contentHash(const fs::path& path) {
+  // XXH64 over the XXH64s of 4 MiB blocks (a folder: of each file's name and hash).
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    std::vector<fs::path> files;
+    for (fs::recursive_directory_iterator it(path, ec), end; !ec && it != end; it.increment(ec))
+      if (it->is_regular_file()) files.push_back(it->path());
+    if (ec) throw inputError(path.string(), 0, "cannot read folder: " + ec.message());
+    std::sort(files.begin(), files.end());
+    std::string all;
+    for (const fs::path& f : files)
+      all += fs::relative(f, path).generic_string() + "=" + contentHash(f) + "\n";
+    return hex16(xxh64(all)) + ":" + std::to_string(files.size()) + "files";
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw inputError(path.string(), 0, "cannot read file");
+  std::string block(std::size_t(4) << 20, '\0'), hashes;
+  std::uint64_t total = 0;
+  while (in) {
+    in.read(block.data(), std::streamsize(block.size()));
+    const auto n = std::size_t(in.gcount());
+    if (n == 0) break;
+    total += n;
+    const std::uint64_t h = xxh64(std::string_view(block.data(), n));
+    hashes.append(reinterpret_cast<const char*>(&h), 8);
+  }
+  if (in.bad()) throw inputError(path.string(), 0, "cannot read file");
+  return hex16(xxh64(hashes)) + ":" + std::to_string(total);
+}
+
+void setAnatomyCache(const AnatomyCacheSettings& s) {
+  const std::lock_guard lock(settingsMutex);
+  settings = s;
+}
+
+AnatomyCacheSettings anatomyCache() {
+  const std::lock_guard lock(settingsMutex);
+  return settings;
+}
+
+fs::path defaultAnatomyCacheDir() {
+  const char* xdg = std::getenv("XDG_CACHE_HOME");
+  if (xdg && *xdg && fs::path(xdg).is_absolute()) return fs::path(xdg) / "endoguide";
+  const char* home = std::getenv("HOME");
+  if (home && *home) return fs::path(home) / ".cache" / "endoguide";
+  return {};
+}
+
+AnatomyCacheEvent lastAnatomyCacheEvent() {
+  return lastEvent;
+}
+
+std::string fullAnatomyCacheKey(const std::string& key) {
+  static const std::string program = programIdentity();
+  return program + "\n" + key;
+}
+
+fs::path anatomyCacheFile(const fs::path& dir, const std::string& key) {
+  return dir / (hex16(xxh64(fullAnatomyCacheKey(key))) + ".airway");
+}
+
+// The file: a header (magic, format, key, the grid's voxel count and band,
+// the sections' sizes) with its own XXH64, then the payload (zstd: source,
+// SDF lattice and runs, centerline, landmarks, surface, proximal extension
+// and its note), then the SDF's literal values as they are; one XXH64 over
+// both sections.
+std::string encodeAirwayFile(const Airway& a, const std::string& fullKey) {
+  Out payload;
+  std::vector<float> literals;
+  payload.str(a.source);
+  writeSdf(payload, literals, a.sdf);
+  writeGraph(payload, a.centerline);
+  writeLandmarks(payload, a.landmarks);
+  writeMesh(payload, a.surface);
+  writeProximal(payload, a.proximal);
+  payload.str(a.proximalNote);  // not buildMs: a timing (a hit sets it to the load's)
+
+  std::string z(ZSTD_compressBound(payload.s.size()), '\0');
+  ZSTD_CCtx* cctx = ZSTD_createCCtx();
+  ZSTD_CCtx_setParameter(cctx, ZSTD_c_compressionLevel, 3);
+  const std::size_t zn =
+      ZSTD_compress2(cctx, z.data(), z.size(), payload.s.data(), payload.s.size());
+  ZSTD_freeCCtx(cctx);
+  if (ZSTD_isError(zn)) throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(zn));
+  z.resize(zn);
+  const std::string_view lit(reinterpret_cast<const char*>(literals.data()), literals.size() * 4);
+
+  Out file;
+  file.s.append(kMagic, 8);
+  file.pod(kAnatomyCacheFormat);
+  file.str(fullKey);
+  file.pod(std::uint64_t(a.sdf.values.size()));
+  file.pod(a.sdf.band);
+  file.pod(std::uint64_t(payload.s.size()));
+  file.pod(std::uint64_t(z.size()));
+  file.pod(std::uint64_t(literals.size()));
+  file.pod(xxh64(file.s));         // the header
+  file.pod(xxh64(lit, xxh64(z)));  // the sections
+  file.s.reserve(file.s.size() + z.size() + lit.size());
+  file.s.append(z);
+  file.s.append(lit);
+  return std::move(file.s);
+}
+
+Airway decodeAirwayFile(std::string_view bytes, const std::string& fullKey) {
+  In head{bytes};
+  if (bytes.size() < 8 || std::memcmp(bytes.data(), kMagic, 8) != 0) bad("not an Airway file");
+  head.pos = 8;
+  if (head.pod<std::uint32_t>() != kAnatomyCacheFormat) bad("another format");
+  const auto keySize = head.pod<std::uint64_t>();
+  if (keySize > kMaxKeyBytes) bad("key too long");
+  head.pos -= 8;
+  if (head.str() != fullKey) bad("another key (a foreign file)");
+  const auto n = head.pod<std::uint64_t>();
+  const auto band = head.pod<float>();
+  const auto rawSize = head.pod<std::uint64_t>();
+  const auto zSize = head.pod<std::uint64_t>();
+  const auto literalCount = head.pod<std::uint64_t>();
+  const std::size_t headerEnd = head.pos;
+  if (head.pod<std::uint64_t>() != xxh64(bytes.substr(0, headerEnd))) bad("header checksum");
+  const auto sum = head.pod<std::uint64_t>();
+  // Sizes are now the writer's: bounded before anything is allocated.
+  if (n > std::uint64_t(kMaxSdfVoxels) || !std::isfinite(band) || rawSize > kMaxPayloadBytes ||
+      literalCount > n)
+    bad("sizes out of range");
+  if (bytes.size() - head.pos != zSize + 4 * literalCount)
+    bad("file length does not match (truncated or extended)");
+  const std::string_view z = bytes.substr(head.pos, zSize);
+  const std::string_view lit = bytes.substr(head.pos + zSize);
+
+  // The grid's +band fill (the longest step: page faults) runs beside the rest.
+  std::vector<float> values;
+  std::exception_ptr fillError;
+  std::thread fill([&] {
+    try {
+      values.assign(std::size_t(n), band);
+    } catch (...) {
+      fillError = std::current_exception();
+    }
+  });
+  struct Join {
+    std::thread& t;
+    ~Join() {
+      if (t.joinable()) t.join();
+    }
+  } join{fill};
+
+  if (xxh64(lit, xxh64(z)) != sum) bad("checksum mismatch");
+  if (ZSTD_getFrameContentSize(z.data(), z.size()) != rawSize) bad("payload size does not match");
+  std::string raw(rawSize, '\0');
+  const std::size_t got = ZSTD_decompress(raw.data(), raw.size(), z.data(), z.size());
+  if (ZSTD_isError(got) || got != rawSize) bad("payload does not decompress");
+
+  In in{raw};
+  Airway a;
+  a.source = in.str();
+  SdfRuns sdf = readSdf(in, n, literalCount);
+  a.centerline = readGraph(in);
+  a.landmarks = readLandmarks(in);
+  a.surface = readMesh(in);
+  a.proximal = readProximal(in);
+  a.proximalNote = in.str();
+  if (in.pos != raw.size()) bad("payload has trailing bytes");
+
+  fill.join();
+  if (fillError) std::rethrow_exception(fillError);
+  a.sdf = std::move(sdf.grid);
+  a.sdf.band = band;
+  a.sdf.values = std::move(values);
+  applyRuns(sdf.runs, 0, sdf.runs.size(), a.sdf.values.data(), lit.data(), band);
+  return a;
+}
+
+Airway cachedAirway(const std::string& key, const std::function<Airway()>& build) {
+  const AnatomyCacheSettings s = anatomyCache();
+  lastEvent = {};
+  if (!s.enabled || s.dir.empty()) return build();
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string fullKey = fullAnatomyCacheKey(key);
+  const fs::path file = anatomyCacheFile(s.dir, key);
+  AnatomyCacheEvent event;
+  event.file = file;
+  if (const MappedFile mapped(file); mapped.ok()) {
+    try {
+      Airway a = decodeAirwayFile(mapped.bytes(), fullKey);
+      a.buildMs = msSince(t0);
+      std::error_code ignored;
+      fs::last_write_time(file, fs::file_time_type::clock::now(), ignored);  // recently used
+      event.outcome = AnatomyCacheEvent::Hit;
+      lastEvent = event;
+      return a;
+    } catch (const std::runtime_error& e) {
+      event.outcome = AnatomyCacheEvent::Rebuilt;
+      event.reason = e.what();
+    }
+  } else {
+    event.outcome = fs::exists(file) ? AnatomyCacheEvent::Rebuilt : AnatomyCacheEvent::Built;
+    if (event.outcome == AnatomyCacheEvent::Rebuilt) event.reason = "cannot be read (or empty)";
+  }
+  Airway a = build();
+  try {
+    const std::string out = encodeAirwayFile(a, fullKey);
+    if (std::int64_t(out.size()) <= s.maxBytes && storeFile(file, out)) {
+      event.stored = true;
+      evict(s.dir, s.maxBytes, file);
+    }
+  } catch (const std::exception&) {
+    // A cache that cannot be written costs the next run a build, not this run.
+  }
+  lastEvent = event;
+  return a;
+}
+
+}  // namespace endoguide

@@ -1,0 +1,97 @@
+#pragma once
+// The anatomy cache (issue 17): an Airway is built once per source and kept
+// in a file, loaded on the next run instead of being built again.
+//
+// Where: $XDG_CACHE_HOME/endoguide, else $HOME/.cache/endoguide, or a folder
+// the user names (endoguide --cache DIR; --no-cache turns it off). Off in
+// the library until someone turns it on (the app does): unit tests and
+// benchmarks never touch a user's cache.
+//
+// Key: a text naming everything that changes the Airway: the caller's part
+// (model/scenario/scenario.cc: the source's kind and path, the content hash
+// of every file it reads, the anatomy section, scale, AirwayOptions) and
+// this file's part (the cache format, the program version, the atlas tree's
+// hash, and the running program's size and modification time, so a rebuilt
+// program never reads what an older build wrote). A file is named by the
+// key's hash and holds the whole key, compared byte for byte.
+//
+// File: a header (magic "EGAIRWAY", format, the whole key, the grid's
+// voxel count and band, section sizes) with its XXH64; then the payload
+// (zstd: every field of the Airway but the SDF's values, and the SDF as runs
+// of +band, -band and literal values in storage order); then the literal
+// values as they are (distances do not compress), read in place from a
+// mapping of the file; one XXH64 over both sections. A file that is short,
+// long, foreign (another key, format or program), whose checksums or
+// structure do not hold, is never trusted: the Airway is built and the file
+// replaced. A load costs about the time to touch the dense grid's pages
+// (that fill runs on a second thread beside the checks and decompression).
+//
+// Written atomically (a temp file in the folder, renamed into place): two
+// processes building the same key both write complete files, the last
+// rename wins, a reader sees one or the other. Bounded: after a write the
+// folder's files beyond maxBytes go, least recently used first (a hit
+// touches its file); default 2 GiB, ENDOGUIDE_CACHE_MAX or --cache-max.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <string_view>
+
+#include "model/anatomy/airway.h"
+
+namespace endoguide {
+
+inline constexpr std::int64_t kDefaultAnatomyCacheBytes = std::int64_t(2) << 30;  // 2 GiB
+inline constexpr std::uint32_t kAnatomyCacheFormat = 1;
+
+struct AnatomyCacheSettings {
+  bool enabled = false;                               // the library default; the app turns it on
+  std::filesystem::path dir;                          // the cache folder (made when first written)
+  std::int64_t maxBytes = kDefaultAnatomyCacheBytes;  // the folder's bound, bytes
+};
+
+void setAnatomyCache(const AnatomyCacheSettings& settings);
+AnatomyCacheSettings anatomyCache();
+// $XDG_CACHE_HOME/endoguide if that is an absolute path, else $HOME/.cache/endoguide;
+// empty if neither is set.
+std::filesystem::path defaultAnatomyCacheDir();
+
+// What the last cachedAirway call of this thread did (tests, benchmarks).
+struct AnatomyCacheEvent {
+  enum Outcome {
+    Off,
+    Hit,
+    Built,
+    Rebuilt
+  } outcome = Off;             // Rebuilt: a file was there, not trusted
+  std::string reason;          // why a file was not trusted ("" otherwise)
+  std::filesystem::path file;  // the cache file of the key
+  bool stored = false;         // a file was written
+};
+AnatomyCacheEvent lastAnatomyCacheEvent();
+
+// The Airway of `key` from the cache, or build() stored under it. With the
+// cache off: build(). A cache that cannot be read or written (no folder, no
+// permission, a full disk) costs a build, never the run. On a hit
+// Airway::buildMs is the load's wall time.
+Airway cachedAirway(const std::string& key, const std::function<Airway()>& build);
+
+// The cache file's path for `key` in `dir` (<16 hex digits>.airway).
+std::filesystem::path anatomyCacheFile(const std::filesystem::path& dir, const std::string& key);
+// The whole key cachedAirway stores: `key` and this program's part.
+std::string fullAnatomyCacheKey(const std::string& key);
+
+// The file's bytes for an Airway under a (full) key, and back. decode throws
+// std::runtime_error naming what does not hold for a file that is not a
+// complete, intact Airway file of exactly this key.
+std::string encodeAirwayFile(const Airway& airway, const std::string& fullKey);
+Airway decodeAirwayFile(std::string_view bytes, const std::string& fullKey);
+
+// XXH64 (the reference algorithm; seed 0 of "" is ef46db3751d8e999).
+std::uint64_t xxh64(std::string_view bytes, std::uint64_t seed = 0);
+// Content hash of a file, or of a folder (every regular file below it, by
+// relative path in sorted order, names included): 16 hex digits and the byte
+// count, e.g. "0123456789abcdef:1024". InputError naming the path if unreadable.
+std::string contentHash(const std::filesystem::path& path);
+
+}  // namespace endoguide
