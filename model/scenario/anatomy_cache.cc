@@ -21,6 +21,7 @@
 #include "model/anatomy/phantoms.h"
 #include "model/base/atomic_file.h"
 #include "model/base/error.h"
+#include "model/base/resource_limits.h"
 
 namespace endoguide {
 
@@ -617,6 +618,10 @@ Airway decodeAirwayFile(std::string_view bytes, const std::string& fullKey) {
   if (n > std::uint64_t(kMaxSdfVoxels) || !std::isfinite(band) || rawSize > kMaxPayloadBytes ||
       literalCount > n)
     bad("sizes out of range");
+  // The build refuses a grid beyond the memory budget (chooseSpacing): a
+  // file is used only where the build would have passed, else it builds
+  // (and fails as it would have without the cache).
+  if (double(n) * kSdfBytesPerVoxel > double(memoryBudget())) bad("grid above the memory budget");
   if (bytes.size() - head.pos != zSize + 4 * literalCount)
     bad("file length does not match (truncated or extended)");
   const std::string_view z = bytes.substr(head.pos, zSize);

@@ -13,6 +13,7 @@
 #include "model/anatomy/phantoms.h"
 #include "model/base/error.h"
 #include "model/base/parallel_tasks.h"
+#include "model/base/resource_limits.h"
 #include "model/scenario/anatomy_cache.h"
 #include "model/scenario/scenario.h"
 #include "model_test_util.h"
@@ -322,6 +323,38 @@ TEST(AnatomyCache, AnUnwritableCacheCostsABuildNotTheRun) {
   EXPECT_EQ(lastAnatomyCacheEvent().outcome, AnatomyCacheEvent::Built);
   EXPECT_FALSE(lastAnatomyCacheEvent().stored);
   EXPECT_TRUE(bytesOf(load(c.scenario)) == a);
+}
+
+TEST(AnatomyCache, TheMemoryBudgetRefusesWhatTheBuildWould) {
+  TreeCase c;
+  TempDir cache;
+  CacheOn on(cache.path);
+  load(c.scenario);
+  load(c.scenario);
+  ASSERT_EQ(lastAnatomyCacheEvent().outcome, AnatomyCacheEvent::Hit);
+  const std::int64_t budget = memoryBudget();
+  setMemoryBudget(1 << 16);  // 64 kB: the build refuses the grid
+  std::string withCache, without;
+  try {
+    load(c.scenario);
+  } catch (const InputError& e) {
+    withCache = e.what();
+  }
+  {
+    const AnatomyCacheSettings s = anatomyCache();
+    setAnatomyCache({});
+    try {
+      load(c.scenario);
+    } catch (const InputError& e) {
+      without = e.what();
+    }
+    setAnatomyCache(s);
+  }
+  setMemoryBudget(budget);
+  EXPECT_FALSE(without.empty());
+  EXPECT_EQ(withCache, without);
+  load(c.scenario);
+  EXPECT_EQ(lastAnatomyCacheEvent().outcome, AnatomyCacheEvent::Hit);  // the file stayed
 }
 
 TEST(AnatomyCache, TwoProcessesAtOnce) {
