@@ -189,6 +189,15 @@ void chooseNeedles(const CoverageProblem& pr, const TipGeometry& tip, Protocol& 
   const NeedlesUnderError err = needlesUnderError(pr, cells, error, geometry);
   p.errorSamples = err.samples;
   fillNeedles(pr, cells, err, p);
+  if (!p.phases.empty()) {
+    std::vector<int> offsets, counts;
+    for (const ProtocolPhase& ph : p.phases)
+      offsets.push_back(ph.offset), counts.push_back(ph.candidates);
+    const PhaseProbabilities pp = phaseProbabilities(pr, cells, offsets, counts);
+    for (std::size_t i = 0; i < p.needles.size(); ++i)
+      p.needles[i].phaseProbability = pp.probability[i],
+      p.needles[i].phaseCumulative = pp.cumulative[i];
+  }
   if (p.vesselsChecked) vesselClearances(pr, cells, p);
   watch.lap("execution_error");
   p.exactK = std::max(1, int(greedy.cells.size()));
@@ -213,16 +222,18 @@ struct Inputs {
   Airway airway;
   InstrumentScenario instrument;
   std::optional<CtVolume> ct;  // the CT anatomy's volume, for its vessels (nullopt: not a CT)
+  std::optional<BreathingSettings> breathing;  // "anatomy.breathing" (nullopt: none)
 };
 
 // Stage 0: the scenario, the anatomy, the scope; what every target's block shares.
 Inputs readInputs(const std::string& path, const PlanOptions& options, Protocol& p) {
-  Inputs in{readScenario(path), {}, {}, {}, std::nullopt};
+  Inputs in{readScenario(path), {}, {}, {}, std::nullopt, std::nullopt};
   p.scenarioPath = path;
   p.name = in.scenario.fields().string("name", std::filesystem::path(path).stem().string());
   p.primarySide = readPrimarySide(in.scenario);
   p.settings = readNeedleSettings(in.scenario.fields());  // the targets' default
   in.render = readRenderSettings(in.scenario);
+  in.breathing = readBreathing(in.scenario);  // before the anatomy: its errors are quick
   in.airway = loadScenarioAnatomy(in.scenario);
   p.anatomySource = in.airway.source;
   p.proximalExtensionMm = in.airway.proximal.lengthMm;
@@ -285,12 +296,14 @@ BoundingTube insertToSite(const Inputs& in, Protocol& p) {
   return tube;
 }
 
-// Stage 4: the scans S^T(p) from every candidate's first sleeve (Eq. 2.12).
-void scanWorkspace(const Inputs& in, const TipGeometry& tip, Protocol& p) {
+// The scans S^T(p) from every candidate's first sleeve (Eq. 2.12).
+Scans scanShapes(const Airway& airway, const TipGeometry& tip,
+                 const std::vector<InstrumentShape>& shapes,
+                 const std::vector<Eigen::Vector3d>& targetPoints, const Protocol& p) {
   std::vector<Eigen::Isometry3d> frames;
   std::vector<Eigen::Vector3d>
       passive;  // sleeve 2's axis in sleeve 1's frame: f_coll's swing start
-  for (const InstrumentShape& s : p.workspace) {
+  for (const InstrumentShape& s : shapes) {
     frames.push_back(s.worldFromLink[s.firstLink(LinkPart::Sleeve1)]);
     passive.push_back(frames.back().linear().transpose() *
                       s.worldFromLink[s.firstLink(LinkPart::Sleeve2)].linear().col(2));
@@ -299,13 +312,50 @@ void scanWorkspace(const Inputs& in, const TipGeometry& tip, Protocol& p) {
   so.model = p.settings.tipModel;
   so.wallMarginMm = p.settings.wallMarginMm;
   so.alphaZeroDeg = p.rollZeroDeg;
-  p.scans = scanTargets(tip, frames, p.targetPoints, &in.airway.sdf, so, passive);
+  return scanTargets(tip, frames, targetPoints, &airway.sdf, so, passive);
+}
+
+// Stage 4: the scans of P (InfeasibleError if there are none).
+void scanWorkspace(const Inputs& in, const TipGeometry& tip, Protocol& p) {
+  if (p.phases.empty()) p.scans = scanShapes(in.airway, tip, p.workspace, p.targetPoints, p);
   if (p.scans.rows() == 0)
     throw InfeasibleError("no needle reaches the target from any of the " +
-                          std::to_string(frames.size()) + " candidate positions at " +
+                          std::to_string(p.workspace.size()) + " candidate positions at " +
                           mm(p.biopsyDepthMm) + " (tip model " +
-                          (so.model == TipModel::Free ? "free" : "collision") +
+                          (p.settings.tipModel == TipModel::Free ? "free" : "collision") +
                           "): the target is out of the needle's reach from this biopsy site");
+}
+
+// Stages 3-4 with breathing: each phase's candidates at rb and their scans of the target
+// moved with the tissue; P is their union, each phase's share its weight.
+void breathingWorkspace(const BreathingAnatomies& anatomies, const InstrumentScenario& along,
+                        const TipGeometry& tip, Protocol& p, Stopwatch& watch) {
+  std::vector<PhaseWorkspace> ws =
+      phaseWorkspaces(anatomies, along, p.site.point, p.targetPoints, p.biopsyDepthMm);
+  watch.lap("workspace");
+  std::vector<int> sizes;
+  std::vector<double> weights;
+  for (int j = 0; j < anatomies.size(); ++j)
+    sizes.push_back(int(ws[j].shapes.size())), weights.push_back(anatomies.phases()[j].weight);
+  const std::vector<int> shares = phaseShares(sizes, weights);
+  std::vector<Scans> scans(ws.size());
+  int offset = 0;
+  for (int j = 0; j < anatomies.size(); ++j) {
+    ProtocolPhase ph;
+    ph.phase = anatomies.phases()[j];
+    ph.fitted = sizes[j];
+    ph.candidates = shares[j];
+    ph.offset = offset;
+    ph.targetShiftMm = ws[j].targetShiftMm;
+    ph.siteShiftMm = ws[j].siteShiftMm;
+    ph.tipToSiteMm = (ws[j].shapes.front().worldFromTip().translation() - ws[j].site).norm();
+    ws[j].shapes.resize(std::size_t(shares[j]));
+    scans[j] = scanShapes(anatomies.airway(j), tip, ws[j].shapes, ws[j].targetPoints, p);
+    p.workspace.insert(p.workspace.end(), ws[j].shapes.begin(), ws[j].shapes.end());
+    offset += shares[j];
+    p.phases.push_back(ph);
+  }
+  p.scans = unionScans(scans, shares);
 }
 
 // Scans whose needle track passes within the margin of a vessel of the contrast CT are
@@ -348,7 +398,8 @@ void describeNeedleSites(const Inputs& in, const TipGeometry& tip, Protocol& p) 
 
 // Stages 2-6 for one target, after the registration.
 template <class Stage>
-void planTarget(const Inputs& in, const CarinaRegistration& reg, const TipGeometry& tip,
+void planTarget(const Inputs& in, const BreathingAnatomies* anatomies,
+                const CarinaRegistration& reg, const TipGeometry& tip,
                 const RenderAirway& renderAirway, Renderer& renderer, const PlanOptions& options,
                 const Stage& stage, Protocol& p) {
   Stopwatch watch(p);
@@ -361,8 +412,13 @@ void planTarget(const Inputs& in, const CarinaRegistration& reg, const TipGeomet
   watch.lap("biopsy_depth");
 
   stage(3, "workspace");
-  p.workspace = shapesAtDepth(in.airway, along, p.biopsyDepthMm).shapes;
-  watch.lap("workspace");
+  p.breathing = in.breathing;
+  if (anatomies) {
+    breathingWorkspace(*anatomies, along, tip, p, watch);
+  } else {
+    p.workspace = shapesAtDepth(in.airway, along, p.biopsyDepthMm).shapes;
+    watch.lap("workspace");
+  }
 
   stage(4, "scans");
   scanWorkspace(in, tip, p);
@@ -412,6 +468,11 @@ std::vector<Protocol> planProtocols(const std::string& path, const PlanOptions& 
   const std::vector<int> order = stagingOrder(keys, shared.primarySide);
   const TipGeometry tip = tipGeometry(in.instrument.spec);
   watch.lap("anatomy");
+  std::optional<BreathingAnatomies> anatomies;  // the phases' anatomies, shared by the targets
+  if (in.breathing) {
+    anatomies.emplace(in.airway, *in.breathing);
+    watch.lap("breathing_anatomies");
+  }
 
   stage(1, "carina registration");  // once for all targets
   Renderer renderer(in.render.width, in.render.height);
@@ -428,7 +489,8 @@ std::vector<Protocol> planProtocols(const std::string& path, const PlanOptions& 
     if (i > 0) p.previousMoveMm = plans.back().biopsyDepthMm - plans.back().rotationSiteDepthMm;
     takeRegistration(reg, p);
     try {
-      planTarget(in, reg, tip, renderAirway, renderer, options, stage, p);
+      planTarget(in, anatomies ? &*anatomies : nullptr, reg, tip, renderAirway, renderer, options,
+                 stage, p);
     } catch (const InfeasibleError& e) {
       if (order.size() == 1) throw;
       throw InfeasibleError(p.targetName + " (" + p.target.field + "): " + e.what());

@@ -16,6 +16,7 @@
 #include "model/anatomy/lymph_stations.h"
 #include "model/ct/ct_volume.h"
 #include "model/instrument/instrument_model.h"
+#include "planning/breathing.h"
 #include "planning/k_coverage.h"
 #include "planning/needle_site.h"
 #include "planning/protocol_inputs.h"
@@ -44,6 +45,19 @@ struct ProtocolNeedle {
   // The least clearance of its planned tracks (the scans in its cell) from a vessel of the
   // contrast CT, mm (capped at the map's 40 mm); none without a vessel check.
   std::optional<double> vesselClearanceMm = std::nullopt;
+  // Breathing (planning/breathing.h), per phase (empty without "anatomy.breathing"): the share
+  // of the phase's candidates this needle newly covers, and all needles so far.
+  std::vector<double> phaseProbability = {}, phaseCumulative = {};
+};
+
+// One breathing phase of the ensemble P was drawn from.
+struct ProtocolPhase {
+  BreathingPhase phase;
+  int fitted = 0;      // its candidates at the biopsy depth
+  int candidates = 0;  // of those in P (its lowest-energy ones: its weight's share)
+  int offset = 0;      // its first viewpoint in P (0-based)
+  double targetShiftMm = 0, siteShiftMm = 0;  // the target and biopsy site moved, mm
+  double tipToSiteMm = 0;                     // its best shape's tip -> its biopsy site, mm
 };
 
 struct ProtocolView {
@@ -102,6 +116,10 @@ struct Protocol {
 
   // The needle strategy (Chapter 2).
   std::vector<InstrumentShape> workspace;  // P: candidate shapes at rb, lowest energy first
+  // Breathing: the settings ("anatomy.breathing"; nullopt: the CT's anatomy only) and the
+  // phases whose candidates P unites, in order (P is phase 0's, then phase 1's, ...).
+  std::optional<BreathingSettings> breathing;
+  std::vector<ProtocolPhase> phases;
   Scans scans;
   int cells = 0;      // non-empty cells of N^Delta
   int coverable = 0;  // viewpoints any cell covers

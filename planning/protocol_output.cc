@@ -98,6 +98,42 @@ std::string vesselLine(const Protocol& p) {
                                          "</b> (most tracks to the target there pass a vessel).");
 }
 
+// The breathing ensemble in words for the sheet (markup; "" without one).
+std::string breathingLine(const Protocol& p) {
+  if (!p.breathing) return "";
+  std::vector<BreathingPhase> phases;
+  std::vector<double> shifts;
+  for (const ProtocolPhase& ph : p.phases)
+    phases.push_back(ph.phase), shifts.push_back(ph.targetShiftMm);
+  std::string line =
+      "<b>Breathing</b>: " + escapeMarkup(describeBreathing(*p.breathing, phases, shifts));
+  if (p.phases.size() > 1 && !p.needles.empty()) {
+    line += " <b>Coverage by state</b>:";
+    char b[160];
+    for (std::size_t j = 0; j < p.phases.size(); ++j) {
+      std::snprintf(b, sizeof b, "%s %s %.0f %%", j ? "," : "",
+                    escapeMarkup(p.phases[j].phase.name).c_str(),
+                    100 * p.needles.back().phaseCumulative[j]);
+      line += b;
+    }
+    line += " (each needle's p by state under its row).";
+  }
+  return line;
+}
+
+// Each needle's p per breathing phase, one phrase ("" without breathing).
+std::string phaseLine(const Protocol& p, const ProtocolNeedle& n) {
+  if (n.phaseProbability.size() < 2) return "";
+  std::string line = "p by state: ";
+  char b[96];
+  for (std::size_t j = 0; j < n.phaseProbability.size(); ++j) {
+    std::snprintf(b, sizeof b, "%s%s %.0f %%", j ? " · " : "",
+                  escapeMarkup(p.phases[j].phase.name).c_str(), 100 * n.phaseProbability[j]);
+    line += b;
+  }
+  return line;
+}
+
 // One line under the needle's row on the sheet.
 std::string siteLine(const NeedleSite& s) {
   if (!s.reachesWall)
@@ -345,6 +381,10 @@ nlohmann::json targetJson(const Protocol& p) {
                        {"vessel_clearance_mm", orNull(n.vesselClearanceMm)},
                        {"site", i < p.needleSites.size() ? siteJson(p.needleSites[i])
                                                          : nlohmann::json(nullptr)}});
+    if (p.breathing) {
+      needles.back()["phase_probability"] = n.phaseProbability;
+      needles.back()["phase_cumulative"] = n.phaseCumulative;
+    }
   }
   j["needles"] = needles;
   const ExecutionError& e = p.settings.executionError;
@@ -358,6 +398,32 @@ nlohmann::json targetJson(const Protocol& p) {
                           {"source", e.source},
                           {"in_words", describeExecutionError(e)}};
   j["objective"] = p.settings.expectedObjective ? "expected" : "greedy";
+  if (p.breathing) {
+    nlohmann::json phases = nlohmann::json::array();
+    std::vector<BreathingPhase> list;
+    std::vector<double> shifts;
+    for (std::size_t i = 0; i < p.phases.size(); ++i) {
+      const ProtocolPhase& ph = p.phases[i];
+      list.push_back(ph.phase), shifts.push_back(ph.targetShiftMm);
+      phases.push_back(
+          {{"name", ph.phase.name},
+           {"state", ph.phase.state},
+           {"length_scale", ph.phase.scale},
+           {"weight", ph.phase.weight},
+           {"candidates_fitted", ph.fitted},
+           {"candidates", ph.candidates},
+           {"first_candidate", ph.offset},
+           {"target_shift_mm", ph.targetShiftMm},
+           {"site_shift_mm", ph.siteShiftMm},
+           {"tip_to_site_mm", ph.tipToSiteMm},
+           {"coverage", p.needles.empty() ? 0.0 : p.needles.back().phaseCumulative.at(i)}});
+    }
+    j["breathing"] = {{"phases_requested", p.breathing->phases},
+                      {"amplitude", p.breathing->amplitude},
+                      {"ct_phase", p.breathing->ctInspiration ? "inspiration" : "expiration"},
+                      {"phases", phases},
+                      {"in_words", describeBreathing(*p.breathing, list, shifts)}};
+  }
   j["vessels"] = {{"checked", p.vesselsChecked},
                   {"note", p.vesselNote},
                   {"margin_mm", p.settings.vesselMarginMm},
@@ -453,6 +519,8 @@ ProtocolSheet protocolSheet(const Protocol& p) {
     std::string site = i < p.needleSites.size() ? siteLine(p.needleSites[i]) : "";
     if (n.vesselClearanceMm)
       site += (site.empty() ? "" : " · ") + fmt0("nearest vessel ≥ %.1f mm", *n.vesselClearanceMm);
+    if (const std::string ph = phaseLine(p, n); !ph.empty())
+      site += (site.empty() ? "" : " · ") + ph;
     s.needles.push_back({n.index, n.alphaDeg, n.betaDeg, n.wheelDeg, n.dMm, n.probability,
                          n.cumulative, n.probabilityWithError, n.cumulativeWithError, site});
   }
@@ -481,6 +549,7 @@ ProtocolSheet protocolSheet(const Protocol& p) {
                 p.errorSamples, (unsigned long long)p.settings.executionError.seed);
   s.errorNote = escapeMarkup(describeExecutionError(p.settings.executionError) + b);
   s.vesselNote = vesselLine(p);
+  s.breathingNote = breathingLine(p);
   if (!p.spec.wheelCalibrationMeasured)
     s.wheelNote = escapeMarkup(
         "Bending wheel not calibrated for the " + p.spec.name +
@@ -516,7 +585,10 @@ ProtocolSheet protocolSheet(const Protocol& p) {
       {"target", p.target.description},
       {"biopsy site", p.site.description},
       {"model", depth},
-      {"candidates", std::to_string(p.workspace.size())},
+      {"candidates",
+       std::to_string(p.workspace.size()) +
+           (p.phases.size() > 1 ? " over " + std::to_string(p.phases.size()) + " breathing states"
+                                : "")},
       {"cells", cell},
       {"tip model", p.settings.tipModel == TipModel::Free ? "f_free" : "f_coll"},
       {"k", std::to_string(p.settings.k)}};
@@ -603,6 +675,16 @@ std::string protocolSummaryText(const Protocol& p) {
                 100 * p.greedyCovered / P, 100 * p.exactCovered / P,
                 p.exactOptimal ? "" : " (budget)");
   o << b;
+  if (!p.phases.empty() && !p.needles.empty()) {
+    o << "breathing: coverage by phase";
+    for (std::size_t j = 0; j < p.phases.size(); ++j) {
+      std::snprintf(b, sizeof b, "%s %s %.1f%% (%d candidates)", j ? "," : "",
+                    p.phases[j].phase.name.c_str(), 100 * p.needles.back().phaseCumulative[j],
+                    p.phases[j].candidates);
+      o << b;
+    }
+    o << "\n";
+  }
   return o.str();
 }
 

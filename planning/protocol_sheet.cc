@@ -400,7 +400,8 @@ class Layout {
     double h = 16 + 16.5 + 3 + 4;
     for (const SheetNeedle& n : s_.needles)
       h += 14.5 + (n.site.empty() ? 0 : w_.height(kContentW - kFirstColumnW, n.site, 7.2) + 2);
-    for (const std::string* note : {&s_.summary, &s_.errorNote, &s_.vesselNote, &s_.wheelNote})
+    for (const std::string* note :
+         {&s_.summary, &s_.errorNote, &s_.vesselNote, &s_.breathingNote, &s_.wheelNote})
       if (!note->empty()) h += w_.height(kContentW, "* " + *note, 7.5) + 4;
     ensure(h);
     y_ +=
@@ -410,6 +411,8 @@ class Layout {
     if (!s_.summary.empty()) y_ += w_.text(kMargin, y_, kContentW, s_.summary, 7.5, kGrey) + 4;
     if (!s_.errorNote.empty()) y_ += w_.text(kMargin, y_, kContentW, s_.errorNote, 7.5, kInk) + 4;
     if (!s_.vesselNote.empty()) y_ += w_.text(kMargin, y_, kContentW, s_.vesselNote, 7.5, kInk) + 4;
+    if (!s_.breathingNote.empty())
+      y_ += w_.text(kMargin, y_, kContentW, s_.breathingNote, 7.5, kInk) + 4;
     if (!s_.wheelNote.empty())
       y_ += w_.text(kMargin, y_, kContentW, "* " + s_.wheelNote, 7.5, kInk) + 4;
     y_ += 4;

@@ -47,12 +47,13 @@ struct ProtocolSheet {
   std::vector<std::string> instructions;  // numbered lines, values filled in (pango markup allowed)
   std::string conventions;                // sign conventions for the operator
   std::vector<SheetNeedle> needles;
-  std::string summary;               // one line under the table (coverage, greedy vs exact)
-  std::string wheelNote;             // "" if the wheel table is measured; else why not (marked *)
-  std::string errorNote;             // the execution error assumed, in words (markup; "" = none)
-  std::string vesselNote;            // the vessel check or why there was none (markup; "" = none)
-  SheetImage carinaView;             // registration view, carina vertical
-  SheetImage overview;               // external view of workspace and target
+  std::string summary;        // one line under the table (coverage, greedy vs exact)
+  std::string wheelNote;      // "" if the wheel table is measured; else why not (marked *)
+  std::string errorNote;      // the execution error assumed, in words (markup; "" = none)
+  std::string vesselNote;     // the vessel check or why there was none (markup; "" = none)
+  std::string breathingNote;  // the CT's breathing phase and the ensemble (markup; "" = none)
+  SheetImage carinaView;      // registration view, carina vertical
+  SheetImage overview;        // external view of workspace and target
   std::vector<SheetImage> tipViews;  // (needles) tip view per needle
   // Turn by turn: one row of cells per bifurcation (markup), with its
   // thumbnails arriving and after the roll; the assumption under the table.
