@@ -7,6 +7,7 @@
 
 #include "model/base/error.h"
 #include "model/base/parallel_tasks.h"
+#include "model/scenario/anatomy_cache.h"
 
 namespace endoguide {
 
@@ -28,6 +29,32 @@ std::string phaseName(double b, bool ct) {
   else
     std::snprintf(s, sizeof s, "b = %.2f", b);
   return std::string(s) + (ct ? " (CT)" : "");
+}
+
+// The anatomy cache's key (model/scenario/anatomy_cache.h) of a state's Airway: everything
+// airwayFromCenterline reads, the graph as the XXH64 of its fields' bytes.
+std::string phaseKey(const CenterlineGraph& g, const std::string& source, const AirwayOptions& o) {
+  std::string bytes;
+  auto put = [&](const auto& v) { bytes.append(reinterpret_cast<const char*>(&v), sizeof v); };
+  for (const Branch& b : g.branches) {
+    put(b.id), put(b.parent), put(b.generation), put(b.lobe), put(b.segment);
+    put(b.points.size());
+    for (const Eigen::Vector3d& x : b.points) put(x.x()), put(x.y()), put(x.z());
+    for (double r : b.radii) put(r);
+  }
+  char hash[40];
+  std::snprintf(hash, sizeof hash, "%016llx:%zu", (unsigned long long)xxh64(bytes), bytes.size());
+  const nlohmann::json key = {{"call", "breathing state"},
+                              {"graph", hash},
+                              {"branches", g.branches.size()},
+                              {"source", source},
+                              {"sdf_spacing", o.sdfSpacing},
+                              {"band", o.band},
+                              {"surface", o.buildSurface},
+                              {"max_voxels", o.maxVoxels},
+                              {"reference_above_carina", o.referenceAboveCarinaMm},
+                              {"kind", o.sourceKind}};
+  return key.dump();
 }
 
 }  // namespace
@@ -91,9 +118,13 @@ BreathingAnatomies::BreathingAnatomies(const Airway& ct, const BreathingSettings
   options.buildSurface = false;
   // The CT's graph already starts at r (its proximal extension): nothing is added again.
   options.sourceKind = "tree";
+  // Through the anatomy cache when it is on (the app turns it on): a state is built once.
   parallelTasks(int(rebuilt_.size()), threads, [&](int i, int) {
-    rebuilt_[i] = airwayFromCenterline(deformCenterline(ct.centerline, deformations_[i + 1]),
-                                       ct.source + " (" + phases_[i + 1].name + ")", options);
+    const CenterlineGraph graph = deformCenterline(ct.centerline, deformations_[i + 1]);
+    const std::string source = ct.source + " (" + phases_[i + 1].name + ")";
+    const auto build = [&] { return airwayFromCenterline(graph, source, options); };
+    rebuilt_[i] =
+        anatomyCache().enabled ? cachedAirway(phaseKey(graph, source, options), build) : build();
   });
 }
 
