@@ -14,6 +14,7 @@
 extern "C" {
 #include <libavcodec/avcodec.h>
 #include <libavformat/avformat.h>
+#include <libavutil/cpu.h>
 #include <libavutil/log.h>
 #include <libavutil/opt.h>
 #include <libswscale/swscale.h>
@@ -93,7 +94,14 @@ MovieWriter::MovieWriter(const fs::path& path, cv::Size size, double fps)
   c.thread_count = 1;  // x264's frame threads make the bytes vary between runs
   c.flags |= AV_CODEC_FLAG_BITEXACT;
   if (av_->format->oformat->flags & AVFMT_GLOBALHEADER) c.flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
-  if (encoder_ == "libx264") av_opt_set(c.priv_data, "preset", "medium", 0);
+  if (encoder_ == "libx264") {
+    av_opt_set(c.priv_data, "preset", "medium", 0);
+    // x264's AVX-512 code reads memory it never wrote: on an AVX-512 CPU the
+    // bytes then follow the heap's old contents (3 variants in 24 flythroughs
+    // of one route; MALLOC_PERTURB_ made them one). AVX2 is clean (valgrind).
+    if (av_get_cpu_flags() & AV_CPU_FLAG_AVX512)
+      av_opt_set(c.priv_data, "x264-params", "asm=AVX2,Cache64", 0);
+  }
   if ((e = avcodec_open2(&c, codec, nullptr)) < 0) fail("cannot open the H.264 encoder", e);
   if ((e = avcodec_parameters_from_context(av_->stream->codecpar, &c)) < 0)
     fail("cannot set up the video stream", e);

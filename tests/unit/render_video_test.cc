@@ -1,11 +1,14 @@
 // Movies and image sequences: frame count, size and codec, checked with
 // ffprobe (installed by scripts/setup); nothing half-written on failure.
 #include <gtest/gtest.h>
+#include <malloc.h>
 #include <unistd.h>
 
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -55,6 +58,43 @@ TEST(RenderVideo, MovieHasTheFramesSizeAndCodec) {
   EXPECT_EQ(probe, "h264,320,240,yuv420p,17\n");
   EXPECT_EQ(std::distance(fs::directory_iterator(d), fs::directory_iterator()), 1)
       << "no temporary left";
+  fs::remove_all(d);
+}
+
+std::string bytes(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+// Zooming into a blurred noise texture, as a fly-through does: motion
+// search and the lookahead have work to do.
+std::string zoomingMovie(const fs::path& file) {
+  cv::Mat scene(200, 300, CV_8UC3);
+  cv::RNG rng(7);
+  rng.fill(scene, cv::RNG::UNIFORM, 0, 255);
+  cv::GaussianBlur(scene, scene, {0, 0}, 3);
+  MovieWriter w(file, {96, 72}, 25);
+  for (int i = 0; i < 16; ++i) {
+    cv::Mat frame;
+    cv::resize(scene(cv::Rect(4 * i, 3 * i, 300 - 8 * i, 200 - 6 * i)), frame, {96, 72});
+    w.write(frame);
+  }
+  w.finish();
+  return bytes(file);
+}
+
+// Same frames, same bytes, whatever the heap held before: x264's AVX-512
+// code once read memory it had not written (render/movie_writer.cc).
+// M_PERTURB fills every malloc'd block with a pattern.
+TEST(RenderVideo, TheBytesDoNotFollowTheHeapsOldContents) {
+  const fs::path d = scratch("heap");
+  mallopt(M_PERTURB, 0x5a);
+  const std::string a = zoomingMovie(d / "a.mp4");
+  mallopt(M_PERTURB, 0xc3);
+  const std::string b = zoomingMovie(d / "b.mp4");
+  mallopt(M_PERTURB, 0);
+  ASSERT_GT(a.size(), 1000u);
+  EXPECT_TRUE(a == b) << "the movie's bytes depend on uninitialised memory";
   fs::remove_all(d);
 }
 
