@@ -28,6 +28,19 @@ endforeach()
 if(ENDOGUIDE_BENCHMARKS)
   find_package(benchmark REQUIRED)
   file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cc)
+  # bench_sdf_vdb compares OpenVDB (libopenvdb-dev, not a project dependency:
+  # the evaluation of issue 17) with the dense SDF: only with
+  # -DENDOGUIDE_BENCH_OPENVDB=ON and OpenVDB installed. (The library and
+  # header directly: Debian's FindOpenVDB wants Boost's CMake files.)
+  option(ENDOGUIDE_BENCH_OPENVDB "Build tests/bench/bench_sdf_vdb.cc (needs libopenvdb-dev)" OFF)
+  if(ENDOGUIDE_BENCH_OPENVDB)
+    find_library(OPENVDB_LIBRARY openvdb REQUIRED)
+    find_library(TBB_LIBRARY tbb REQUIRED)
+    find_library(IMATH_LIBRARY NAMES Imath-3_1 Imath REQUIRED)  # OpenVDB's half floats
+    find_path(OPENVDB_INCLUDE_DIR openvdb/openvdb.h REQUIRED)
+  else()
+    list(FILTER bench_sources EXCLUDE REGEX "/bench_sdf_vdb\\.cc$")
+  endif()
   foreach(source ${bench_sources})
     get_filename_component(name ${source} NAME_WE)
     add_executable(${name} ${source})
@@ -35,6 +48,10 @@ if(ENDOGUIDE_BENCHMARKS)
     target_compile_definitions(${name} PRIVATE ENDOGUIDE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
   endforeach()
+  if(TARGET bench_sdf_vdb)
+    target_include_directories(bench_sdf_vdb PRIVATE ${OPENVDB_INCLUDE_DIR})
+    target_link_libraries(bench_sdf_vdb PRIVATE ${OPENVDB_LIBRARY} ${TBB_LIBRARY} ${IMATH_LIBRARY})
+  endif()
 endif()
 
 # The layer rule, read from the code's includes (model/README.md).
