@@ -1,7 +1,9 @@
 // The anatomy cache (model/scenario/anatomy_cache.h, issue 17): identical
 // Airways with and without it, keys that change with every source byte and
 // parameter, files that are never trusted when damaged, two processes at once.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -12,7 +14,6 @@
 
 #include "model/anatomy/phantoms.h"
 #include "model/base/error.h"
-#include "model/base/parallel_tasks.h"
 #include "model/base/resource_limits.h"
 #include "model/scenario/anatomy_cache.h"
 #include "model/scenario/scenario.h"
@@ -357,34 +358,56 @@ TEST(AnatomyCache, TheMemoryBudgetRefusesWhatTheBuildWould) {
   EXPECT_EQ(lastAnatomyCacheEvent().outcome, AnatomyCacheEvent::Hit);  // the file stayed
 }
 
+// The child of TwoProcessesAtOnce: this test binary again (exec, not a bare
+// fork: no threads are started after a fork of a threaded process, which
+// TSan refuses), told by the environment what to load and expect.
+constexpr const char* kChildVar = "ENDOGUIDE_CACHE_TEST_CHILD";  // scenario|cache dir|hash
+
+int runChild(const std::string& spec) {
+  const auto bar1 = spec.find('|'), bar2 = spec.rfind('|');
+  try {
+    CacheOn on(spec.substr(bar1 + 1, bar2 - bar1 - 1));
+    const std::string b = bytesOf(load(spec.substr(0, bar1)));
+    return std::to_string(xxh64(b)) == spec.substr(bar2 + 1) ? 0 : 1;
+  } catch (...) {
+    return 2;
+  }
+}
+
+pid_t spawnChild(const std::string& spec) {
+  std::vector<std::string> env;
+  for (char** e = environ; *e; ++e)
+    if (std::strncmp(*e, kChildVar, std::strlen(kChildVar)) != 0) env.emplace_back(*e);
+  env.push_back(std::string(kChildVar) + "=" + spec);
+  std::vector<char*> envp;
+  for (auto& e : env) envp.push_back(e.data());
+  envp.push_back(nullptr);
+  std::string exe = "/proc/self/exe", filter = "--gtest_filter=AnatomyCache.TwoProcessesAtOnce";
+  char* argv[] = {exe.data(), filter.data(), nullptr};
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  pid_t pid = -1;
+  if (posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv, envp.data()) != 0) pid = -1;
+  posix_spawn_file_actions_destroy(&actions);
+  return pid;
+}
+
 TEST(AnatomyCache, TwoProcessesAtOnce) {
+  if (const char* spec = std::getenv(kChildVar)) std::_Exit(runChild(spec));
   TreeCase c;
   TempDir cache;
+  const std::string expected = std::to_string(xxh64(bytesOf(load(c.scenario))));  // uncached
+  const std::string spec = c.scenario + "|" + cache.path.string() + "|" + expected;
   CacheOn on(cache.path);
-  const std::string expected = [&] {
-    const AnatomyCacheSettings s = anatomyCache();
-    setAnatomyCache({});
-    const std::string b = bytesOf(load(c.scenario));
-    setAnatomyCache(s);
-    return b;
-  }();
   // Rounds of two processes loading the same key into an empty, then a full
   // cache: each must get the uncached Airway, the file must be intact.
   for (int round = 0; round < 4; ++round) {
     if (round % 2 == 0) fs::remove_all(cache.path);
     std::vector<pid_t> children;
     for (int k = 0; k < 2; ++k) {
-      const pid_t pid = fork();
-      ASSERT_GE(pid, 0);
-      if (pid == 0) {
-        setDefaultThreads(1);  // the parent's worker pool is not in the child
-        bool same = false;
-        try {
-          same = bytesOf(load(c.scenario)) == expected;
-        } catch (...) {
-        }
-        _exit(same ? 0 : 1);
-      }
+      const pid_t pid = spawnChild(spec);
+      ASSERT_GT(pid, 0);
       children.push_back(pid);
     }
     for (const pid_t pid : children) {
