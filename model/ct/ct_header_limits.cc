@@ -279,10 +279,12 @@ void checkNrrd(const std::string& path) {
   if (!raw && !text && !gzip)
     throw inputError(path, 0,
                      "field 'encoding': '" + get("encoding") + "' (use raw, gzip or ascii)");
-  std::string file = get("data file");
-  if (file.empty()) file = get("datafile");
-  const bool detached = k.count("data file") || k.count("datafile");
-  const fs::path data = detached ? dataFile(path, "data file", file) : fs::path(path);
+  // Both spellings at once: VTK's reader takes two data files and SEGVs (fuzz).
+  if (k.count("data file") && k.count("datafile"))
+    throw inputError(path, 0, "fields 'data file' and 'datafile': one data file, named once");
+  const char* fileKey = k.count("datafile") ? "datafile" : "data file";
+  const bool detached = k.count(fileKey) > 0;
+  const fs::path data = detached ? dataFile(path, fileKey, get(fileKey)) : fs::path(path);
   if (!raw) return;
   std::int64_t skip = 0;
   if (k.count("byte skip")) {

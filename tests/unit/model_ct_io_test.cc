@@ -183,6 +183,25 @@ TEST(CtIo, BrokenFilesAreInputErrors) {
   expectInputError((dir.path / "empty").string(), "no DICOM");
 }
 
+TEST(CtIo, DetachedNrrdHeadersNameOneFileBesideThem) {
+  TempDir dir;
+  std::vector<std::int16_t> v(10 * 12 * 14, -1000);
+  v[std::size_t(1 + 10 * (2 + 12 * 3))] = 500;
+  dir.file("a.raw", std::string(reinterpret_cast<const char*>(v.data()), 2 * v.size()));
+  const std::string head =
+      "NRRD0004\ntype: short\ndimension: 3\nsizes: 10 12 14\nspacings: 0.5 0.6 0.7\n"
+      "endian: little\nencoding: raw\n";
+  for (const char* key : {"data file", "datafile"}) {
+    const std::string nhdr = dir.file("a.nhdr", head + key + ": a.raw\n");
+    EXPECT_LT((brightest(readCtVolume(nhdr)) - Eigen::Vector3d(0.5, 1.2, 2.1)).norm(), 1e-4)
+        << key << ": " << brightest(readCtVolume(nhdr)).transpose();
+  }
+  expectInputError(dir.file("two.nhdr", head + "data file: a.raw\ndatafile: b.raw\n"),
+                   "one data file");
+  expectInputError(dir.file("abs.nhdr", head + "data file: /etc/passwd\n"), "beside the header");
+  expectInputError(dir.file("none.nhdr", head + "datafile: b.raw\n"), "not found");
+}
+
 TEST(CtIo, SeedOutsideOrNotInAirIsRefused) {
   const SyntheticCt& s = testing::syntheticCt08();
   EXPECT_THROW(segmentAirway(s.ct, s.ct.origin - Eigen::Vector3d(50, 0, 0)), InputError);
