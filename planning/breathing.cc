@@ -31,9 +31,12 @@ std::string phaseName(double b, bool ct) {
   return std::string(s) + (ct ? " (CT)" : "");
 }
 
+constexpr double kWarpNodeMm = 2.0;  // deformSdf's displacement lattice, mm
+
 // The anatomy cache's key (model/scenario/anatomy_cache.h) of a state's Airway: everything
 // airwayFromCenterline reads, the graph as the XXH64 of its fields' bytes.
-std::string phaseKey(const CenterlineGraph& g, const std::string& source, const AirwayOptions& o) {
+std::string phaseKey(const CenterlineGraph& g, const std::string& source, const AirwayOptions& o,
+                     const SdfGrid* warped) {
   std::string bytes;
   auto put = [&](const auto& v) { bytes.append(reinterpret_cast<const char*>(&v), sizeof v); };
   for (const Branch& b : g.branches) {
@@ -44,16 +47,34 @@ std::string phaseKey(const CenterlineGraph& g, const std::string& source, const 
   }
   char hash[40];
   std::snprintf(hash, sizeof hash, "%016llx:%zu", (unsigned long long)xxh64(bytes), bytes.size());
-  const nlohmann::json key = {{"call", "breathing state"},
-                              {"graph", hash},
-                              {"branches", g.branches.size()},
-                              {"source", source},
-                              {"sdf_spacing", o.sdfSpacing},
-                              {"band", o.band},
-                              {"surface", o.buildSurface},
-                              {"max_voxels", o.maxVoxels},
-                              {"reference_above_carina", o.referenceAboveCarinaMm},
-                              {"kind", o.sourceKind}};
+  char from[120] = "";
+  if (warped) {  // the source SDF (the graph is the deformed one: the scale is in its hash)
+    std::string grid;
+    const auto add = [&](const auto& v) {
+      grid.append(reinterpret_cast<const char*>(&v), sizeof v);
+    };
+    add(warped->origin.x()), add(warped->origin.y()), add(warped->origin.z());
+    add(warped->spacing), add(warped->dims.x()), add(warped->dims.y()), add(warped->dims.z());
+    add(warped->band);
+    grid.append(reinterpret_cast<const char*>(warped->values.data()),
+                warped->values.size() * sizeof(float));
+    std::snprintf(from, sizeof from, "%016llx:%zu node %g", (unsigned long long)xxh64(grid),
+                  grid.size(), kWarpNodeMm);
+  }
+  const nlohmann::json key = {
+      {"call", "breathing state"},
+      {"graph", hash},
+      {"branches", g.branches.size()},
+      {"source", source},
+      {"sdf_spacing", o.sdfSpacing},
+      {"band", o.band},
+      {"surface", o.buildSurface},
+      {"max_voxels", o.maxVoxels},
+      {"reference_above_carina", o.referenceAboveCarinaMm},
+      {"kind", o.sourceKind},
+      {"entry", o.entry ? nlohmann::json({o.entry->x(), o.entry->y(), o.entry->z()})
+                        : nlohmann::json(nullptr)},
+      {"warped_sdf", from}};
   return key.dump();
 }
 
@@ -79,10 +100,7 @@ std::optional<BreathingSettings> readBreathing(const Scenario& scenario) {
   if (ct != "expiration" && ct != "inspiration")
     f.fail("ct_phase", "expected \"expiration\" or \"inspiration\"");
   s.ctInspiration = ct == "inspiration";
-  if (!(a.has("tree") || a.has("phantom")))
-    a.fail("breathing",
-           "breathing needs a centerline anatomy ('tree' or 'phantom'): a mesh's or CT's lumen "
-           "is not deformed");
+  s.capsules = a.has("tree") || a.has("phantom");
   return s;
 }
 
@@ -116,15 +134,25 @@ BreathingAnatomies::BreathingAnatomies(const Airway& ct, const BreathingSettings
   AirwayOptions options;
   options.sdfSpacing = ct.sdf.spacing;
   options.buildSurface = false;
-  // The CT's graph already starts at r (its proximal extension): nothing is added again.
-  options.sourceKind = "tree";
+  options.sourceKind = settings.capsules ? "tree" : "warped lumen";
+  // The CT's graph already starts at r (its proximal extension): nothing is added again; a
+  // warped lumen keeps the CT's r.
+  if (!settings.capsules) options.entry = ct.landmarks.entry;
   // Through the anatomy cache when it is on (the app turns it on): a state is built once.
   parallelTasks(int(rebuilt_.size()), threads, [&](int i, int) {
     const CenterlineGraph graph = deformCenterline(ct.centerline, deformations_[i + 1]);
     const std::string source = ct.source + " (" + phases_[i + 1].name + ")";
-    const auto build = [&] { return airwayFromCenterline(graph, source, options); };
+    const double scale = phases_[i + 1].scale;
+    const auto build = [&] {
+      if (settings.capsules) return airwayFromCenterline(graph, source, options);
+      return finishAirway(deformSdf(ct.sdf, ct.centerline, scale, kWarpNodeMm), graph, {}, source,
+                          options);
+    };
     rebuilt_[i] =
-        anatomyCache().enabled ? cachedAirway(phaseKey(graph, source, options), build) : build();
+        anatomyCache().enabled
+            ? cachedAirway(phaseKey(graph, source, options, settings.capsules ? nullptr : &ct.sdf),
+                           build)
+            : build();
   });
 }
 
@@ -154,6 +182,7 @@ std::vector<PhaseWorkspace> phaseWorkspaces(const BreathingAnatomies& anatomies,
                                : BoundingTube(moved, t.margin());
     }
     const Eigen::Vector3d shift = anatomies.move(j, center) - center;
+    w.targetShift = shift;
     w.targetShiftMm = shift.norm();
     for (const Eigen::Vector3d& t : targetPoints) w.targetPoints.push_back(t + shift);
     w.site = anatomies.move(j, site);

@@ -29,12 +29,13 @@ struct BreathingSettings {
   int phases = 1;              // K, 1..kMaxBreathingPhases (1: the CT's anatomy only)
   double amplitude = 0.05;     // branch lengths at full inspiration / full expiration - 1
   bool ctInspiration = false;  // the CT's state: false full expiration (b = 0), true inspiration
+  // The anatomy is a capsule union ("tree", "phantom"): a state is rebuilt from its deformed
+  // centerline exactly. Else (a mesh's or CT's lumen) its SDF is warped (deformSdf).
+  bool capsules = true;
 };
 constexpr int kMaxBreathingPhases = 9;
 
 // "anatomy.breathing" (nullopt when absent). InputError naming the file and the key.
-// The anatomy must be a centerline tree ("tree" or "phantom"): a mesh's or CT's lumen is
-// not deformed (the note says why).
 std::optional<BreathingSettings> readBreathing(const Scenario& scenario);
 
 struct BreathingPhase {
@@ -51,8 +52,10 @@ struct BreathingPhase {
 std::vector<BreathingPhase> breathingPhases(const BreathingSettings& settings);
 
 // The phases' anatomies. Phase 0 is the CT's own Airway (referenced, not copied); the others
-// are rebuilt from its deformed centerline (airwayFromCenterline, the CT's SDF spacing, no
-// surface: they are not rendered). `threads` as parallelTasks; the result does not depend on it.
+// are rebuilt from its deformed centerline (airwayFromCenterline, the CT's SDF spacing) or, for
+// a mesh or CT lumen, its SDF warped (deformSdf) with the deformed centerline; no surface (they
+// are not rendered). Through the anatomy cache when it is on. `threads` as parallelTasks; the
+// result does not depend on it.
 class BreathingAnatomies {
  public:
   BreathingAnatomies(const Airway& ct, const BreathingSettings& settings, int threads = 0);
@@ -74,8 +77,9 @@ class BreathingAnatomies {
 struct PhaseWorkspace {
   std::vector<InstrumentShape> shapes;        // its candidates at the depth, lowest energy first
   std::vector<Eigen::Vector3d> targetPoints;  // T^Delta moved with the tissue (one rigid shift)
-  Eigen::Vector3d site = Eigen::Vector3d::Zero();  // the biopsy site moved with its branch
-  double targetShiftMm = 0, siteShiftMm = 0;       // how far they moved from the CT's, mm
+  Eigen::Vector3d targetShift = Eigen::Vector3d::Zero();  // the target's move, mm
+  Eigen::Vector3d site = Eigen::Vector3d::Zero();         // the biopsy site moved with its branch
+  double targetShiftMm = 0, siteShiftMm = 0;              // how far they moved from the CT's, mm
 };
 
 // Each phase's candidates at `depthMm` (the same depth along the scope: the carina is held).

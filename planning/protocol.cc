@@ -346,6 +346,7 @@ void breathingWorkspace(const BreathingAnatomies& anatomies, const InstrumentSce
     ph.fitted = sizes[j];
     ph.candidates = shares[j];
     ph.offset = offset;
+    ph.targetShift = ws[j].targetShift;
     ph.targetShiftMm = ws[j].targetShiftMm;
     ph.siteShiftMm = ws[j].siteShiftMm;
     ph.tipToSiteMm = (ws[j].shapes.front().worldFromTip().translation() - ws[j].site).norm();
@@ -371,8 +372,14 @@ void excludeVesselScans(const Inputs& in, const TipGeometry& tip, Protocol& p) {
   const VesselMap map = mapVessels(*in.ct, center);
   p.vesselNote = map.note;
   if (!map.contrast) return;
-  const VesselCheck check = checkVessels(map, *in.ct, tip, sleeve1Frames(p.workspace), p.scans,
-                                         p.rollZeroDeg, p.settings.vesselMarginMm);
+  // With breathing, the vessels near the target move with it (as one body, like the target):
+  // each state's tracks are taken back by its target's move onto the CT's vessels.
+  std::vector<Eigen::Isometry3d> frames = sleeve1Frames(p.workspace);
+  for (const ProtocolPhase& ph : p.phases)
+    for (int v = ph.offset; v < ph.offset + ph.candidates; ++v)
+      frames[std::size_t(v)].pretranslate(-ph.targetShift);
+  const VesselCheck check =
+      checkVessels(map, *in.ct, tip, frames, p.scans, p.rollZeroDeg, p.settings.vesselMarginMm);
   p.vesselsChecked = true;
   p.vesselScansBefore = int(p.scans.rows());
   p.vesselScansRejected = check.rejected;

@@ -56,8 +56,9 @@ struct ProtocolPhase {
   int fitted = 0;      // its candidates at the biopsy depth
   int candidates = 0;  // of those in P (its lowest-energy ones: its weight's share)
   int offset = 0;      // its first viewpoint in P (0-based)
-  double targetShiftMm = 0, siteShiftMm = 0;  // the target and biopsy site moved, mm
-  double tipToSiteMm = 0;                     // its best shape's tip -> its biopsy site, mm
+  Eigen::Vector3d targetShift = Eigen::Vector3d::Zero();  // the target's move (with the tissue)
+  double targetShiftMm = 0, siteShiftMm = 0;              // the target and biopsy site moved, mm
+  double tipToSiteMm = 0;  // its best shape's tip -> its biopsy site, mm
 };
 
 struct ProtocolView {

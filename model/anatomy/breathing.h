@@ -21,7 +21,9 @@
 //   scope in every state.
 // So a branch's polyline is scaled by s about its start, and starts where
 // its (deformed) parent ends; its direction is kept. Branch ids, parents,
-// generations, labels and point counts are kept.
+// generations, labels and point counts are kept. A capsule-union lumen is
+// rebuilt from the deformed graph; a lumen known only as an SDF (a mesh's, a
+// CT's) is warped along (deformSdf).
 //
 // State b in [0, 1]: 0 full expiration, 1 full inspiration; branch lengths
 // relative to full expiration 1 + amplitude * b. Tidal breathing near FRC
@@ -32,6 +34,7 @@
 #include <vector>
 
 #include "model/anatomy/centerline.h"
+#include "model/geometry/sdf_grid.h"
 
 namespace endoguide {
 
@@ -61,6 +64,15 @@ CenterlineGraph deformCenterline(const CenterlineGraph& graph, const CenterlineD
 // (s - 1) r along p - c. Points of the root (or s = 1) stay.
 Eigen::Vector3d breathingDisplacement(const CenterlineGraph& graph, const CenterlineDeformation& d,
                                       const Eigen::Vector3d& p);
+
+// The lumen SDF of a source that has no capsule model (a mesh's, a CT's) under the deformation
+// that scales every branch of `graph` below the root by `scale`: a smooth backward warp. Each
+// voxel x of a grid covering the old grid and the deformed tree (same spacing and band) takes
+// sdf(x0), x0 = x + u(x), where u is the displacement that takes the deformed graph back (scale
+// 1 / scale: breathingDisplacement, so the wall keeps its distance from each point), sampled
+// every `nodeMm` and interpolated trilinearly. `threads` as parallelTasks.
+SdfGrid deformSdf(const SdfGrid& sdf, const CenterlineGraph& graph, double scale,
+                  double nodeMm = 2.0, int threads = 0);
 
 // A route of `graph` (routeToBranch, routeToPoint) under `d`: each point and radius by the map
 // of the branch it lies on, so the full branches' points are the deformed graph's exactly.

@@ -4,7 +4,7 @@
 # state's candidates in P, the target moved), every needle's p per state adding
 # up to its p; one state is the plain plan; the sheet says which phase the CT
 # is, what the ensemble assumed and the CT-to-body divergence figures; bad
-# keys and a mesh anatomy exit 2 naming the file and the key.
+# keys exit 2 naming the file and the key; a contrast CT's lumen is warped.
 EG=$1 SRC=$2
 source "$SRC/tests/cli/lib.sh"
 
@@ -104,12 +104,34 @@ with_breathing "$TMP/b3.json" '{"phases": 3, "ct_phase": "held"}'
 expect_input_error "ct_phase" "anatomy.breathing.ct_phase" "$TMP/o3" -- plan "$TMP/b3.json" --out "$TMP/o3"
 with_breathing "$TMP/b4.json" '{"phases": 3, "rate": 12}'
 expect_input_error "unknown key" "rate" "$TMP/o4" -- plan "$TMP/b4.json" --out "$TMP/o4"
-python3 - "$TMP/b4.json" "$TMP/b5.json" "$SRC" <<'PY' || fail "mesh scenario"
+with_breathing "$TMP/b5.json" '[3]'
+expect_input_error "not an object" "anatomy.breathing" "$TMP/o5" -- plan "$TMP/b5.json" --out "$TMP/o5"
+
+# A CT (the clinical test CT, contrast vessels): its lumen warped per state, the vessel check on
+# every state's tracks, the node (grown from the CT seed) moved with its bronchus.
+"$EG" synthetic-ct --clinical --nifti "$TMP/ct.nii.gz" >/dev/null || fail "synthetic-ct --clinical"
+python3 - "$SRC/assets/scenarios/station7-clinical-ct.json" "$TMP/ct.json" "$SRC" "$TMP/ct.nii.gz" <<'PY' || fail "CT scenario"
 import json, sys
 c = json.load(open(sys.argv[1]))
-c["anatomy"] = {"mesh": sys.argv[3] + "/assets/anatomies/schmidt2004-gen3-lumen.ply",
-                "breathing": {"phases": 3}}
+c["endoscope"] = sys.argv[3] + "/assets/endoscopes/" + c["endoscope"].split("/")[-1]
+c["anatomy"]["ct"] = sys.argv[4]
+c["anatomy"]["breathing"] = {"phases": 2, "amplitude": 0.1}
+c["model"]["p"] = 30
+c["target"]["points"] = 1000
+c["needles"]["execution_error"] = {"samples": 3000}
+c["render"] = {"size": [64, 64]}
 json.dump(c, open(sys.argv[2], "w"))
 PY
-expect_input_error "mesh" "anatomy.breathing" "$TMP/o5" -- plan "$TMP/b5.json" --out "$TMP/o5"
+"$EG" plan "$TMP/ct.json" --out "$TMP/ctp" >/dev/null || fail "plan, CT with breathing"
+python3 - "$TMP/ctp/protocol.json" <<'PY' || fail "CT with breathing"
+import json, sys
+d = json.load(open(sys.argv[1]))
+ph = d["breathing"]["phases"]
+assert len(ph) == 2 and ph[1]["name"] == "inspiration", ph
+assert ph[1]["target_shift_mm"] > 0 and ph[1]["site_shift_mm"] > 0, ph[1]
+assert d["candidates"] == ph[0]["candidates"] + ph[1]["candidates"], (d["candidates"], ph)
+assert d["vessels"]["checked"] is True, d["vessels"]
+for n in d["needles"]:
+    assert len(n["phase_probability"]) == 2 and n["vessel_clearance_mm"] >= d["vessels"]["margin_mm"], n
+PY
 echo ok

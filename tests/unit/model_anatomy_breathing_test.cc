@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "model/anatomy/airway.h"
 #include "model/anatomy/branch_table.h"
 #include "model/anatomy/breathing.h"
 #include "model/anatomy/phantoms.h"
@@ -144,6 +145,73 @@ TEST(Breathing, RoutesMoveOntoTheDeformedGraph) {
   const Eigen::Vector3d inside = 0.6 * lmb.points.front() + 0.4 * lmb.points.back();
   const Route r = deformRoute(g, routeToPoint(g, inside), d);
   EXPECT_LT((r.points.back() - (inside + breathingDisplacement(g, d, inside))).norm(), 1e-9);
+}
+
+// A small tree: trachea, two main bronchi, four lobar bronchi (straight, mm).
+CenterlineGraph smallTree() {
+  CenterlineGraph g;
+  auto add = [&](int id, int parent, int gen, Eigen::Vector3d a, Eigen::Vector3d e, double r) {
+    Branch b;
+    b.id = id, b.parent = parent, b.generation = gen;
+    for (int k = 0; k <= 4; ++k) b.points.push_back(a + (e - a) * (k / 4.0)), b.radii.push_back(r);
+    g.branches.push_back(b);
+  };
+  const Eigen::Vector3d c(0, 0, 0);
+  add(0, -1, 0, {0, 0, 90}, c, 8);
+  const Eigen::Vector3d r1(30, 0, -25), l1(-28, 4, -30);
+  add(1, 0, 1, c, r1, 6);
+  add(2, 0, 1, c, l1, 5.5);
+  add(3, 1, 2, r1, r1 + Eigen::Vector3d(18, 6, -12), 4);
+  add(4, 1, 2, r1, r1 + Eigen::Vector3d(6, -5, -22), 4);
+  add(5, 2, 2, l1, l1 + Eigen::Vector3d(-16, 8, -14), 3.5);
+  add(6, 2, 2, l1, l1 + Eigen::Vector3d(-4, -6, -24), 3.5);
+  g.linkChildren();
+  return g;
+}
+
+// The warp of a lumen's SDF (meshes, CT) against the exact capsule union of the deformed tree.
+TEST(Breathing, WarpedSdfMatchesTheDeformedTreesLumen) {
+  AirwayOptions o;
+  o.buildSurface = false;
+  o.sdfSpacing = 0.75;
+  o.referenceAboveCarinaMm = 0;
+  const CenterlineGraph g = smallTree();
+  const Airway before = airwayFromCenterline(g, "small", o);
+  for (double s : {0.92, 1.1}) {
+    const Airway exact =
+        airwayFromCenterline(deformCenterline(g, breathingDeformation(g, s)), "small", o);
+    const SdfGrid warped = deformSdf(before.sdf, g, s);
+    EXPECT_EQ(warped.spacing, before.sdf.spacing);
+    EXPECT_EQ(warped.band, before.sdf.band);
+    // Near the deformed wall (within 2 mm of it), away from the branch points.
+    double worst = 0, sum = 0;
+    int n = 0, inside = 0, insideBoth = 0;
+    std::mt19937_64 rng(9);
+    std::uniform_real_distribution<double> u(0, 1);
+    const SdfGrid& e = exact.sdf;
+    while (n < 4000) {
+      const Eigen::Vector3d x =
+          e.origin +
+          (e.maxCorner() - e.origin).cwiseProduct(Eigen::Vector3d(u(rng), u(rng), u(rng)));
+      const double want = e.value(x);
+      if (want < -e.band + 0.5) continue;
+      if (want < 0) {
+        ++inside;
+        insideBoth += warped.value(x) < 0;
+      }
+      if (std::abs(want) > 2) continue;
+      const CenterlineGraph& m = exact.centerline;
+      bool nearJoint = false;
+      for (const Branch& b : m.branches)
+        nearJoint = nearJoint || (b.parent >= 0 && (x - b.points.front()).norm() < 14);
+      if (nearJoint) continue;
+      const double err = std::abs(warped.value(x) - want);
+      worst = std::max(worst, err), sum += err, ++n;
+    }
+    EXPECT_LT(sum / n, 0.05) << "scale " << s;  // measured 0.006 (0.92), 0.014 (1.1)
+    EXPECT_LT(worst, 0.4) << "scale " << s;     // measured 0.09, 0.15
+    EXPECT_GT(double(insideBoth) / inside, 0.98) << "scale " << s;  // measured 0.992, 0.993
+  }
 }
 
 }  // namespace
