@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 namespace endoguide {
 
@@ -23,6 +24,39 @@ void projectOnBranch(const Branch& b, const Eigen::Vector3d& p, double* arc, Eig
   }
 }
 
+// The branch's polyline smoothed by a local linear fit over arc length
+// (Gaussian weights, sigma = the branch's mean radius, at least 1 mm): a wall
+// point a radius r away from a polyline whose segments wobble by an angle
+// theta projects r tan(theta) off along it, and jumps where the nearest
+// segment changes (an extracted centerline wobbles ~0.2 mm every 1 mm step:
+// +-1.2 mm in a trachea, jagged rings). A local line fit has no bias at the
+// ends and keeps a straight branch as it is; bends far wider than the
+// radius keep their shape.
+std::vector<Eigen::Vector3d> smoothedPolyline(const Branch& b) {
+  const std::size_t n = b.points.size();
+  if (n <= 2) return b.points;
+  std::vector<double> s(n, 0.0);
+  for (std::size_t i = 1; i < n; ++i) s[i] = s[i - 1] + (b.points[i] - b.points[i - 1]).norm();
+  double radius = 0;
+  for (const double r : b.radii) radius += r;
+  radius = b.radii.empty() ? 1.0 : radius / double(b.radii.size());
+  const double sigma = std::max(radius, 1.0);
+  std::vector<Eigen::Vector3d> out(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    double s0 = 0, s1 = 0, s2 = 0;
+    Eigen::Vector3d p0 = Eigen::Vector3d::Zero(), p1 = Eigen::Vector3d::Zero();
+    for (std::size_t j = 0; j < n; ++j) {
+      const double u = s[j] - s[i];
+      if (std::abs(u) > 3 * sigma) continue;
+      const double w = std::exp(-0.5 * u * u / (sigma * sigma));
+      s0 += w, s1 += w * u, s2 += w * u * u, p0 += w * b.points[j], p1 += w * u * b.points[j];
+    }
+    const double det = s0 * s2 - s1 * s1;
+    out[i] = det > 1e-12 * s0 * s2 ? Eigen::Vector3d((s2 * p0 - s1 * p1) / det) : b.points[i];
+  }
+  return out;
+}
+
 double smoothstep(double a, double b, double x) {
   const double t = std::clamp((x - a) / (b - a), 0.0, 1.0);
   return t * t * (3 - 2 * t);
@@ -35,9 +69,17 @@ std::vector<Eigen::Vector4f> cartilageRingCoordinates(const TriangleMesh& mesh,
                                                       const CenterlineGraph& graph,
                                                       const Eigen::Vector3d& posterior) {
   std::vector<Eigen::Vector4f> out(mesh.vertices.size(), Eigen::Vector4f::Zero());
+  Branch smoothed;  // the chunks of a cell come one after another
+  int smoothedCell = -1;
   for (const AirwayChunk& chunk : cells.chunks) {
-    const Branch& b = graph.branches[chunk.cell];
-    if (b.generation > 1 || b.points.size() < 2) continue;
+    const Branch& source = graph.branches[chunk.cell];
+    if (source.generation > 1 || source.points.size() < 2) continue;
+    if (chunk.cell != smoothedCell) {
+      smoothed = source;
+      smoothed.points = smoothedPolyline(source);
+      smoothedCell = chunk.cell;
+    }
+    const Branch& b = smoothed;
     for (std::uint32_t i = chunk.firstIndex; i < chunk.firstIndex + chunk.indexCount; ++i) {
       const std::uint32_t v = cells.indices[i];
       const Eigen::Vector3d p = mesh.vertices[v].cast<double>();

@@ -5,6 +5,8 @@
 #include <complex>
 #include <opencv2/imgproc.hpp>
 
+#include "model/base/asset_dir.h"
+#include "model/scenario/scenario.h"
 #include "render/cartilage_rings.h"
 #include "render/renderer.h"
 #include "tests/unit/render_fixtures.h"
@@ -207,6 +209,43 @@ TEST(RenderTissue, RingsOnlyInTheTracheaAndMainBronchiAndOpenPosteriorly) {
   EXPECT_EQ(posteriorRinged, 0);
   ASSERT_GT(deep, 1000);
   EXPECT_EQ(deepRinged, 0);
+}
+
+// A centerline extracted from a mesh wobbles (~0.2 mm every 1 mm step):
+// the rings' arc length must still follow the trachea's axis smoothly, or
+// the rings come out jagged (the mesh fly-through). Along every edge of the
+// trachea's wall the arc length changes as the edge's extent along the
+// axis, and it is the distance along the axis, up to one offset.
+TEST(RenderTissue, RingArcLengthIsSmoothOnAMeshsWobblyCenterline) {
+  AirwayOptions o;
+  const Airway a = loadAnatomyFile(assetPath("anatomies/schmidt2004-gen3-lumen.ply"), o);
+  const RenderAirway ra(a);
+  const std::vector<Eigen::Vector4f> c =
+      cartilageRingCoordinates(a.surface, ra.cells(), a.centerline);
+  const Branch& t = a.centerline.branches[0];
+  ASSERT_GT(t.points.size(), 20u) << "an extracted centerline has many points";
+  const Eigen::Vector3d start = t.points.front(), axis = t.direction();
+  auto inside = [&](int v) {
+    const double along = (a.surface.vertices[v].cast<double>() - start).dot(axis);
+    return c[v].head<3>().norm() > 0 && along > 15 && along < t.length() - 15;
+  };
+  std::vector<double> offsets;
+  double worst = 0;
+  int edges = 0;
+  for (const Eigen::Vector3i& tri : a.surface.triangles)
+    for (int e = 0; e < 3; ++e) {
+      const int u = tri[e], v = tri[(e + 1) % 3];
+      if (!inside(u) || !inside(v)) continue;
+      const double du = (a.surface.vertices[v] - a.surface.vertices[u]).cast<double>().dot(axis);
+      worst = std::max(worst, std::abs(double(c[v].w() - c[u].w()) - du));
+      ++edges;
+      offsets.push_back(c[u].w() - (a.surface.vertices[u].cast<double>() - start).dot(axis));
+    }
+  ASSERT_GT(edges, 3000);
+  EXPECT_LT(worst, 0.15) << "mm of arc length off along one edge";
+  std::sort(offsets.begin(), offsets.end());
+  EXPECT_LT(offsets[offsets.size() * 999 / 1000] - offsets[offsets.size() / 1000], 0.6)
+      << "mm spread of arc length minus the distance along the axis";
 }
 
 }  // namespace
