@@ -8,6 +8,7 @@
 #include "model/base/error.h"
 #include "model/base/parallel_tasks.h"
 #include "model/scenario/anatomy_cache.h"
+#include "planning/k_coverage.h"
 
 namespace endoguide {
 
@@ -248,6 +249,39 @@ PhaseProbabilities phaseProbabilities(const CoverageProblem& pr, const std::vect
     }
     out.probability.push_back(p);
     out.cumulative.push_back(cum);
+  }
+  return out;
+}
+
+CtOnlyNeedles ctOnlyNeedles(const Scans& scans, const std::vector<int>& offsets,
+                            const std::vector<int>& counts, const NeedleCellSize& cell, int k,
+                            double coverage) {
+  CtOnlyNeedles out;
+  Scans first;
+  first.viewpoints = counts.at(0);
+  for (std::size_t r = 0; r < scans.rows(); ++r)
+    if (scans.viewpoint[r] < counts[0])
+      first.add(scans.alphaDeg[r], scans.betaDeg[r], scans.dMm[r], scans.viewpoint[r]);
+  out.coverage.assign(counts.size(), 0.0);
+  if (first.rows() == 0) return out;
+  const CoverageProblem pr = buildCoverage(first, cell);
+  const int goal = int(std::ceil(coverage * pr.viewpoints - 1e-9));
+  const CoverageSolution g = greedyUntil(pr, k, goal);
+  std::vector<char> chosen(std::size_t(pr.grid.dims.prod()), 0);
+  for (int c : g.cells) {
+    out.needles.push_back(pr.center(c));
+    chosen[std::size_t(pr.grid.linear(pr.index[c]))] = 1;
+  }
+  std::vector<char> hit(std::size_t(scans.viewpoints), 0);
+  for (std::size_t r = 0; r < scans.rows(); ++r) {
+    const Eigen::Vector3i i = pr.grid.nearest({scans.alphaDeg[r], scans.betaDeg[r], scans.dMm[r]});
+    if ((i.array() < 0).any() || (i.array() >= pr.grid.dims.array()).any()) continue;
+    if (chosen[std::size_t(pr.grid.linear(i))]) hit[std::size_t(scans.viewpoint[r])] = 1;
+  }
+  for (std::size_t j = 0; j < counts.size(); ++j) {
+    int n = 0;
+    for (int v = offsets[j]; v < offsets[j] + counts[j]; ++v) n += hit[std::size_t(v)];
+    out.coverage[j] = counts[j] > 0 ? double(n) / counts[j] : 0.0;
   }
   return out;
 }

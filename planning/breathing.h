@@ -111,6 +111,18 @@ PhaseProbabilities phaseProbabilities(const CoverageProblem& problem, const std:
                                       const std::vector<int>& offsets,
                                       const std::vector<int>& counts);
 
+// What breathing costs a plan made on the CT's state alone: Algorithm 2.1's needles (greedy, at
+// most k, stopping at `coverage`) on phase 0's rows of `scans` only (the plain plan's needles),
+// and the share of each phase's candidates they cover: a candidate is covered when one of its
+// rows falls into a chosen cell of phase 0's own grid.
+struct CtOnlyNeedles {
+  std::vector<Eigen::Vector3d> needles;  // cell centres (alpha, beta, d) as chosen, deg, deg, mm
+  std::vector<double> coverage;          // (phases)
+};
+CtOnlyNeedles ctOnlyNeedles(const Scans& scans, const std::vector<int>& offsets,
+                            const std::vector<int>& counts, const NeedleCellSize& cell, int k,
+                            double coverage);
+
 // The sheet's sentence: the CT's phase, what the ensemble assumed, the CT-to-body divergence.
 // With targetShiftMm (per phase), how far the target moved in each.
 std::string describeBreathing(const BreathingSettings& settings,

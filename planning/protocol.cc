@@ -197,6 +197,12 @@ void chooseNeedles(const CoverageProblem& pr, const TipGeometry& tip, Protocol& 
     for (std::size_t i = 0; i < p.needles.size(); ++i)
       p.needles[i].phaseProbability = pp.probability[i],
       p.needles[i].phaseCumulative = pp.cumulative[i];
+    // What planning on the CT's state alone would have given in each state.
+    const CtOnlyNeedles alone =
+        ctOnlyNeedles(p.scans, offsets, counts, p.settings.cell, p.settings.k, p.settings.coverage);
+    p.ctOnlyNeedles = alone.needles;
+    for (std::size_t j = 0; j < p.phases.size(); ++j)
+      p.phases[j].ctOnlyCoverage = alone.coverage[j];
   }
   if (p.vesselsChecked) vesselClearances(pr, cells, p);
   watch.lap("execution_error");

@@ -58,7 +58,8 @@ struct ProtocolPhase {
   int offset = 0;      // its first viewpoint in P (0-based)
   Eigen::Vector3d targetShift = Eigen::Vector3d::Zero();  // the target's move (with the tissue)
   double targetShiftMm = 0, siteShiftMm = 0;              // the target and biopsy site moved, mm
-  double tipToSiteMm = 0;  // its best shape's tip -> its biopsy site, mm
+  double tipToSiteMm = 0;     // its best shape's tip -> its biopsy site, mm
+  double ctOnlyCoverage = 0;  // of its candidates, by the needles planned on the CT's state alone
 };
 
 struct ProtocolView {
@@ -121,6 +122,7 @@ struct Protocol {
   // phases whose candidates P unites, in order (P is phase 0's, then phase 1's, ...).
   std::optional<BreathingSettings> breathing;
   std::vector<ProtocolPhase> phases;
+  std::vector<Eigen::Vector3d> ctOnlyNeedles;  // those needles (alpha, beta, d), for comparison
   Scans scans;
   int cells = 0;      // non-empty cells of N^Delta
   int coverable = 0;  // viewpoints any cell covers

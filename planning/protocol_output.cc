@@ -116,7 +116,14 @@ std::string breathingLine(const Protocol& p) {
                     100 * p.needles.back().phaseCumulative[j]);
       line += b;
     }
-    line += " (each needle's p by state under its row).";
+    line +=
+        " (each needle's p by state under its row); the needles planned on the CT's state "
+        "alone would cover";
+    for (std::size_t j = 0; j < p.phases.size(); ++j) {
+      std::snprintf(b, sizeof b, "%s %.0f %%", j ? "," : "", 100 * p.phases[j].ctOnlyCoverage);
+      line += b;
+    }
+    line += ".";
   }
   return line;
 }
@@ -416,13 +423,17 @@ nlohmann::json targetJson(const Protocol& p) {
            {"target_shift_mm", ph.targetShiftMm},
            {"site_shift_mm", ph.siteShiftMm},
            {"tip_to_site_mm", ph.tipToSiteMm},
-           {"coverage", p.needles.empty() ? 0.0 : p.needles.back().phaseCumulative.at(i)}});
+           {"coverage", p.needles.empty() ? 0.0 : p.needles.back().phaseCumulative.at(i)},
+           {"coverage_by_ct_only_needles", ph.ctOnlyCoverage}});
     }
     j["breathing"] = {{"phases_requested", p.breathing->phases},
                       {"amplitude", p.breathing->amplitude},
                       {"ct_phase", p.breathing->ctInspiration ? "inspiration" : "expiration"},
                       {"phases", phases},
                       {"in_words", describeBreathing(*p.breathing, list, shifts)}};
+    nlohmann::json alone = nlohmann::json::array();
+    for (const Eigen::Vector3d& c : p.ctOnlyNeedles) alone.push_back(toJson(c));
+    j["breathing"]["ct_only_needles_alpha_beta_d"] = alone;
   }
   j["vessels"] = {{"checked", p.vesselsChecked},
                   {"note", p.vesselNote},

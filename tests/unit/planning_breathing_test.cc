@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -263,6 +264,21 @@ TEST(BreathingPlan, TheUnionHoldsEachPhasesCandidatesAndWidensP) {
   EXPECT_TRUE(
       std::includes(unionCells.begin(), unionCells.end(), plainCells.begin(), plainCells.end()));
   EXPECT_GT(unionCells.size(), plainCells.size());
+  // The needles planned on the CT's state alone are the plain plan's, covering in that state
+  // what the plain plan covers.
+  ASSERT_EQ(e.ctOnlyNeedles.size(), p.plain.needles.size());
+  for (std::size_t i = 0; i < e.ctOnlyNeedles.size(); ++i) {
+    double alpha = std::remainder(e.ctOnlyNeedles[i].x(), 360.0);
+    if (alpha <= -180) alpha += 360;
+    EXPECT_EQ(alpha, p.plain.needles[i].alphaDeg);
+    EXPECT_EQ(e.ctOnlyNeedles[i].y(), p.plain.needles[i].betaDeg);
+    EXPECT_EQ(e.ctOnlyNeedles[i].z(), p.plain.needles[i].dMm);
+  }
+  EXPECT_NEAR(e.phases[0].ctOnlyCoverage, p.plain.needles.back().cumulative, 1e-12);
+  for (const ProtocolPhase& ph : e.phases) {
+    EXPECT_GE(ph.ctOnlyCoverage, 0);
+    EXPECT_LE(ph.ctOnlyCoverage, 1);
+  }
   // Per-phase p: weighted by the shares they give the needle's p over P.
   for (const ProtocolNeedle& n : e.needles) {
     ASSERT_EQ(n.phaseProbability.size(), 3u);
