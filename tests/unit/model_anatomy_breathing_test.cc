@@ -214,5 +214,33 @@ TEST(Breathing, WarpedSdfMatchesTheDeformedTreesLumen) {
   }
 }
 
+TEST(Breathing, WarpDoesNotDependOnTheThreadCount) {
+  AirwayOptions o;
+  o.buildSurface = false;
+  o.sdfSpacing = 1.0;
+  o.referenceAboveCarinaMm = 0;
+  const CenterlineGraph g = smallTree();
+  const Airway before = airwayFromCenterline(g, "small", o);
+  const SdfGrid one = deformSdf(before.sdf, g, 1.08, 2.0, 1);
+  const SdfGrid three = deformSdf(before.sdf, g, 1.08, 2.0, 3);
+  EXPECT_EQ(one.origin, three.origin);
+  EXPECT_EQ(one.dims, three.dims);
+  EXPECT_EQ(one.values, three.values);
+  // Inspiration grows the grid to hold the longer tree, its lumen inside.
+  const CenterlineGraph moved = deformCenterline(g, breathingDeformation(g, 1.08));
+  bool outside = false;
+  for (const Branch& b : moved.branches)
+    for (const Eigen::Vector3d& x : b.points) {
+      if (!one.contains(x)) outside = true;
+      EXPECT_LT(one.value(x), 0);
+    }
+  EXPECT_FALSE(outside);
+  bool beyond = false;  // some of it beyond the old grid
+  for (const Branch& b : moved.branches)
+    for (const Eigen::Vector3d& x : b.points)
+      beyond = beyond || before.sdf.value(x) > -b.radii.front() * 0.5;
+  EXPECT_TRUE(beyond);
+}
+
 }  // namespace
 }  // namespace endoguide
