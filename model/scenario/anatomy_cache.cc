@@ -399,7 +399,7 @@ void evict(const fs::path& dir, std::int64_t maxBytes, const fs::path& keep) {
 
 // Writes bytes to path through a temp file beside it (removed on failure);
 // false if anything fails. Not a run output: a failed run keeps its cache.
-bool storeFile(const fs::path& path, const std::string& bytes) {
+bool storeFile(const fs::path& path, std::initializer_list<std::string_view> parts) {
   std::error_code ec;
   fs::create_directories(path.parent_path(), ec);
   if (ec) return false;
@@ -411,7 +411,8 @@ bool storeFile(const fs::path& path, const std::string& bytes) {
       path.parent_path() / (path.stem().string() + "-" + std::to_string(counter++) + ".airway"));
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(bytes.data(), std::streamsize(bytes.size()));
+    for (const std::string_view bytes : parts)
+      out.write(bytes.data(), std::streamsize(bytes.size()));
     out.close();
     if (!out) {
       fs::remove(tmp, ec);
@@ -559,11 +560,21 @@ fs::path anatomyCacheFile(const fs::path& dir, const std::string& key) {
 // SDF lattice and runs, centerline, landmarks, surface, proximal extension
 // and its note), then the SDF's literal values as they are; one XXH64 over
 // both sections.
-std::string encodeAirwayFile(const Airway& a, const std::string& fullKey) {
-  Out payload;
+namespace {
+
+// The file in two parts, written one after the other: header + payload,
+// and the literals (so no third copy of them is made).
+struct EncodedAirway {
+  std::string head;
   std::vector<float> literals;
+  std::uint64_t size() const { return head.size() + literals.size() * 4; }
+};
+
+EncodedAirway encodeParts(const Airway& a, const std::string& fullKey) {
+  Out payload;
+  EncodedAirway e;
   payload.str(a.source);
-  writeSdf(payload, literals, a.sdf);
+  writeSdf(payload, e.literals, a.sdf);
   writeGraph(payload, a.centerline);
   writeLandmarks(payload, a.landmarks);
   writeMesh(payload, a.surface);
@@ -578,7 +589,8 @@ std::string encodeAirwayFile(const Airway& a, const std::string& fullKey) {
   ZSTD_freeCCtx(cctx);
   if (ZSTD_isError(zn)) throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(zn));
   z.resize(zn);
-  const std::string_view lit(reinterpret_cast<const char*>(literals.data()), literals.size() * 4);
+  const std::string_view lit(reinterpret_cast<const char*>(e.literals.data()),
+                             e.literals.size() * 4);
 
   Out file;
   file.s.append(kMagic, 8);
@@ -588,13 +600,21 @@ std::string encodeAirwayFile(const Airway& a, const std::string& fullKey) {
   file.pod(a.sdf.band);
   file.pod(std::uint64_t(payload.s.size()));
   file.pod(std::uint64_t(z.size()));
-  file.pod(std::uint64_t(literals.size()));
+  file.pod(std::uint64_t(e.literals.size()));
   file.pod(xxh64(file.s));         // the header
   file.pod(xxh64(lit, xxh64(z)));  // the sections
-  file.s.reserve(file.s.size() + z.size() + lit.size());
   file.s.append(z);
-  file.s.append(lit);
-  return std::move(file.s);
+  e.head = std::move(file.s);
+  return e;
+}
+
+}  // namespace
+
+std::string encodeAirwayFile(const Airway& a, const std::string& fullKey) {
+  const EncodedAirway e = encodeParts(a, fullKey);
+  std::string file = e.head;
+  file.append(reinterpret_cast<const char*>(e.literals.data()), e.literals.size() * 4);
+  return file;
 }
 
 Airway decodeAirwayFile(std::string_view bytes, const std::string& fullKey) {
@@ -698,8 +718,10 @@ Airway cachedAirway(const std::string& key, const std::function<Airway()>& build
   }
   Airway a = build();
   try {
-    const std::string out = encodeAirwayFile(a, fullKey);
-    if (std::int64_t(out.size()) <= s.maxBytes && storeFile(file, out)) {
+    const EncodedAirway out = encodeParts(a, fullKey);
+    const std::string_view literals(reinterpret_cast<const char*>(out.literals.data()),
+                                    out.literals.size() * 4);
+    if (std::int64_t(out.size()) <= s.maxBytes && storeFile(file, {out.head, literals})) {
       event.stored = true;
       evict(s.dir, s.maxBytes, file);
     }
