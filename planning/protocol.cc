@@ -197,6 +197,17 @@ void chooseNeedles(const CoverageProblem& pr, const TipGeometry& tip, Protocol& 
     for (std::size_t i = 0; i < p.needles.size(); ++i)
       p.needles[i].phaseProbability = pp.probability[i],
       p.needles[i].phaseCumulative = pp.cumulative[i];
+    // The tip view and site are drawn in the CT's anatomy: a candidate of the CT's state the
+    // needle covers, if any (else its own state's, seen in the CT's airway).
+    for (std::size_t i = 0; i < p.needles.size(); ++i)
+      if (p.needles[i].representative >= p.phases[0].candidates) {
+        const std::uint64_t* set = pr.set(cells[i]);
+        for (int v = 0; v < p.phases[0].candidates; ++v)
+          if (set[v / 64] >> (v % 64) & 1) {
+            p.needles[i].representative = v;
+            break;
+          }
+      }
     // What planning on the CT's state alone would have given in each state.
     const CtOnlyNeedles alone =
         ctOnlyNeedles(p.scans, offsets, counts, p.settings.cell, p.settings.k, p.settings.coverage);
