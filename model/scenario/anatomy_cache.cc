@@ -128,7 +128,8 @@ struct In {
     const auto n = pod<std::uint64_t>();
     if (n > (s.size() - pos) / sizeof(T)) bad("payload truncated (array)");
     std::vector<T> v(n);
-    std::memcpy(static_cast<void*>(v.data()), s.data() + pos, n * sizeof(T));
+    // An empty vector's data() may be null, and memcpy's source must not be (UBSan).
+    if (n > 0) std::memcpy(static_cast<void*>(v.data()), s.data() + pos, n * sizeof(T));
     pos += n * sizeof(T);
     return v;
   }
