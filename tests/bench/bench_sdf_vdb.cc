@@ -4,7 +4,8 @@
 // (the dense build, then each conversion), memory, the trilinear value
 // query at points along the trachea and main bronchi (bench_airway's), and
 // agreement with the dense grid (max |difference| over every query point).
-// --benchmark_filter=:25 runs the 0.25 mm grid (about 5 GB while built).
+// --benchmark_filter=:25 runs the 0.25 mm grid (about 5 GB while built);
+// spacing_cmm:0 is a CT airway.
 #include <benchmark/benchmark.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Interpolation.h>
@@ -19,6 +20,8 @@
 #include "model/anatomy/airway.h"
 #include "model/anatomy/branch_table.h"
 #include "model/anatomy/phantoms.h"
+#include "model/ct/ct_airway.h"
+#include "model/ct/synthetic_ct.h"
 #include "model/geometry/brick_map.h"
 
 namespace endoguide {
@@ -101,6 +104,9 @@ struct Case {
   std::vector<Eigen::Vector3d> points;  // (4096) along the trachea and main bronchi
 };
 
+// spacingCentiMm 0: a CT airway instead (a synthetic chest CT of the real
+// tree, 0.78 mm voxels, bench_ct's; the SDF at the CT's spacing from the
+// mask's exact EDT, model/ct/ct_airway.h); build_ms is airwayFromCt's.
 const Case& realTree(int spacingCentiMm) {
   static std::map<int, Case> cases;
   auto it = cases.find(spacingCentiMm);
@@ -110,9 +116,21 @@ const Case& realTree(int spacingCentiMm) {
   o.sdfSpacing = spacingCentiMm / 100.0;
   o.buildSurface = false;
   o.maxVoxels = 2'000'000'000;
-  const auto t0 = std::chrono::steady_clock::now();
-  Airway airway = airwayFromCenterline(readBranchTable(builtinTreePath()), "tree", o);
-  c.buildMs = msSince(t0);
+  Airway airway;
+  if (spacingCentiMm == 0) {
+    SyntheticCtOptions so;
+    so.spacing = 0.78;
+    const CtVolume ct = makeSyntheticCt(readBranchTable(builtinTreePath()), so).ct;
+    CtAirwayOptions co;
+    co.airway.buildSurface = false;
+    const auto t0 = std::chrono::steady_clock::now();
+    airway = airwayFromCt(ct, co).airway;
+    c.buildMs = msSince(t0);
+  } else {
+    const auto t0 = std::chrono::steady_clock::now();
+    airway = airwayFromCenterline(readBranchTable(builtinTreePath()), "tree", o);
+    c.buildMs = msSince(t0);
+  }
   c.rssAfterBuildMb = peakRssMb();
   std::mt19937 rng(7);
   std::normal_distribution<double> jitter(0, 4);
@@ -239,18 +257,21 @@ BENCHMARK(BM_OpenVdbFromMesh)
 BENCHMARK(BM_Dense)
     ->Arg(50)
     ->Arg(25)
+    ->Arg(0)
     ->ArgName("spacing_cmm")
     ->Repetitions(3)
     ->ReportAggregatesOnly(true);
 BENCHMARK(BM_OpenVdb)
     ->Arg(50)
     ->Arg(25)
+    ->Arg(0)
     ->ArgName("spacing_cmm")
     ->Repetitions(3)
     ->ReportAggregatesOnly(true);
 BENCHMARK(BM_BrickMap)
     ->Arg(50)
     ->Arg(25)
+    ->Arg(0)
     ->ArgName("spacing_cmm")
     ->Repetitions(3)
     ->ReportAggregatesOnly(true);
