@@ -300,7 +300,7 @@ std::string describeBreathing(const BreathingSettings& s, const std::vector<Brea
     }
     list += ")";
   }
-  char b[1200];
+  char b[4096];  // nine states fit with room to spare
   std::snprintf(
       b, sizeof b,
       "The CT is assumed taken in full %s (scenario: ct_phase). Planned on %d breathing "
