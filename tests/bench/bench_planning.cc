@@ -3,6 +3,9 @@
 // The dissertation's Matlab Algorithm 2.1 took about two minutes.
 #include <benchmark/benchmark.h>
 
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 
 #include "model/instrument/endoscope_spec.h"
@@ -11,6 +14,7 @@
 #include "planning/k_coverage.h"
 #include "planning/needle_grid.h"
 #include "planning/needle_scans.h"
+#include "planning/protocol.h"
 #include "planning/target.h"
 
 namespace endoguide {
@@ -178,6 +182,28 @@ void BM_ExpectedKCoverage(benchmark::State& state) {
   state.counters["candidates"] = std::min(kExpectedCandidates, in.problem.cells());
 }
 BENCHMARK(BM_ExpectedKCoverage)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+// The demo plan (lung phantom, GIF-100, p 150, no views) on K breathing states (issue 15,
+// planning/breathing.h; amplitude 0.05; Arg 0: no "breathing" key). The library's anatomy cache
+// is off: the rebuilt states' capsule rasterization is in the time.
+void BM_DemoPlanBreathing(benchmark::State& state) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / "endoguide-bench-breathing";
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / ("demo-" + std::to_string(state.range(0)) + ".json")).string();
+  {
+    std::ifstream in(std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/scenarios/demo-lung-gif100.json");
+    nlohmann::json c = nlohmann::json::parse(in);
+    c["endoscope"] = std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/endoscopes/olympus-gif-100.json";
+    if (state.range(0) > 0)
+      c["anatomy"]["breathing"] = {{"phases", state.range(0)}, {"amplitude", 0.05}};
+    std::ofstream(path) << c.dump();
+  }
+  PlanOptions o;
+  o.render = false;
+  for (auto _ : state) benchmark::DoNotOptimize(planProtocols(path, o).front().needles.size());
+}
+BENCHMARK(BM_DemoPlanBreathing)->Arg(0)->Arg(3)->Unit(benchmark::kMillisecond)->Iterations(2);
 
 }  // namespace
 }  // namespace endoguide
