@@ -25,6 +25,8 @@
 // structure do not hold, is never trusted: the Airway is built and the file
 // replaced. A load costs about the time to touch the dense grid's pages
 // (that fill runs on a second thread beside the checks and decompression).
+// An entry whose grid is beyond the memory budget (--max-memory) is not
+// loaded: the build runs and refuses it, as it would without the cache.
 //
 // Written atomically (a temp file in the folder, renamed into place): two
 // processes building the same key both write complete files, the last
