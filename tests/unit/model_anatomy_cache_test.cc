@@ -12,9 +12,11 @@
 #include <random>
 #include <sstream>
 
+#include "model/anatomy/branch_table.h"
 #include "model/anatomy/phantoms.h"
 #include "model/base/error.h"
 #include "model/base/resource_limits.h"
+#include "model/ct/synthetic_ct.h"
 #include "model/scenario/anatomy_cache.h"
 #include "model/scenario/scenario.h"
 #include "model_test_util.h"
@@ -228,6 +230,36 @@ TEST(AnatomyCache, EverySourceByteAndParameterIsInTheKey) {
   EXPECT_EQ(lastAnatomyCacheEvent().outcome, AnatomyCacheEvent::Built);  // another folder
   load(e.scenario);
   EXPECT_EQ(lastAnatomyCacheEvent().outcome, AnatomyCacheEvent::Hit);
+}
+
+// A MetaImage CT with a detached data file: the data file's bytes are in the key.
+TEST(AnatomyCache, ADetachedCtDataFileIsInTheKey) {
+  SyntheticCtOptions o;
+  o.spacing = 1.2;
+  o.maxGeneration = 4;
+  const CtVolume ct = makeSyntheticCt(readBranchTable(builtinTreePath()), o).ct;
+  TempDir dir, cache;
+  const std::string raw(reinterpret_cast<const char*>(ct.hu.data()), 2 * ct.hu.size());
+  writeAll(dir.path / "ct.raw", raw);
+  char header[512];
+  std::snprintf(header, sizeof header,
+                "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = "
+                "False\nTransformMatrix = 1 0 0 0 1 0 0 0 1\nOffset = %.17g %.17g %.17g\n"
+                "ElementSpacing = %.17g %.17g %.17g\nDimSize = %d %d %d\nElementType = "
+                "MET_SHORT\nElementDataFile = ct.raw\n",
+                ct.origin.x(), ct.origin.y(), ct.origin.z(), ct.spacing.x(), ct.spacing.y(),
+                ct.spacing.z(), ct.dims.x(), ct.dims.y(), ct.dims.z());
+  const std::string mhd = dir.file("ct.mhd", header);
+  CacheOn on(cache.path);
+  const std::string first = bytesOf(loadAnatomyFile(mhd));
+  EXPECT_EQ(lastAnatomyCacheEvent().outcome, AnatomyCacheEvent::Built);
+  EXPECT_TRUE(bytesOf(loadAnatomyFile(mhd)) == first);
+  EXPECT_EQ(lastAnatomyCacheEvent().outcome, AnatomyCacheEvent::Hit);
+  std::string changed = raw;
+  changed[raw.size() / 2] ^= 1;  // one voxel's HU, the header untouched
+  writeAll(dir.path / "ct.raw", changed);
+  loadAnatomyFile(mhd);
+  EXPECT_EQ(lastAnatomyCacheEvent().outcome, AnatomyCacheEvent::Built);
 }
 
 TEST(AnatomyCache, PhantomParametersAreInTheKey) {
