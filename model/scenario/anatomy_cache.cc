@@ -215,21 +215,37 @@ SdfRuns readSdf(In& in, std::uint64_t n, std::uint64_t literalCount) {
   return r;
 }
 
-// Writes the runs' -band and literal values into v (already +band), the
-// runs [r0, r1) starting at voxel `at` and literal `lit`.
-void applyRuns(const std::vector<std::uint64_t>& runs, std::size_t r0, std::size_t r1, float* v,
-               const char* lit, float band) {
-  for (std::size_t k = r0; k < r1; ++k) {
-    const std::uint64_t run = runs[k];
+// Gives back the whole pages of [from, to) of a read-only file mapping:
+// they leave this process's RSS and fault back in from the page cache if
+// read again. Only for memory mmap'ed from a file, never the heap.
+void releasePages(const char* from, const char* to) {
+  const auto page = std::uintptr_t(sysconf(_SC_PAGESIZE));
+  const std::uintptr_t a = (std::uintptr_t(from) + page - 1) & ~(page - 1);
+  const std::uintptr_t b = std::uintptr_t(to) & ~(page - 1);
+  if (b > a) ::madvise(reinterpret_cast<void*>(a), b - a, MADV_DONTNEED);
+}
+
+// Writes the runs' -band and literal values into v (already +band); the
+// literals read in order from `lit`. `mapped`: lit is a file mapping, whose
+// pages are given back as they are used (4 MiB at a time).
+void applyRuns(const std::vector<std::uint64_t>& runs, float* v, const char* lit, float band,
+               bool mapped) {
+  const char* released = lit;
+  for (const std::uint64_t run : runs) {
     const std::size_t length = std::size_t(run >> 2);
     if ((run & 3) == kMinus)
       std::fill(v, v + length, -band);
     else if ((run & 3) == kLiteral) {
       std::memcpy(v, lit, length * 4);
       lit += length * 4;
+      if (mapped && lit - released >= (std::ptrdiff_t(4) << 20)) {
+        releasePages(released, lit);
+        released = lit;
+      }
     }
     v += length;
   }
+  if (mapped) releasePages(released, lit);
 }
 
 void writeGraph(Out& out, const CenterlineGraph& g) {
@@ -618,7 +634,11 @@ std::string encodeAirwayFile(const Airway& a, const std::string& fullKey) {
   return file;
 }
 
-Airway decodeAirwayFile(std::string_view bytes, const std::string& fullKey) {
+namespace {
+
+// decodeAirwayFile; `mapped`: bytes are a read-only file mapping, whose
+// literal pages are given back once read (the grid needs the memory).
+Airway decode(std::string_view bytes, const std::string& fullKey, bool mapped) {
   In head{bytes};
   if (bytes.size() < 8 || std::memcmp(bytes.data(), kMagic, 8) != 0) bad("not an Airway file");
   head.pos = 8;
@@ -666,6 +686,7 @@ Airway decodeAirwayFile(std::string_view bytes, const std::string& fullKey) {
   } join{fill};
 
   if (xxh64(lit, xxh64(z)) != sum) bad("checksum mismatch");
+  if (mapped) releasePages(lit.data(), lit.data() + lit.size());  // read again at the end
   if (ZSTD_getFrameContentSize(z.data(), z.size()) != rawSize) bad("payload size does not match");
   std::string raw(rawSize, '\0');
   const std::size_t got = ZSTD_decompress(raw.data(), raw.size(), z.data(), z.size());
@@ -687,8 +708,14 @@ Airway decodeAirwayFile(std::string_view bytes, const std::string& fullKey) {
   a.sdf = std::move(sdf.grid);
   a.sdf.band = band;
   a.sdf.values = std::move(values);
-  applyRuns(sdf.runs, 0, sdf.runs.size(), a.sdf.values.data(), lit.data(), band);
+  applyRuns(sdf.runs, a.sdf.values.data(), lit.data(), band, mapped);
   return a;
+}
+
+}  // namespace
+
+Airway decodeAirwayFile(std::string_view bytes, const std::string& fullKey) {
+  return decode(bytes, fullKey, false);
 }
 
 Airway cachedAirway(const std::string& key, const std::function<Airway()>& build) {
@@ -702,7 +729,7 @@ Airway cachedAirway(const std::string& key, const std::function<Airway()>& build
   event.file = file;
   if (const MappedFile mapped(file); mapped.ok()) {
     try {
-      Airway a = decodeAirwayFile(mapped.bytes(), fullKey);
+      Airway a = decode(mapped.bytes(), fullKey, true);
       a.buildMs = msSince(t0);
       std::error_code ignored;
       fs::last_write_time(file, fs::file_time_type::clock::now(), ignored);  // recently used
