@@ -8,10 +8,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <string>
 
 #include "model/anatomy/branch_table.h"
@@ -100,6 +103,38 @@ void BM_TipViewLookRealTree(benchmark::State& state) {
   std::vector<Camera> frames;
   for (std::size_t k = 0; k < t.path.size(); k += 8) frames.push_back(t.path[k]);
   r.render(s, frames[0], style);
+  // The frames as PNGs (ENDOGUIDE_BENCH_PNG_OUT=DIR), or compared with
+  // earlier ones (ENDOGUIDE_BENCH_PNG_REF=DIR): a change that makes the
+  // renderer faster must leave the pictures as they were.
+  const std::string name = std::to_string(w) + "x" + std::to_string(h) + "_wet" +
+                           std::to_string(state.range(2)) + "_s" + std::to_string(state.range(3));
+  if (const char* dir = std::getenv("ENDOGUIDE_BENCH_PNG_OUT"))
+    for (std::size_t k = 0; k < frames.size(); ++k)
+      cv::imwrite(std::string(dir) + "/" + name + "_" + std::to_string(k) + ".png",
+                  r.render(s, frames[k], style).color);
+  if (const char* dir = std::getenv("ENDOGUIDE_BENCH_PNG_REF")) {
+    double maxDiff = 0, changed = 0, pixels = 0, sumDiff = 0;
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+      const cv::Mat ref =
+          cv::imread(std::string(dir) + "/" + name + "_" + std::to_string(k) + ".png");
+      const cv::Mat now = r.render(s, frames[k], style).color;
+      if (ref.size() != now.size()) {
+        state.SkipWithError(("no reference picture in " + std::string(dir)).c_str());
+        return;
+      }
+      cv::Mat d, g;
+      cv::absdiff(ref, now, d);
+      double lo = 0, hi = 0;
+      cv::minMaxLoc(d.reshape(1), &lo, &hi);
+      maxDiff = std::max(maxDiff, hi);
+      cv::transform(d, g, cv::Matx13f(1, 1, 1));
+      changed += cv::countNonZero(g > 0), pixels += double(g.total());
+      sumDiff += cv::sum(d)[0] + cv::sum(d)[1] + cv::sum(d)[2];
+    }
+    state.counters["ref_max_diff"] = maxDiff;
+    state.counters["ref_changed_pct"] = 100 * changed / pixels;
+    state.counters["ref_mean_diff"] = sumDiff / (3 * pixels);
+  }
   long tris = 0;
   const std::clock_t cpu0 = std::clock();
   for (auto _ : state)
