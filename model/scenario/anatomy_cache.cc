@@ -741,7 +741,8 @@ Airway cachedAirway(const std::string& key, const std::function<Airway()>& build
       event.reason = e.what();
     }
   } else {
-    event.outcome = fs::exists(file) ? AnatomyCacheEvent::Rebuilt : AnatomyCacheEvent::Built;
+    std::error_code ec;  // a folder we may not look into (another user's) is no entry
+    event.outcome = fs::exists(file, ec) ? AnatomyCacheEvent::Rebuilt : AnatomyCacheEvent::Built;
     if (event.outcome == AnatomyCacheEvent::Rebuilt) event.reason = "cannot be read (or empty)";
   }
   Airway a = build();

@@ -103,6 +103,21 @@ done
 "$EG" inspect "$TREE" --json "$TMP/x.json" >/dev/null || fail "inspect (default cache)"
 [ "$(entries "$TMP/xdg/endoguide")" -eq 1 ] || fail "no entry in \$XDG_CACHE_HOME/endoguide"
 
+# A cache folder this user may not enter (another user's home): a build, no error.
+if [ "$(id -u)" -eq 0 ] && command -v setpriv >/dev/null; then
+  mkdir -p "$TMP/private/cache" "$TMP/pub"
+  chmod 700 "$TMP/private"
+  chmod 755 "$TMP"
+  chmod 777 "$TMP/pub"
+  chmod a+r "$TREE"
+  setpriv --reuid=65534 --regid=65534 --clear-groups "$EG" --cache "$TMP/private/cache" \
+    inspect "$TREE" --json "$TMP/pub/n.json" >/dev/null 2>"$TMP/pub/err" ||
+    fail "a cache folder we may not enter: exit $? ($(cat "$TMP/pub/err"))"
+  cmp -s <(json_get "$TMP/pub/n.json" "{k: v for k, v in d.items() if k != 'build_ms'}") \
+    <(json_get "$TMP/i3.json" "{k: v for k, v in d.items() if k != 'build_ms'}") ||
+    fail "the anatomy built beside an unreadable cache differs"
+fi
+
 # The bound: an entry larger than it is not stored; a bad size is bad input.
 ENDOGUIDE_CACHE_MAX=1K "$EG" --cache "$TMP/tiny" inspect "$TREE" >/dev/null || fail "inspect, 1K cache"
 [ "$(entries "$TMP/tiny")" -eq 0 ] || fail "an entry above the bound was stored"
