@@ -408,8 +408,12 @@ int runChild(const std::string& spec) {
 
 pid_t spawnChild(const std::string& spec) {
   std::vector<std::string> env;
+  // Not gtest's sharding either (CI runs shards): the child must run this test.
   for (char** e = environ; *e; ++e)
-    if (std::strncmp(*e, kChildVar, std::strlen(kChildVar)) != 0) env.emplace_back(*e);
+    if (std::strncmp(*e, kChildVar, std::strlen(kChildVar)) != 0 &&
+        std::strncmp(*e, "GTEST_SHARD_INDEX=", 18) != 0 &&
+        std::strncmp(*e, "GTEST_TOTAL_SHARDS=", 19) != 0)
+      env.emplace_back(*e);
   env.push_back(std::string(kChildVar) + "=" + spec);
   std::vector<char*> envp;
   for (auto& e : env) envp.push_back(e.data());
