@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "render/airway_lod.h"
+
 namespace endoguide {
 
 namespace {
@@ -171,22 +173,22 @@ Projector projectorFor(const Camera& camera, int width, int height) {
   return p;
 }
 
-}  // namespace
-
-AirwayCells partitionAirway(const TriangleMesh& mesh, const CenterlineGraph& graph,
-                            double chunkLength) {
-  AirwayCells cells;
-  cells.graph = &graph;
+// Chunk numbering: branch b owns slots [offset[b], offset[b + 1]); each
+// triangle's slot: its nearest capsule's branch and the arc bin along it.
+std::vector<int> slotOffsets(const CenterlineGraph& graph, double chunkLength) {
   const int nb = int(graph.branches.size());
+  std::vector<int> offset(nb + 1, 0);
+  for (int b = 0; b < nb; ++b)
+    offset[b + 1] = offset[b] + 1 + int(graph.branches[b].length() / chunkLength);
+  return offset;
+}
+
+std::vector<int> triangleSlots(const TriangleMesh& mesh, const CenterlineGraph& graph,
+                               double chunkLength, const std::vector<int>& offset) {
   const std::vector<Segment> segs = segmentsOf(graph);
   std::vector<int> all(segs.size());
   for (int i = 0; i < int(all.size()); ++i) all[i] = i;
   const SegmentGrid grid = buildGrid(segs);
-
-  // Chunk numbering: branch b owns chunks [offset[b], offset[b + 1]).
-  std::vector<int> offset(nb + 1, 0);
-  for (int b = 0; b < nb; ++b)
-    offset[b + 1] = offset[b] + 1 + int(graph.branches[b].length() / chunkLength);
   const int m = int(mesh.triangles.size());
   std::vector<int> chunkOf(m);
   for (int t = 0; t < m; ++t) {
@@ -202,6 +204,19 @@ AirwayCells partitionAirway(const TriangleMesh& mesh, const CenterlineGraph& gra
     const int b = segs[s].branch;
     chunkOf[t] = std::min(offset[b] + int(arc / chunkLength), offset[b + 1] - 1);
   }
+  return chunkOf;
+}
+
+}  // namespace
+
+AirwayCells partitionAirway(const TriangleMesh& mesh, const CenterlineGraph& graph,
+                            double chunkLength) {
+  AirwayCells cells;
+  cells.graph = &graph;
+  const int nb = int(graph.branches.size());
+  const std::vector<int> offset = slotOffsets(graph, chunkLength);
+  const int m = int(mesh.triangles.size());
+  const std::vector<int> chunkOf = triangleSlots(mesh, graph, chunkLength, offset);
   // Counting sort of the triangles by chunk.
   std::vector<std::uint32_t> start(offset[nb] + 1, 0);
   for (int t = 0; t < m; ++t) ++start[chunkOf[t] + 1];
@@ -300,6 +315,122 @@ void visibleChunks(const AirwayCells& cells, const Camera& camera, int width, in
       const Rect r = small ? it.rect : (proj.disk(p) | proj.box(p.junction)) & it.rect;
       if (!r.empty()) stack.push_back({next, it.cell, r});
     }
+  }
+}
+
+AirwayCells partitionLike(const AirwayCells& fine, const TriangleMesh& fineMesh,
+                          const TriangleMesh& coarse, const CenterlineGraph& graph,
+                          double chunkLength) {
+  const int nb = int(graph.branches.size());
+  const std::vector<int> offset = slotOffsets(graph, chunkLength);
+  // Each fine chunk's slot, from its first triangle (as partitionAirway placed it).
+  TriangleMesh firsts;
+  for (const AirwayChunk& c : fine.chunks) {
+    const int v = int(firsts.vertices.size());
+    for (int j = 0; j < 3; ++j)
+      firsts.vertices.push_back(fineMesh.vertices[fine.indices[c.firstIndex + j]]);
+    firsts.triangles.emplace_back(v, v + 1, v + 2);
+  }
+  const std::vector<int> fineSlot = triangleSlots(firsts, graph, chunkLength, offset);
+  std::vector<int> chunkOfSlot(offset[nb], -1);
+  for (int k = 0; k < int(fine.chunks.size()); ++k) chunkOfSlot[fineSlot[k]] = k;
+  for (int b = 0; b < nb; ++b) {        // empty slots: the nearest chunk of the branch
+    int nearest = -1, nearestSlot = 0;  // the last slot with a chunk before q
+    for (int q = offset[b]; q < offset[b + 1]; ++q) {
+      if (chunkOfSlot[q] >= 0) {
+        nearest = chunkOfSlot[q], nearestSlot = q;
+        continue;
+      }
+      int after = -1;
+      for (int r = q + 1; r < offset[b + 1] && after < 0; ++r)
+        if (chunkOfSlot[r] >= 0) after = r;
+      if (after >= 0 && (nearest < 0 || after - q < q - nearestSlot)) {
+        chunkOfSlot[q] = chunkOfSlot[after];
+      } else {
+        chunkOfSlot[q] = nearest;  // -1 if the branch has no chunk: below
+      }
+    }
+  }
+  for (int b = 0; b < nb; ++b)  // a branch without chunks: its nearest ancestor's last one
+    for (int q = offset[b]; q < offset[b + 1]; ++q) {
+      for (int a = graph.branches[b].parent; chunkOfSlot[q] < 0 && a >= 0;
+           a = graph.branches[a].parent)
+        chunkOfSlot[q] = chunkOfSlot[offset[a + 1] - 1];
+      if (chunkOfSlot[q] < 0) chunkOfSlot[q] = 0;
+    }
+  const std::vector<int> slot = triangleSlots(coarse, graph, chunkLength, offset);
+  const int n = int(fine.chunks.size()), m = int(coarse.triangles.size());
+  std::vector<std::uint32_t> start(n + 1, 0);
+  for (int t = 0; t < m; ++t) ++start[chunkOfSlot[slot[t]] + 1];
+  for (int k = 0; k < n; ++k) start[k + 1] += start[k];
+  AirwayCells cells;
+  cells.graph = &graph;
+  cells.indices.resize(3 * std::size_t(m));
+  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+  for (int t = 0; t < m; ++t) {
+    const std::uint32_t at = fill[chunkOfSlot[slot[t]]]++;
+    for (int j = 0; j < 3; ++j) cells.indices[3 * std::size_t(at) + j] = coarse.triangles[t][j];
+  }
+  cells.chunks.resize(n);
+  for (int k = 0; k < n; ++k) {
+    AirwayChunk& ch = cells.chunks[k];
+    ch.cell = fine.chunks[k].cell;
+    ch.firstIndex = 3 * start[k];
+    ch.indexCount = 3 * (start[k + 1] - start[k]);
+    for (std::uint32_t i = ch.firstIndex; i < ch.firstIndex + ch.indexCount; ++i)
+      ch.bounds.extend(coarse.vertices[cells.indices[i]]);
+  }
+  cells.cellFirstChunk = fine.cellFirstChunk;
+  return cells;
+}
+
+std::vector<std::vector<int>> touchingChunks(const AirwayCells& cells, float slackMm) {
+  const int n = int(cells.chunks.size());
+  std::vector<Eigen::AlignedBox3f> box(n);
+  std::vector<int> order(n);
+  for (int k = 0; k < n; ++k) {
+    box[k] = cells.chunks[k].bounds;
+    if (!box[k].isEmpty()) box[k].min().array() -= slackMm, box[k].max().array() += slackMm;
+    order[k] = k;
+  }
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return box[a].min().x() < box[b].min().x(); });
+  std::vector<std::vector<int>> touching(n);
+  for (int i = 0; i < n; ++i) {  // sweep along x
+    const int a = order[i];
+    if (box[a].isEmpty()) continue;
+    for (int j = i + 1; j < n && box[order[j]].min().x() <= box[a].max().x(); ++j) {
+      const int b = order[j];
+      if (box[b].isEmpty() || !box[a].intersects(box[b])) continue;
+      touching[a].push_back(b), touching[b].push_back(a);
+    }
+  }
+  return touching;
+}
+
+void splitByDetail(const AirwayCells& cells, const std::vector<std::vector<int>>& touching,
+                   const std::vector<int>& chunks, const Eigen::Vector3f& eye, float fineMm,
+                   float coarseRadiusMm, std::vector<int>& fine, std::vector<int>& coarse) {
+  fine.clear(), coarse.clear();
+  auto isCoarse = [&](int k) {
+    const Branch& b = cells.graph->branches[cells.chunks[k].cell];
+    const double radius = b.radii.empty() ? 0.0 : *std::min_element(b.radii.begin(), b.radii.end());
+    return radius >= coarseRadiusMm ||
+           cells.chunks[k].bounds.squaredExteriorDistance(eye) >= fineMm * fineMm;
+  };
+  for (int k : chunks) {
+    if (isCoarse(k)) {
+      coarse.push_back(k);
+      continue;
+    }
+    fine.push_back(k);
+    // The seam, whether or not the neighbour is drawn (so that what a chunk looks like does
+    // not depend on the culling): the coarse surface runs on under the fine one.
+    for (int j : touching[k])
+      if (isCoarse(j)) {
+        coarse.push_back(k);
+        break;
+      }
   }
 }
 

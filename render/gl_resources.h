@@ -2,6 +2,7 @@
 // Small RAII owners of OpenGL objects (render/ internal; needs the current
 // shared context). Program compiles and links GLSL 4.50 core shaders.
 #include <string>
+#include <vector>
 
 #include "render/gl.h"
 #include "render/scene.h"
@@ -45,6 +46,14 @@ struct RenderAirway::Gpu {
   GlVertexArray contourVao;
   GlBuffer contourVertices;
   int contourCount = 0;  // vertices
+  // Level of detail (render/airway_lod.h), for large meshes with an SDF only:
+  // the coarse surface's chunks line up with cells()'s.
+  bool lod = false;
+  float lodSpacingMm = 0;  // the coarse surface's voxel
+  AirwayCells coarseCells;
+  std::vector<std::vector<int>> touching;  // fine chunks whose bounds overlap
+  GlVertexArray coarseVao;
+  GlBuffer coarseVertices, coarseIndices;
 };
 
 }  // namespace endoguide

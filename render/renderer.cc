@@ -8,6 +8,7 @@
 
 #include "model/base/check.h"
 #include "model/base/error.h"
+#include "render/airway_lod.h"
 #include "render/depth_buffer.h"
 #include "render/distortion.h"
 #include "render/gl_context.h"
@@ -136,7 +137,7 @@ struct Renderer::Impl {
   GLuint aaFbo = 0,
          aaTexture = 0;    // FXAA: the picture copied into a texture, filtered back into fbo
   GlVertexArray emptyVao;  // the full-screen triangle has no attributes
-  std::vector<int> chunks;
+  std::vector<int> chunks, fineChunks, coarseChunks;
   std::vector<GLsizei> counts;
   std::vector<const void*> offsets;
   cv::Mat bgra;
@@ -272,7 +273,7 @@ struct Renderer::Impl {
     if (clip >= 0) glUniform4fv(clip, 1, clipPlane.data());
   }
 
-  // The visible chunks as one multi-draw, adjacent index ranges merged.
+  // The visible chunks (near ones fine, far ones coarse where the airway has two levels).
   int drawAirway(const RenderAirway& ra, const Camera& cam, int w, int h, bool cull, bool portals) {
     RenderAirway::Gpu& gpu = ra.gpu();
     const AirwayCells& cells = ra.cells();
@@ -288,11 +289,31 @@ struct Renderer::Impl {
     }
     std::sort(chunks.begin(), chunks.end());
     chunks.erase(std::unique(chunks.begin(), chunks.end()), chunks.end());
+    if (!portals || !gpu.lod) return drawChunks(cells, chunks, gpu.vao.id);
+    // Level of detail (render/airway_lod.h): the coarse surface for branches at least
+    // kCoarseRadiusMm wide (their walls are smooth on the coarse voxels: the same picture
+    // within a grey level on average, tests/bench/bench_render) and beyond the distance where
+    // a coarse voxel spans kLodPixels pixels; small bronchi near the camera stay fine (their
+    // walls, and the lumen camera's SDF, need the fine voxels).
+    constexpr double kLodPixels = 2.5;
+    const Eigen::Vector2d tanHalf = tanHalfExtents(cam, w, h);
+    const double pixel = 2 * std::min(tanHalf.x() / w, tanHalf.y() / h);  // radians, about
+    const float fineMm = float(gpu.lodSpacingMm / (kLodPixels * pixel));
+    constexpr float kCoarseRadiusMm = 3;  // wide branches: coarse at any distance
+    splitByDetail(cells, gpu.touching, chunks, cam.position().cast<float>(), fineMm,
+                  kCoarseRadiusMm, fineChunks, coarseChunks);
+    return drawChunks(cells, fineChunks, gpu.vao.id) +
+           drawChunks(gpu.coarseCells, coarseChunks, gpu.coarseVao.id);
+  }
+
+  // `list`'s chunks of `cells` as one multi-draw from `vao`, adjacent index ranges merged.
+  int drawChunks(const AirwayCells& cells, const std::vector<int>& list, GLuint vao) {
     counts.clear(), offsets.clear();
     int triangles = 0;
     std::uint32_t end = ~0u;
-    for (int k : chunks) {
+    for (int k : list) {
       const AirwayChunk& c = cells.chunks[k];
+      if (c.indexCount == 0) continue;
       triangles += int(c.indexCount / 3);
       if (c.firstIndex == end) {
         counts.back() += GLsizei(c.indexCount);
@@ -302,7 +323,7 @@ struct Renderer::Impl {
       }
       end = c.firstIndex + c.indexCount;
     }
-    glBindVertexArray(gpu.vao.id);
+    glBindVertexArray(vao);
     glMultiDrawElements(GL_TRIANGLES, counts.data(), GL_UNSIGNED_INT, offsets.data(),
                         GLsizei(counts.size()));
     return triangles;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "model/geometry/surface_from_sdf.h"
+#include "render/airway_lod.h"
 #include "render/cartilage_rings.h"
 #include "render/gl_context.h"
 #include "render/gl_resources.h"
@@ -41,11 +43,15 @@ RenderAirway::RenderAirway(const Airway& airway, double contourStep)
 
 RenderAirway::~RenderAirway() = default;
 
-RenderAirway::Gpu& RenderAirway::gpu() const {
-  if (gpu_) return *gpu_;
-  GlContext::shared();
-  gpu_ = std::make_unique<Gpu>();
-  const TriangleMesh& mesh = airway_.surface;
+namespace {
+
+// Meshes above this many triangles get a coarse level of detail.
+constexpr std::size_t kLodMinTriangles = 300000;
+
+// Positions, normals and ring coordinates interleaved into `vao`'s buffers, indices as `cells` has
+// them.
+void uploadSurface(GLuint vao, GLuint vbo, GLuint ibo, const TriangleMesh& mesh,
+                   const AirwayCells& cells, const CenterlineGraph& graph) {
   TriangleMesh withNormals;
   const TriangleMesh* m = &mesh;
   if (mesh.normals.size() != mesh.vertices.size()) {
@@ -53,8 +59,7 @@ RenderAirway::Gpu& RenderAirway::gpu() const {
     computeVertexNormals(withNormals);
     m = &withNormals;
   }
-  const std::vector<Eigen::Vector4f> rings =
-      cartilageRingCoordinates(*m, cells_, airway_.centerline);
+  const std::vector<Eigen::Vector4f> rings = cartilageRingCoordinates(*m, cells, graph);
   constexpr int kFloats = 10;  // position, normal, ring coordinates
   std::vector<float> interleaved(kFloats * m->vertices.size());
   for (std::size_t i = 0; i < m->vertices.size(); ++i) {
@@ -62,8 +67,8 @@ RenderAirway::Gpu& RenderAirway::gpu() const {
     for (int j = 0; j < 3; ++j) v[j] = m->vertices[i][j], v[3 + j] = m->normals[i][j];
     for (int j = 0; j < 4; ++j) v[6 + j] = rings[i][j];
   }
-  glBindVertexArray(gpu_->vao.id);
-  glBindBuffer(GL_ARRAY_BUFFER, gpu_->vertices.id);
+  glBindVertexArray(vao);
+  glBindBuffer(GL_ARRAY_BUFFER, vbo);
   glBufferData(GL_ARRAY_BUFFER, interleaved.size() * sizeof(float), interleaved.data(),
                GL_STATIC_DRAW);
   glEnableVertexAttribArray(0);
@@ -74,9 +79,47 @@ RenderAirway::Gpu& RenderAirway::gpu() const {
   glEnableVertexAttribArray(2);
   glVertexAttribPointer(2, 4, GL_FLOAT, GL_FALSE, kFloats * sizeof(float),
                         reinterpret_cast<void*>(6 * sizeof(float)));
-  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, gpu_->indices.id);
-  glBufferData(GL_ELEMENT_ARRAY_BUFFER, cells_.indices.size() * sizeof(std::uint32_t),
-               cells_.indices.data(), GL_STATIC_DRAW);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, cells.indices.size() * sizeof(std::uint32_t),
+               cells.indices.data(), GL_STATIC_DRAW);
+}
+
+// Every second voxel of the SDF (the values are distances: exact at the coarse voxels too).
+SdfGrid everySecondVoxel(const SdfGrid& sdf) {
+  SdfGrid c;
+  c.origin = sdf.origin;
+  c.spacing = 2 * sdf.spacing;
+  c.band = sdf.band;
+  c.dims = (sdf.dims.array() + 1) / 2;
+  c.values.resize(std::size_t(c.dims.prod()));
+  std::size_t n = 0;
+  for (int k = 0; k < c.dims.z(); ++k)
+    for (int j = 0; j < c.dims.y(); ++j)
+      for (int i = 0; i < c.dims.x(); ++i) c.values[n++] = sdf.at(2 * i, 2 * j, 2 * k);
+  return c;
+}
+
+}  // namespace
+
+RenderAirway::Gpu& RenderAirway::gpu() const {
+  if (gpu_) return *gpu_;
+  GlContext::shared();
+  gpu_ = std::make_unique<Gpu>();
+  uploadSurface(gpu_->vao.id, gpu_->vertices.id, gpu_->indices.id, airway_.surface, cells_,
+                airway_.centerline);
+  const SdfGrid& sdf = airway_.sdf;
+  if (airway_.surface.triangles.size() >= kLodMinTriangles && !sdf.values.empty() &&
+      (sdf.dims.array() >= 8).all()) {
+    const TriangleMesh coarse = surfaceFromSdf(everySecondVoxel(sdf));
+    if (!coarse.triangles.empty()) {
+      gpu_->coarseCells = partitionLike(cells_, airway_.surface, coarse, airway_.centerline);
+      gpu_->touching = touchingChunks(cells_, 0.5f);
+      uploadSurface(gpu_->coarseVao.id, gpu_->coarseVertices.id, gpu_->coarseIndices.id, coarse,
+                    gpu_->coarseCells, airway_.centerline);
+      gpu_->lod = true;
+      gpu_->lodSpacingMm = float(2 * sdf.spacing);
+    }
+  }
   glBindVertexArray(gpu_->contourVao.id);
   glBindBuffer(GL_ARRAY_BUFFER, gpu_->contourVertices.id);
   glBufferData(GL_ARRAY_BUFFER, contours_.size() * sizeof(Eigen::Vector3f), contours_.data(),

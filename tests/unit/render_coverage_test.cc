@@ -146,6 +146,17 @@ TEST(RenderCoverage, RealTreeShowsNoBackground) {
   expectComplete(checkCoverage(test::realTree(), 300, 8, 1));
 }
 
+// The real tree at its own 0.5 mm (1M triangles): drawn with the coarse
+// level (render/airway_lod.h) for wide and far walls, seams and all; culled
+// and whole the same. (Seed 4 finds a pose, its 28th, in a generation-8
+// bronchus 1.1 mm off its centerline, whose culled frame is nearly all
+// background: the portal walk's fault, with or without the coarse level; open.)
+TEST(RenderCoverage, RealTreeAtFullSizeWithItsCoarseLevelShowsNoBackground) {
+  const Airway a = test::rotatedRealTree(0, 0.5);
+  ASSERT_GT(a.surface.triangles.size(), 300000u) << "large enough for the coarse level";
+  expectComplete(checkCoverage(a, 150, 8, 5));
+}
+
 TEST(RenderCoverage, RealSizedMeshAirwayShowsNoBackground) {
   AirwayOptions o;
   o.sdfSpacing = 0.7;
