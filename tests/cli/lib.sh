@@ -5,8 +5,6 @@ TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 # The anatomy cache (issue 17) lives in $TMP: a test never reads or fills the
 # user's cache, starts cold, and its later commands on one anatomy load it warm.
-# Mesa's shader cache stays where it was (it would follow XDG_CACHE_HOME).
-export MESA_SHADER_CACHE_DIR=${MESA_SHADER_CACHE_DIR:-${XDG_CACHE_HOME:-$HOME/.cache}}
 export XDG_CACHE_HOME="$TMP/xdg-cache"
 unset ENDOGUIDE_CACHE_MAX
 fail() { echo "FAIL: $*" >&2; exit 1; }
