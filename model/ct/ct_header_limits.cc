@@ -342,7 +342,9 @@ void checkMetaImage(const std::string& path) {
   const int typeSize = metaTypeSize(path, get("elementtype")) * channels;
   checkSize(path, "DimSize", dims, typeSize);
   const std::string file = get("elementdatafile");
-  const bool local = lower(file) == "local";
+  // MetaIO knows three spellings; "LOcAL" is a file name to it (fuzz: it then
+  // leaked the stream it opened for that file).
+  const bool local = file == "LOCAL" || file == "Local" || file == "local";
   const fs::path data = local ? fs::path(path) : dataFile(path, "ElementDataFile", file);
   const std::string compressed = lower(get("compresseddata"));
   if (compressed == "true") return;

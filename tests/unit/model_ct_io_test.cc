@@ -202,6 +202,22 @@ TEST(CtIo, DetachedNrrdHeadersNameOneFileBesideThem) {
   expectInputError(dir.file("none.nhdr", head + "datafile: b.raw\n"), "not found");
 }
 
+// MetaIO reads LOCAL, Local and local as "the data follow"; any other case
+// is a file name to it (fuzz: it leaked the stream it opened for "LOcAL").
+TEST(CtIo, MetaImageLocalIsSpelledAsMetaIoSpellsIt) {
+  TempDir dir;
+  const std::vector<std::int16_t> air(10 * 12 * 14, -1000);
+  const std::string raw(reinterpret_cast<const char*>(air.data()), 2 * air.size());
+  const std::string head =
+      "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
+      "ElementSpacing = 1 1 1\nDimSize = 10 12 14\nElementType = MET_SHORT\nElementDataFile = ";
+  for (const char* local : {"LOCAL", "Local", "local"})
+    EXPECT_EQ(readCtVolume(dir.file("a.mha", head + local + "\n" + raw)).dims,
+              Eigen::Vector3i(10, 12, 14))
+        << local;
+  expectInputError(dir.file("b.mha", head + "LOcAL\n" + raw), "'LOcAL' not found");
+}
+
 TEST(CtIo, SeedOutsideOrNotInAirIsRefused) {
   const SyntheticCt& s = testing::syntheticCt08();
   EXPECT_THROW(segmentAirway(s.ct, s.ct.origin - Eigen::Vector3d(50, 0, 0)), InputError);
