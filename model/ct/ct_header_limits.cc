@@ -176,7 +176,13 @@ TextHeader readTextHeader(const std::string& path, bool nrrd) {
     }
     if (nrrd && t.empty()) return header;  // attached data follow
     if (t.empty() || t[0] == '#') continue;
-    const std::size_t at = nrrd ? t.find(':') : t.find('=');
+    // A NRRD field is "name: description" (colon, space) for VTK as in the
+    // format's definition; "name:value" is no field to it (fuzz: "sizes:4 4 4"
+    // made its reader SEGV, "data file:x" made it read the header as voxels).
+    const std::size_t at = nrrd ? t.find(": ") : t.find('=');
+    if (nrrd && at == std::string::npos && t.find(":=") == std::string::npos &&
+        t.find(':') != std::string::npos)
+      throw inputError(path, number, "header: '" + t.substr(0, 60) + "': write 'field: value'");
     if (at == std::string::npos) continue;
     // NRRD field names are case-sensitive for VTK: "dimenSion" is no dimension to it
     // (fuzz: a SEGV in VTK's NRRD reader), so no lower-casing here.

@@ -200,6 +200,9 @@ TEST(CtIo, DetachedNrrdHeadersNameOneFileBesideThem) {
                    "one data file");
   expectInputError(dir.file("abs.nhdr", head + "data file: /etc/passwd\n"), "beside the header");
   expectInputError(dir.file("none.nhdr", head + "datafile: b.raw\n"), "not found");
+  // "name:value" is no NRRD field (VTK skips it: here it read the header as voxels).
+  expectInputError(dir.file("colon.nhdr", head + "data file:a.raw\n"), "write 'field: value'");
+  EXPECT_NO_THROW(readCtVolume(dir.file("kv.nhdr", head + "data file: a.raw\nnote:=a key\n")));
 }
 
 // MetaIO reads LOCAL, Local and local as "the data follow"; any other case
