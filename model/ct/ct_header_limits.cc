@@ -197,6 +197,13 @@ TextHeader readTextHeader(const std::string& path, bool nrrd) {
   }
   if (!in.eof()) throw inputError(path, 0, "unreadable header");
   header.bytes = fs::file_size(path);
+  // VTK's NRRD reader looks for each line's end and never stops without one
+  // (fuzz: a detached header ending in "binar" hung it).
+  if (nrrd && header.bytes > 0) {
+    std::ifstream last(path, std::ios::binary);
+    last.seekg(-1, std::ios::end);
+    if (last.get() != '\n') throw inputError(path, 0, "header: the last line has no line end");
+  }
   return header;
 }
 

@@ -203,6 +203,8 @@ TEST(CtIo, DetachedNrrdHeadersNameOneFileBesideThem) {
   // "name:value" is no NRRD field (VTK skips it: here it read the header as voxels).
   expectInputError(dir.file("colon.nhdr", head + "data file:a.raw\n"), "write 'field: value'");
   EXPECT_NO_THROW(readCtVolume(dir.file("kv.nhdr", head + "data file: a.raw\nnote:=a key\n")));
+  // No line end after the last field: VTK's reader would loop forever.
+  expectInputError(dir.file("end.nhdr", head + "data file: a.raw"), "no line end");
 }
 
 // MetaIO reads LOCAL, Local and local as "the data follow"; any other case
