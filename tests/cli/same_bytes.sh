@@ -23,33 +23,6 @@ for t in 1 2 8; do
     >/dev/null || fail "flythrough --threads $t"
 done
 
-# same A B: every file under A is in B with the same bytes (JSON: minus the timing keys).
-same() {
-  local a=$1 b=$2 f rel n=0
-  while IFS= read -r -d '' f; do
-    rel=${f#"$a"/}
-    [ -f "$b/$rel" ] || fail "$b lacks $rel"
-    if [[ $rel == *.json ]]; then
-      python3 - "$f" "$b/$rel" <<'PY' || fail "$rel differs between $a and $b"
-import json, sys
-TIMINGS = {"timings_ms", "elapsed_ms", "stages_ms", "total_ms", "render_fps"}  # wall clock, at any depth
-def strip(d):
-    if isinstance(d, dict):
-        return {k: strip(v) for k, v in d.items() if k not in TIMINGS}
-    return [strip(v) for v in d] if isinstance(d, list) else d
-a, b = (strip(json.load(open(p))) for p in sys.argv[1:3])
-if a != b:
-    diff = [k for k in set(a) | set(b) if a.get(k) != b.get(k)]
-    sys.exit("differ in " + ", ".join(sorted(diff)))
-PY
-    else
-      cmp -s "$f" "$b/$rel" || fail "$rel differs between $a and $b"
-    fi
-    n=$((n + 1))
-  done < <(find "$a" -type f -print0)
-  [ "$n" -gt 0 ] || fail "$a is empty"
-  echo "$a = $b: $n files"
-}
 for t in 2 8; do
   same "$TMP/plan-1" "$TMP/plan-$t"
   same "$TMP/seg-1" "$TMP/seg-$t"
