@@ -1,22 +1,16 @@
 // Foundation speed targets (issue 2): the real tree's Airway at 0.5 mm
 // (<= 5 s, <= 1.5 GB peak RSS) and the SDF value query (<= 20 ns median).
 #include <benchmark/benchmark.h>
-#include <sys/resource.h>
 
 #include <random>
 
 #include "model/anatomy/airway.h"
 #include "model/anatomy/branch_table.h"
 #include "model/anatomy/phantoms.h"
+#include "tests/bench/peak_rss.h"
 
 namespace endoguide {
 namespace {
-
-double peakRssMb() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return usage.ru_maxrss / 1024.0;
-}
 
 void BM_RealTreeAirway(benchmark::State& state) {
   const CenterlineGraph tree = readBranchTable(builtinTreePath());

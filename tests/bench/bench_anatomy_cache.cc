@@ -2,7 +2,6 @@
 // vs loaded warm (goal: load <= 100 ms), the file's size, and the decode
 // alone (from memory, no file system), with the peak RSS of each.
 #include <benchmark/benchmark.h>
-#include <sys/resource.h>
 
 #include <chrono>
 #include <fstream>
@@ -11,17 +10,12 @@
 #include "model/anatomy/phantoms.h"
 #include "model/scenario/anatomy_cache.h"
 #include "model/scenario/scenario.h"
+#include "tests/bench/peak_rss.h"
 
 namespace endoguide {
 namespace {
 
 namespace fs = std::filesystem;
-
-double peakRssMb() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return usage.ru_maxrss / 1024.0;
-}
 
 struct Cache {
   fs::path dir = fs::temp_directory_path() / ("endoguide-bench-cache-" + std::to_string(getpid()));

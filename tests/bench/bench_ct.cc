@@ -7,7 +7,6 @@
 // time, and `fingerprint` (a hash of the SDF, surface and centerline) shows that an
 // optimisation left the result bit for bit the same.
 #include <benchmark/benchmark.h>
-#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -23,15 +22,10 @@
 #include "model/ct/ct_dicom_write.h"
 #include "model/ct/ct_io.h"
 #include "model/ct/synthetic_ct.h"
+#include "tests/bench/peak_rss.h"
 
 namespace endoguide {
 namespace {
-
-double peakRssMb() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return usage.ru_maxrss / 1024.0;
-}
 
 double processCpuSeconds() {
   timespec t{};

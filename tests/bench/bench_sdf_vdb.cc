@@ -11,7 +11,6 @@
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/Prune.h>
-#include <sys/resource.h>
 
 #include <chrono>
 #include <map>
@@ -23,15 +22,10 @@
 #include "model/ct/ct_airway.h"
 #include "model/ct/synthetic_ct.h"
 #include "model/geometry/brick_map.h"
+#include "tests/bench/peak_rss.h"
 
 namespace endoguide {
 namespace {
-
-double peakRssMb() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return usage.ru_maxrss / 1024.0;
-}
 
 double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
