@@ -13,7 +13,7 @@ double nearPlaneReach(const Camera& camera, int width, int height) {
 LumenCamera cameraInLumen(const Camera& camera, const SdfGrid& sdf, int width, int height,
                           double maxPullBackMm) {
   LumenCamera out{camera, 0, true};
-  if (camera.orthoHeight > 0 || sdf.values.empty()) return out;
+  if (camera.orthoHeight > 0 || sdf.empty()) return out;
   const double reach = nearPlaneReach(camera, width, height);  // per mm of nearMm: reach / nearMm
   // Wanted: the near plane 0.1 mm inside; enough: kLumenRoomMm (small bronchi are narrower).
   const double room = std::min(reach + 0.1, std::min(kLumenRoomMm, 0.9 * double(sdf.band)));

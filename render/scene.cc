@@ -36,7 +36,7 @@ RenderAirway::RenderAirway(const Airway& airway, double contourStep)
     : airway_(airway),
       cells_(partitionAirway(airway.surface, airway.centerline)),
       contours_(sliceContours(airway.surface, contourStep)) {
-  if (!airway.sdf.values.empty() && !windsOutward(airway.surface, airway.sdf))
+  if (!airway.sdf.empty() && !windsOutward(airway.surface, airway.sdf))
     for (std::size_t i = 0; i + 2 < cells_.indices.size(); i += 3)
       std::swap(cells_.indices[i + 1], cells_.indices[i + 2]);
 }
@@ -86,16 +86,10 @@ void uploadSurface(GLuint vao, GLuint vbo, GLuint ibo, const TriangleMesh& mesh,
 
 // Every second voxel of the SDF (the values are distances: exact at the coarse voxels too).
 SdfGrid everySecondVoxel(const SdfGrid& sdf) {
-  SdfGrid c;
-  c.origin = sdf.origin;
-  c.spacing = 2 * sdf.spacing;
-  c.band = sdf.band;
-  c.dims = (sdf.dims.array() + 1) / 2;
-  c.values.resize(std::size_t(c.dims.prod()));
-  std::size_t n = 0;
+  SdfGrid c = makeGridAt(sdf.origin, 2 * sdf.spacing, (sdf.dims.array() + 1) / 2, sdf.band);
   for (int k = 0; k < c.dims.z(); ++k)
     for (int j = 0; j < c.dims.y(); ++j)
-      for (int i = 0; i < c.dims.x(); ++i) c.values[n++] = sdf.at(2 * i, 2 * j, 2 * k);
+      for (int i = 0; i < c.dims.x(); ++i) c.set(i, j, k, sdf.at(2 * i, 2 * j, 2 * k));
   return c;
 }
 
@@ -108,7 +102,7 @@ RenderAirway::Gpu& RenderAirway::gpu() const {
   uploadSurface(gpu_->vao.id, gpu_->vertices.id, gpu_->indices.id, airway_.surface, cells_,
                 airway_.centerline);
   const SdfGrid& sdf = airway_.sdf;
-  if (airway_.surface.triangles.size() >= kLodMinTriangles && !sdf.values.empty() &&
+  if (airway_.surface.triangles.size() >= kLodMinTriangles && !sdf.empty() &&
       (sdf.dims.array() >= 8).all()) {
     const TriangleMesh coarse = surfaceFromSdf(everySecondVoxel(sdf));
     if (!coarse.triangles.empty()) {

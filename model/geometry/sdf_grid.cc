@@ -72,6 +72,18 @@ SdfGrid makeGrid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double sp
   return grid;
 }
 
+SdfGrid makeGridAt(const Eigen::Vector3d& origin, double spacing, const Eigen::Vector3i& dims,
+                   float band) {
+  CHECK(spacing > 0 && (dims.array() >= 0).all());
+  SdfGrid grid;
+  grid.origin = origin;
+  grid.spacing = spacing;
+  grid.dims = dims;
+  grid.band = band;
+  allocate(grid);
+  return grid;
+}
+
 SdfGrid makeGrid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double spacing, float band,
                  const Eigen::AlignedBox3d& also) {
   SdfGrid grid = lattice(lo, hi, spacing, band);

@@ -27,6 +27,8 @@ struct SdfGrid {
     return origin + spacing * Eigen::Vector3d(i, j, k);
   }
   float at(int i, int j, int k) const { return values[index(i, j, k)]; }
+  void set(int i, int j, int k, float v) { values[index(i, j, k)] = v; }
+  bool empty() const { return values.empty(); }
 
   // Trilinear value at a world point, mm.
   float value(const Eigen::Vector3d& p) const {
@@ -62,6 +64,9 @@ struct SdfGrid {
 
 // An empty grid covering [lo, hi] (mm) plus a margin, every value = band.
 SdfGrid makeGrid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double spacing, float band);
+// A grid on the given lattice (voxel (0,0,0) at `origin`, mm), every value = band.
+SdfGrid makeGridAt(const Eigen::Vector3d& origin, double spacing, const Eigen::Vector3i& dims,
+                   float band);
 // The grid makeGrid(lo, hi, ...) then growGrid(also) would give (the same
 // lattice, whole voxels added), allocated once: sized up front for what is
 // written later (the proximal extension), so no grown copy is made. An empty
