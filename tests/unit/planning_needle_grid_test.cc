@@ -1,6 +1,8 @@
 // The needle grid of Appendix A.3 and the scans CSV.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <random>
 
@@ -65,6 +67,30 @@ TEST(PlanningNeedleGrid, ScansCsvRoundTrips) {
   EXPECT_EQ(r.alphaDeg, s.alphaDeg);
   EXPECT_EQ(r.viewpoint, s.viewpoint);
   EXPECT_EQ(scansCsv(s).substr(0, 34), "alpha_deg,beta_deg,d_mm,viewpoint\n");
+}
+
+// scans.csv's rows are formatted with std::to_chars: byte for byte what "%.6f,%.6f,%.6f,%d"
+// prints, on random doubles, rounding ties, signed zeros, tiny and huge values.
+TEST(PlanningNeedleGrid, ScansCsvRowsArePrintfsBytes) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> angle(-180, 180), exponent(-12, 300);
+  std::vector<double> values = {0.0,    -0.0,   5e-7,        -5e-7,        0.0000015,
+                                2.5e-6, 1e-300, 179.9999995, -179.9999995, 1.7976931348623157e308};
+  for (int i = 0; i < 3000; ++i) values.push_back(angle(rng));
+  for (int i = 0; i < 300; ++i) values.push_back((i % 2 ? -1 : 1) * std::pow(10.0, exponent(rng)));
+  for (int i = 0; i < 300; ++i) values.push_back(quantizeMicro(angle(rng)));
+  Scans s;
+  std::string expected = "alpha_deg,beta_deg,d_mm,viewpoint\n";
+  std::vector<char> line(1100);
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const double a = values[i], b = values[(i * 7 + 3) % values.size()],
+                 d = values[(i * 13 + 5) % values.size()];
+    const int p = int(i % 1000);
+    s.add(a, b, d, p);
+    expected.append(line.data(), std::size_t(std::snprintf(line.data(), line.size(),
+                                                           "%.6f,%.6f,%.6f,%d\n", a, b, d, p + 1)));
+  }
+  EXPECT_EQ(scansCsv(s), expected);
 }
 
 TEST(PlanningTarget, EllipsoidSamplesAreInsideAndDeterministic) {
