@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <tuple>
 
 #include "render/airway_lod.h"
 
@@ -207,7 +208,86 @@ std::vector<int> triangleSlots(const TriangleMesh& mesh, const CenterlineGraph& 
   return chunkOf;
 }
 
+// Seams: where two cells' triangles share a vertex. The chunks at the seam of
+// a parent and child widen their portal's junction, those at the seam of two
+// siblings both their portals' junctions (the walk between them goes through
+// both), and any other two cells get a contact: a portal without a disk whose
+// junction is every chunk at their seam.
+void addSeams(AirwayCells& cells, const TriangleMesh& mesh, const std::vector<int>& slotOf,
+              const std::vector<int>& chunkOfSlot, const std::vector<int>& portalOf) {
+  const int nv = int(mesh.vertices.size()), m = int(mesh.triangles.size());
+  std::vector<int> first(nv + 1, 0), tris(3 * std::size_t(m));  // vertex -> its triangles
+  for (const Eigen::Vector3i& t : mesh.triangles)
+    for (int j = 0; j < 3; ++j) ++first[t[j] + 1];
+  for (int v = 0; v < nv; ++v) first[v + 1] += first[v];
+  std::vector<int> fill(first.begin(), first.end() - 1);
+  for (int t = 0; t < m; ++t)
+    for (int j = 0; j < 3; ++j) tris[fill[mesh.triangles[t][j]]++] = t;
+  struct Seam {
+    int a, b, chunk;  // cells a < b; a chunk of a or b with a triangle at their seam
+    bool operator<(const Seam& o) const {
+      return std::tie(a, b, chunk) < std::tie(o.a, o.b, o.chunk);
+    }
+    bool operator==(const Seam& o) const { return a == o.a && b == o.b && chunk == o.chunk; }
+  };
+  std::vector<Seam> seams;
+  std::vector<int> around;  // the chunks at a vertex
+  for (int v = 0; v < nv; ++v) {
+    around.clear();
+    for (int i = first[v]; i < first[v + 1]; ++i) around.push_back(chunkOfSlot[slotOf[tris[i]]]);
+    std::sort(around.begin(), around.end());
+    around.erase(std::unique(around.begin(), around.end()), around.end());
+    for (std::size_t i = 0; i < around.size(); ++i)
+      for (std::size_t j = i + 1; j < around.size(); ++j) {
+        int a = cells.chunks[around[i]].cell, b = cells.chunks[around[j]].cell;
+        if (a == b) continue;
+        if (a > b) std::swap(a, b);
+        seams.push_back({a, b, around[i]});
+        seams.push_back({a, b, around[j]});
+      }
+  }
+  std::sort(seams.begin(), seams.end());
+  seams.erase(std::unique(seams.begin(), seams.end()), seams.end());
+  const std::vector<Branch>& br = cells.graph->branches;
+  for (std::size_t i = 0; i < seams.size();) {
+    const int a = seams[i].a, b = seams[i].b;
+    Eigen::AlignedBox3f box;
+    for (; i < seams.size() && seams[i].a == a && seams[i].b == b; ++i)
+      box.extend(cells.chunks[seams[i].chunk].bounds);
+    if (br[b].parent == a) {
+      cells.portals[portalOf[b]].junction.extend(box);
+    } else if (br[b].parent == br[a].parent) {
+      cells.portals[portalOf[a]].junction.extend(box);
+      cells.portals[portalOf[b]].junction.extend(box);
+    } else {
+      Portal p;
+      p.parent = a;
+      p.child = b;
+      p.center = p.normal = Eigen::Vector3d::Zero();
+      p.junction = box;
+      cells.cellPortals[a].push_back(int(cells.portals.size()));
+      cells.cellPortals[b].push_back(int(cells.portals.size()));
+      cells.portals.push_back(p);
+    }
+  }
+}
+
 }  // namespace
+
+int deepestBranch(const CenterlineGraph& graph, const Eigen::Vector3d& p, double* gap) {
+  int best = -1;
+  double bestGap = std::numeric_limits<double>::infinity(), arc;
+  for (int b = 0; b < int(graph.branches.size()); ++b) {
+    const Branch& br = graph.branches[b];
+    for (std::size_t i = 0; i + 1 < br.points.size(); ++i) {
+      const double g =
+          capsuleGap({br.points[i], br.points[i + 1], br.radii[i], br.radii[i + 1], 0, b}, p, &arc);
+      if (g < bestGap) bestGap = g, best = b;
+    }
+  }
+  if (gap) *gap = bestGap;
+  return best;
+}
 
 AirwayCells partitionAirway(const TriangleMesh& mesh, const CenterlineGraph& graph,
                             double chunkLength) {
@@ -228,10 +308,12 @@ AirwayCells partitionAirway(const TriangleMesh& mesh, const CenterlineGraph& gra
     for (int j = 0; j < 3; ++j) cells.indices[3 * std::size_t(slot) + j] = mesh.triangles[t][j];
   }
   cells.cellFirstChunk.assign(nb + 1, 0);
+  std::vector<int> chunkOfSlot(offset[nb], -1);
   for (int b = 0; b < nb; ++b) {
     cells.cellFirstChunk[b] = int(cells.chunks.size());
     for (int k = offset[b]; k < offset[b + 1]; ++k) {
       if (start[k + 1] == start[k]) continue;
+      chunkOfSlot[k] = int(cells.chunks.size());
       AirwayChunk ch;
       ch.cell = b;
       ch.firstIndex = 3 * start[k];
@@ -244,6 +326,7 @@ AirwayCells partitionAirway(const TriangleMesh& mesh, const CenterlineGraph& gra
   cells.cellFirstChunk[nb] = int(cells.chunks.size());
 
   cells.cellPortals.assign(nb, {});
+  std::vector<int> portalOf(nb, -1);
   for (int b = 0; b < nb; ++b) {
     const Branch& br = graph.branches[b];
     if (br.parent < 0) continue;
@@ -260,10 +343,12 @@ AirwayCells partitionAirway(const TriangleMesh& mesh, const CenterlineGraph& gra
       p.junction.extend(cells.chunks[cells.cellFirstChunk[b]].bounds);
     if (cells.cellFirstChunk[br.parent] < cells.cellFirstChunk[br.parent + 1])
       p.junction.extend(cells.chunks[cells.cellFirstChunk[br.parent + 1] - 1].bounds);
+    portalOf[b] = int(cells.portals.size());
     cells.cellPortals[b].push_back(int(cells.portals.size()));
     cells.cellPortals[br.parent].push_back(int(cells.portals.size()));
     cells.portals.push_back(p);
   }
+  addSeams(cells, mesh, chunkOf, chunkOfSlot, portalOf);
   return cells;
 }
 
@@ -284,23 +369,33 @@ void frustumChunks(const AirwayCells& cells, const Camera& camera, int width, in
 
 void visibleChunks(const AirwayCells& cells, const Camera& camera, int width, int height,
                    std::vector<int>& chunks) {
-  double distance = 0;
-  const int start = cells.graph->nearestBranch(camera.position(), &distance);
+  // The cell whose capsule holds the camera: its walls surround it (the
+  // nearest centerline may be a thin bronchus passing by outside the wall).
+  double gap = 0;
+  const int start = deepestBranch(*cells.graph, camera.position(), &gap);
   if (start < 0 || camera.orthoHeight > 0)
     return frustumChunks(cells, camera, width, height, chunks);
   const Branch& b = cells.graph->branches[start];
   const double rmax = *std::max_element(b.radii.begin(), b.radii.end());
-  if (distance > 1.5 * rmax + 2) return frustumChunks(cells, camera, width, height, chunks);
+  if (gap > 0.5 * rmax + 2) return frustumChunks(cells, camera, width, height, chunks);
 
   const Projector proj = projectorFor(camera, width, height);
   struct Item {
     int cell, from;
     Rect rect;
   };
+  // Contacts make the cell graph cyclic: a cell is walked again only with a
+  // rectangle it has not yet been walked with (each such walk grows `seen`).
+  std::vector<Rect> seen(cells.cells());
   std::vector<Item> stack{{start, -1, Rect::full()}};
   while (!stack.empty()) {
     const Item it = stack.back();
     stack.pop_back();
+    Rect& s = seen[it.cell];
+    if (!s.empty() && s.x0 <= it.rect.x0 && s.y0 <= it.rect.y0 && s.x1 >= it.rect.x1 &&
+        s.y1 >= it.rect.y1)
+      continue;
+    s = s | it.rect;
     for (int k = cells.cellFirstChunk[it.cell]; k < cells.cellFirstChunk[it.cell + 1]; ++k)
       if (!(proj.box(cells.chunks[k].bounds) & it.rect).empty()) chunks.push_back(k);
     for (int pi : cells.cellPortals[it.cell]) {
@@ -311,8 +406,12 @@ void visibleChunks(const AirwayCells& cells, const Camera& camera, int width, in
       // the nearest capsule, so some of a cell lie outside its portal's disk.
       // Small bronchi (on a coarse mesh, blobs whose triangles may go to a
       // neighbour's capsule) are not narrowed: they see what their parent sees.
-      const bool small = cells.graph->branches[p.child].radii.front() < kNarrowingRadiusMm;
-      const Rect r = small ? it.rect : (proj.disk(p) | proj.box(p.junction)) & it.rect;
+      // A contact: through the hole its seam bounds, within the chunks around it.
+      const bool small =
+          !p.contact() && cells.graph->branches[p.child].radii.front() < kNarrowingRadiusMm;
+      const Rect r = small         ? it.rect
+                     : p.contact() ? proj.box(p.junction) & it.rect
+                                   : (proj.disk(p) | proj.box(p.junction)) & it.rect;
       if (!r.empty()) stack.push_back({next, it.cell, r});
     }
   }

@@ -274,13 +274,15 @@ struct Renderer::Impl {
   }
 
   // The visible chunks (near ones fine, far ones coarse where the airway has two levels).
+  // `portals`: a perspective tip view, culled by portals from inside the lumen (by the
+  // frustum if the camera found no lumen: twoSided).
   int drawAirway(const RenderAirway& ra, const Camera& cam, int w, int h, bool cull, bool portals) {
     RenderAirway::Gpu& gpu = ra.gpu();
     const AirwayCells& cells = ra.cells();
     chunks.clear();
     if (!cull) {
       for (int k = 0; k < int(cells.chunks.size()); ++k) chunks.push_back(k);
-    } else if (portals) {
+    } else if (portals && !twoSided) {
       visibleChunks(cells, cam, w, h, chunks);
     } else if (window) {
       frustumChunks(cells, cam, w, h, chunks, windowParts);

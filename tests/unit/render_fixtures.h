@@ -1,6 +1,7 @@
 #pragma once
 // Shared anatomies for the render tests: the built-in real tree on a coarse
-// SDF (1 mm; fast to build, the same branches), built once per test binary.
+// SDF (1 mm; fast to build, the same branches), built once per test binary,
+// and at the production spacing (0.5 mm).
 #include <Eigen/Geometry>
 
 #include "model/anatomy/airway.h"
@@ -25,6 +26,12 @@ inline Airway rotatedRealTree(double deg, double spacing = 1.0) {
 
 inline const Airway& realTree() {
   static const Airway a = rotatedRealTree(0);
+  return a;
+}
+
+// The real tree at the production SDF spacing (0.5 mm, 1M triangles), built once.
+inline const Airway& fullSizeRealTree() {
+  static const Airway a = rotatedRealTree(0, 0.5);
   return a;
 }
 
