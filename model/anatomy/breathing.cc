@@ -194,9 +194,10 @@ SdfGrid deformSdf(const SdfGrid& sdf, const CenterlineGraph& graph, double scale
                  lerp(lerp(node(a, b, c + 1), node(a + 1, b, c + 1), fx),
                       lerp(node(a, b + 1, c + 1), node(a + 1, b + 1, c + 1), fx), fy),
                  fz);
-        out.values[std::size_t(out.index(i, j, k))] = sdf.value(x + u.cast<double>());
+        out.set(i, j, k, sdf.value(x + u.cast<double>()));
       }
   });
+  out.prune();
   return out;
 }
 

@@ -79,8 +79,9 @@ Airway mPath(const AirwayOptions& options) {
         const Eigen::Vector2d q(distanceToPolyline2d(corners, p.head<2>()) - half,
                                 std::abs(p.z()) - half);
         const double d = q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
-        sdf.values[sdf.index(i, j, k)] = float(std::clamp(d, -double(sdf.band), double(sdf.band)));
+        sdf.set(i, j, k, float(std::clamp(d, -double(sdf.band), double(sdf.band))));
       }
+  sdf.prune();
   // Entry just inside the open end, so the first link starts in the lumen.
   AirwayOptions o = options;
   if (!o.entry) o.entry = Eigen::Vector3d(0, 1, 0);

@@ -116,11 +116,12 @@ void extendSdf(const ProximalExtension& e, SdfGrid& sdf) {
     const int k = lo.z() + task;
     for (int j = lo.y(); j <= hi.y(); ++j)
       for (int i = lo.x(); i <= hi.x(); ++i) {
-        float& v = grown.values[std::size_t(grown.index(i, j, k))];
         const double d = extensionDistance(e, grown.voxelCenter(i, j, k));
-        v = std::min(v, float(std::clamp(d, -double(sdf.band), double(sdf.band))));
+        const float v = grown.at(i, j, k);
+        grown.set(i, j, k, std::min(v, float(std::clamp(d, -double(sdf.band), double(sdf.band)))));
       }
   });
+  grown.prune();
 }
 
 void extendSurface(const ProximalExtension& e, TriangleMesh& surface) {

@@ -179,12 +179,10 @@ SdfGrid resampleToWorld(const VoxelSdf& sdf, const CtVolume& ct, double spacing)
                                  (c & 4) ? sdf.dims.z() - 1 : 0);
     box.extend(ct.world(sdf.lo.cast<double>() + corner));
   }
-  SdfGrid grid;
-  grid.spacing = spacing;
-  grid.band = sdf.band;
-  grid.origin = box.min();
-  grid.dims = (box.sizes() / spacing).array().floor().cast<int>() + 1;
-  grid.values.assign(std::size_t(grid.dims.cast<std::int64_t>().prod()), sdf.band);
+  // Bricks: only those near the band get values (the voxel SDF, in the CT's
+  // own frame, is dense: the CT's box, 20 M voxels for a CT airway).
+  SdfGrid grid = makeGridAt(box.min(), spacing,
+                            (box.sizes() / spacing).array().floor().cast<int>() + 1, sdf.band);
   const Eigen::Matrix3d indexFromWorld = (ct.direction * ct.spacing.asDiagonal()).inverse();
   const Eigen::Vector3d lo = sdf.lo.cast<double>();
   const std::int64_t sx = 1, sy = sdf.dims.x(), sz = std::int64_t(sdf.dims.x()) * sdf.dims.y();
@@ -251,9 +249,10 @@ SdfGrid resampleToWorld(const VoxelSdf& sdf, const CtVolume& ct, double spacing)
           const float c01 = p[sz] + t.x() * (p[sz + sx] - p[sz]);
           const float c11 = p[sz + sy] + t.x() * (p[sz + sy + sx] - p[sz + sy]);
           const float c0 = c00 + t.y() * (c10 - c00), c1 = c01 + t.y() * (c11 - c01);
-          grid.values[std::size_t(grid.index(i, j, k))] = c0 + t.z() * (c1 - c0);
+          grid.set(i, j, k, c0 + t.z() * (c1 - c0));
         }
   });
+  grid.prune();
   return grid;
 }
 

@@ -244,9 +244,7 @@ SyntheticCt makeSyntheticCt(const CenterlineGraph& fullTree, const SyntheticCtOp
 
   // Distances to the lumen and to the outer wall surface (narrow band).
   const float band = float(std::max(3.0, 3 * h + 3 * o.blurSigma));
-  SdfGrid din;
-  din.origin = ct.origin, din.spacing = h, din.dims = ct.dims, din.band = band;
-  din.values.assign(std::size_t(ct.voxels()), band);
+  SdfGrid din = makeGridAt(ct.origin, h, ct.dims, band);
   SdfGrid dout = din;
   rasterizeCapsules(inner, din, o.threads);
   rasterizeCapsules(outer, dout, o.threads);
@@ -278,14 +276,14 @@ SyntheticCt makeSyntheticCt(const CenterlineGraph& fullTree, const SyntheticCtOp
           if (o.lesionRadius > 0)
             background += (o.lesionHu - background) *
                           coverage((p - out.lesionCenter).norm() - o.lesionRadius, h);
-          const double lumen = coverage(din.values[std::size_t(idx)], h);
-          const double solid = std::max(lumen, coverage(dout.values[std::size_t(idx)], h));
+          const double lumen = coverage(din.at(i, j, k), h);
+          const double solid = std::max(lumen, coverage(dout.at(i, j, k), h));
           hu[std::size_t(idx)] =
               float(lumen * o.airHu + (solid - lumen) * o.wallHu + (1 - solid) * background);
         }
   });
-  din.values = {};
-  dout.values = {};
+  din = SdfGrid();
+  dout = SdfGrid();
   gaussianBlur(hu, ct.dims, o.blurSigma / h, o.threads);
   if (o.sliceFactor > 1) thickSlices(hu, ct, o.sliceFactor);
   ct.hu.resize(hu.size());

@@ -95,7 +95,6 @@ void rasterizeSlab(const std::vector<Capsule>& capsules, SdfGrid& grid, int k0, 
         const int i0 = int(std::clamp(std::floor(sLo / h), double(ilo.x()), ihi.x() + 1.0));
         const int i1 = int(std::clamp(std::ceil(sHi / h), ilo.x() - 1.0, double(ihi.x())));
         if (i0 > i1) continue;
-        float* row = grid.values.data() + grid.index(0, j, k);
         // Along the row, |ap|^2 and ap . ab change by fixed steps: no division per voxel.
         const Eigen::Vector3d ap = grid.voxelCenter(ilo.x(), j, k) - c.a;
         double dot = ap.dot(ab), n2 = ap.squaredNorm(), x = ap.x();
@@ -108,8 +107,8 @@ void rasterizeSlab(const std::vector<Capsule>& capsules, SdfGrid& grid, int k0, 
           const double t = std::clamp(dot * inv, 0.0, 1.0);
           const double d2 = n2 - t * (2 * dot - t * len2);
           if (d2 < far2) {  // beyond the band: stays clamped
-            const float d = float(std::sqrt(std::max(d2, 0.0)) - c.radius);
-            row[i] = std::min(row[i], std::max(d, -grid.band));
+            const float d = std::max(float(std::sqrt(std::max(d2, 0.0)) - c.radius), -grid.band);
+            if (d < grid.at(i, j, k)) grid.set(i, j, k, d);  // std::min: the lower one
           }
           dot += h * ab.x();
           n2 += h * (2 * x + h);
@@ -122,10 +121,12 @@ void rasterizeSlab(const std::vector<Capsule>& capsules, SdfGrid& grid, int k0, 
 }  // namespace
 
 void rasterizeCapsules(const std::vector<Capsule>& capsules, SdfGrid& grid, int threads) {
-  // z-slabs of 8 planes: tasks write disjoint voxels.
-  const int slabs = (grid.dims.z() + 7) / 8;
+  // z-slabs of one brick layer: tasks write disjoint voxels (and bricks).
+  constexpr int kLayer = SdfGrid::kBrick;
+  const int slabs = (grid.dims.z() + kLayer - 1) / kLayer;
   parallelTasks(slabs, threads, [&](int s, int) {
-    rasterizeSlab(capsules, grid, 8 * s, std::min(grid.dims.z(), 8 * s + 8));
+    rasterizeSlab(capsules, grid, kLayer * s, std::min(grid.dims.z(), kLayer * s + kLayer));
+    grid.prune(s, s + 1);  // bricks now all -band (deep inside) become tiles
   });
 }
 

@@ -366,6 +366,13 @@ CapsuleUnionStats rasterizeCapsuleUnion(const std::vector<Capsule>& capsules, Sd
     std::vector<int> ids;
     for (int j = 0; j < grid.dims.y(); ++j)
       for (int i = 0; i < grid.dims.x(); ++i) {
+        // A tile (+-band everywhere) has no node strictly inside the band.
+        if ((i & SdfGrid::kBrickMask) == 0 &&
+            grid.brickKind(grid.brickNumber(i >> SdfGrid::kBrickBits, j >> SdfGrid::kBrickBits,
+                                            k >> SdfGrid::kBrickBits)) != SdfGrid::Brick::kValues) {
+          i += SdfGrid::kBrickMask;
+          continue;
+        }
         const float v = grid.at(i, j, k);
         if (!(v < 0 && v > -grid.band)) continue;
         ++insideBySlab[k];
@@ -392,9 +399,13 @@ CapsuleUnionStats rasterizeCapsuleUnion(const std::vector<Capsule>& capsules, Sd
   // Covered nodes: first the nearest uncovered wall point of any capsule.
   std::vector<double> bound(covered.size());
   const int tasks = int(std::min<std::size_t>(covered.size(), 4096));
-  auto nodePoint = [&](std::int64_t node) {
+  auto nodeVoxel = [&](std::int64_t node) {
     const std::int64_t nx = grid.dims.x(), nxy = nx * grid.dims.y();
-    return grid.voxelCenter(int(node % nx), int(node / nx % grid.dims.y()), int(node / nxy));
+    return Eigen::Vector3i(int(node % nx), int(node / nx % grid.dims.y()), int(node / nxy));
+  };
+  auto nodePoint = [&](std::int64_t node) {
+    const Eigen::Vector3i v = nodeVoxel(node);
+    return grid.voxelCenter(v.x(), v.y(), v.z());
   };
   parallelTasks(tasks, threads, [&](int t, int) {
     std::vector<int> ids;
@@ -449,12 +460,15 @@ CapsuleUnionStats rasterizeCapsuleUnion(const std::vector<Capsule>& capsules, Sd
     for (std::size_t c = covered.size() * t / tasks; c < covered.size() * (t + 1) / tasks; ++c) {
       const std::int64_t node = covered[c];
       const double best = creaseIndex.nearest(nodePoint(node), bound[c]);
-      const float before = grid.values[node];
-      grid.values[node] = -float(std::min(best, double(grid.band)));
-      correction[t] = std::max(correction[t], double(before - grid.values[node]));
+      const Eigen::Vector3i v = nodeVoxel(node);
+      const float before = grid.at(v.x(), v.y(), v.z());
+      const float after = -float(std::min(best, double(grid.band)));
+      grid.set(v.x(), v.y(), v.z(), after);
+      correction[t] = std::max(correction[t], double(before - after));
     }
   });
   stats.maxCorrectionMm = *std::max_element(correction.begin(), correction.end());
+  grid.prune();  // a corrected brick may be -band everywhere now
   return stats;
 }
 

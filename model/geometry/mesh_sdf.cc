@@ -226,24 +226,24 @@ void propagate(const TriangleMesh& m, double limit, const SdfGrid& grid, Cells& 
   }
 }
 
-// Beyond the band each x-row takes the sign of the band's edge it meets.
-void fillBeyondBand(SdfGrid& grid, int threads) {
+// Beyond the band (the voxels without a closest triangle, still +band) each
+// x-row takes the sign of the band's edge it meets.
+void fillBeyondBand(SdfGrid& grid, const Cells& cells, int threads) {
   const int nx = grid.dims.x(), ny = grid.dims.y();
   parallelTasks(grid.dims.z(), threads, [&](int k, int) {  // one z-slice of rows per task
-    for (int r = k * ny; r < (k + 1) * ny; ++r) {
-      float* row = grid.values.data() + std::int64_t(r) * nx;
+    for (int j = 0; j < ny; ++j)
       for (int i = 0; i < nx;) {
-        if (std::isfinite(row[i])) {
+        if (cells.get(i, j, k).triangle >= 0) {
           ++i;
           continue;
         }
         int e = i;
-        while (e < nx && !std::isfinite(row[e])) ++e;
-        const float edge = i > 0 ? row[i - 1] : (e < nx ? row[e] : grid.band);
-        std::fill(row + i, row + e, edge < 0 ? -grid.band : grid.band);
+        while (e < nx && cells.get(e, j, k).triangle < 0) ++e;
+        const float edge = i > 0 ? grid.at(i - 1, j, k) : (e < nx ? grid.at(e, j, k) : grid.band);
+        if (edge < 0)
+          for (int x = i; x < e; ++x) grid.set(x, j, k, -grid.band);
         i = e;
       }
-    }
   });
 }
 
@@ -251,7 +251,7 @@ void fillBeyondBand(SdfGrid& grid, int threads) {
 
 void rasterizeMesh(const TriangleMesh& m, SdfGrid& grid, int threads) {
   const double h = grid.spacing;
-  std::fill(grid.values.begin(), grid.values.end(), std::numeric_limits<float>::infinity());
+  grid.reset();  // every voxel +band: beyond the band outside, where nothing is written
   Cells cells(grid.dims, kNoCell);
   nearSurface(m, 1.0 * h, grid, cells, threads);
   propagate(m, grid.band + 1.5 * h, grid, cells);
@@ -267,13 +267,14 @@ void rasterizeMesh(const TriangleMesh& m, SdfGrid& grid, int threads) {
           const Closest c =
               closestOnTriangle<double>(x, pos(m, tri[0]), pos(m, tri[1]), pos(m, tri[2]));
           const float v = std::min(cell.distance, grid.band);
-          grid.values[grid.index(i, j, k)] =
-              (x - c.point).dot(pn.of(cell.triangle, c.feature, m.triangles)) < 0 ? -v : v;
+          grid.set(i, j, k,
+                   (x - c.point).dot(pn.of(cell.triangle, c.feature, m.triangles)) < 0 ? -v : v);
         },
         layer0, layer1);
   };
   parallelTasks(cells.layers(), threads, [&](int layer, int) { sign(layer, layer + 1); });
-  fillBeyondBand(grid, threads);
+  fillBeyondBand(grid, cells, threads);
+  grid.prune();
 }
 
 }  // namespace endoguide

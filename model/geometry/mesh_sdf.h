@@ -15,7 +15,7 @@
 
 namespace endoguide {
 
-// Fills grid.values with the signed distance to the closed mesh (negative
+// Fills the grid with the signed distance to the closed mesh (negative
 // inside, clamped to +-grid.band) on up to `threads` threads (0 = all;
 // parallelTasks over brick layers along z): the result does not depend on
 // the thread count.

@@ -1,11 +1,19 @@
 #pragma once
-// The lumen as a signed distance field on a dense regular grid: mm, negative
-// inside the lumen. Values beyond the narrow band around the wall are clamped
-// to +-band; queries outside the grid return +band (outside the lumen).
+// The lumen as a signed distance field on a regular grid: mm, negative inside
+// the lumen. Values beyond the narrow band around the wall are clamped to
+// +-band; queries outside the grid return +band (outside the lumen).
+//
+// Storage: bricks of 8x8x8 voxels. A brick whose voxels are all +band or all
+// -band (far outside, deep inside) is a constant tile and costs no memory; a
+// brick is given its own 512 values when a voxel of it is first set to
+// something else (set() may run on many threads at once, for distinct
+// voxels). prune() turns bricks that became constant back into tiles. Every
+// read gives the bits a dense array would hold.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "model/base/check.h"
@@ -13,22 +21,49 @@
 namespace endoguide {
 
 struct SdfGrid {
+  static constexpr int kBrickBits = 3, kBrick = 1 << kBrickBits, kBrickMask = kBrick - 1;
+  static constexpr int kBrickVoxels = kBrick * kBrick * kBrick;
+
+  // The lattice, fixed by makeGrid / makeGridAt: dims and band must not be
+  // changed afterwards (the bricks are sized by dims, the tiles hold +-band).
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // world position of voxel (0,0,0), mm
   double spacing = 1.0;                              // voxel edge, mm
   Eigen::Vector3i dims = Eigen::Vector3i::Zero();    // voxels per axis
   float band = 0.0f;                                 // |values| <= band, mm
-  std::vector<float> values;                         // (dims.prod()) x fastest, then y, z; mm
 
+  SdfGrid() = default;
+  SdfGrid(const SdfGrid& other);
+  SdfGrid(SdfGrid&& other) noexcept;
+  SdfGrid& operator=(const SdfGrid& other);
+  SdfGrid& operator=(SdfGrid&& other) noexcept;
+  ~SdfGrid();
+
+  // A voxel's number, x fastest, then y, z (not a storage offset).
   std::int64_t index(int i, int j, int k) const {
     CHECK(i >= 0 && j >= 0 && k >= 0 && i < dims.x() && j < dims.y() && k < dims.z());
     return i + std::int64_t(dims.x()) * (j + std::int64_t(dims.y()) * k);
   }
+  std::int64_t voxels() const { return dims.cast<std::int64_t>().prod(); }
   Eigen::Vector3d voxelCenter(int i, int j, int k) const {
     return origin + spacing * Eigen::Vector3d(i, j, k);
   }
-  float at(int i, int j, int k) const { return values[index(i, j, k)]; }
-  void set(int i, int j, int k, float v) { values[index(i, j, k)] = v; }
-  bool empty() const { return values.empty(); }
+  float at(int i, int j, int k) const {
+    CHECK(i >= 0 && j >= 0 && k >= 0 && i < dims.x() && j < dims.y() && k < dims.z());
+    return brickData(brickOf(i, j, k))[local(i, j, k)];
+  }
+  // Threads may set distinct voxels at once (also of one brick).
+  void set(int i, int j, int k, float v) {
+    CHECK(i >= 0 && j >= 0 && k >= 0 && i < dims.x() && j < dims.y() && k < dims.z());
+    const std::size_t b = brickOf(i, j, k);
+    const int l = local(i, j, k);
+    const float* p = brickData(b);
+    if (isTile(p)) {
+      if (sameBits(p[l], v)) return;
+      p = own(b);
+    }
+    const_cast<float*>(p)[l] = v;
+  }
+  bool empty() const { return bricks_.empty(); }
 
   // Trilinear value at a world point, mm.
   float value(const Eigen::Vector3d& p) const {
@@ -39,12 +74,24 @@ struct SdfGrid {
     if (i < 0 || j < 0 || k < 0 || i + 1 >= dims.x() || j + 1 >= dims.y() || k + 1 >= dims.z())
       return band;
     const float fx = float(gx - i), fy = float(gy - j), fz = float(gz - k);
-    const std::int64_t sx = 1, sy = dims.x(), sz = std::int64_t(dims.x()) * dims.y();
-    const float* c = values.data() + index(i, j, k);
-    const float c00 = c[0] + fx * (c[sx] - c[0]);
-    const float c10 = c[sy] + fx * (c[sy + sx] - c[sy]);
-    const float c01 = c[sz] + fx * (c[sz + sx] - c[sz]);
-    const float c11 = c[sz + sy] + fx * (c[sz + sy + sx] - c[sz + sy]);
+    float c[8];  // corner (a, b, c) at c[a + 2 b + 4 c]
+    if ((i & kBrickMask) != kBrickMask && (j & kBrickMask) != kBrickMask &&
+        (k & kBrickMask) != kBrickMask) {
+      // The eight corners share a brick: one lookup.
+      const float* q = brickData(brickOf(i, j, k)) + local(i, j, k);
+      constexpr int sy = kBrick, sz = kBrick * kBrick;
+      c[0] = q[0], c[1] = q[1], c[2] = q[sy], c[3] = q[sy + 1];
+      c[4] = q[sz], c[5] = q[sz + 1], c[6] = q[sz + sy], c[7] = q[sz + sy + 1];
+    } else {
+      for (int n = 0; n < 8; ++n) {
+        const int a = i + (n & 1), b = j + (n >> 1 & 1), e = k + (n >> 2);
+        c[n] = brickData(brickOf(a, b, e))[local(a, b, e)];
+      }
+    }
+    const float c00 = c[0] + fx * (c[1] - c[0]);
+    const float c10 = c[2] + fx * (c[3] - c[2]);
+    const float c01 = c[4] + fx * (c[5] - c[4]);
+    const float c11 = c[6] + fx * (c[7] - c[6]);
     const float c0 = c00 + fy * (c10 - c00), c1 = c01 + fy * (c11 - c01);
     return c0 + fz * (c1 - c0);
   }
@@ -60,7 +107,70 @@ struct SdfGrid {
   Eigen::Vector3d maxCorner() const {
     return origin + spacing * (dims.cast<double>().array() - 1).matrix();
   }
+
+  // Bricks: brick (bi, bj, bk) holds voxels [8 bi, 8 bi + 8) x ... (those
+  // beyond dims are padding, never read); inside a brick x is fastest, then
+  // y, z. A brick is a tile (+band or -band everywhere) or has its values.
+  enum class Brick { kPlus, kMinus, kValues };
+  Eigen::Vector3i brickDims() const { return (dims.array() + kBrickMask) / kBrick; }
+  std::size_t bricks() const { return bricks_.size(); }
+  std::size_t brickNumber(int bi, int bj, int bk) const {
+    const Eigen::Vector3i n = brickDims();
+    return std::size_t(bi + std::int64_t(n.x()) * (bj + std::int64_t(n.y()) * bk));
+  }
+  Brick brickKind(std::size_t b) const {
+    const float* p = brickData(b);
+    return p == tiles_.get()                  ? Brick::kPlus
+           : p == tiles_.get() + kBrickVoxels ? Brick::kMinus
+                                              : Brick::kValues;
+  }
+  // The brick's 512 values (a tile's shared ones too).
+  const float* brickValues(std::size_t b) const { return brickData(b); }
+  // The brick's own values, allocated (filled from its tile) if it had none.
+  float* brickForWrite(std::size_t b) { return const_cast<float*>(own(b)); }
+  // Makes the brick a tile, dropping its values.
+  void setTile(std::size_t b, bool minus);
+  std::size_t valueBricks() const;  // bricks with their own values
+  std::size_t memoryBytes() const;  // values, tiles and brick table
+  // Bricks whose values are all +band or all -band (bit for bit) become
+  // tiles; those of the brick layers [layer0, layer1) along z (-1: all), so
+  // tasks may prune disjoint layers at once.
+  void prune(int layer0 = 0, int layer1 = -1);
+  // Every voxel +band (every brick a tile), on the lattice as it is set.
+  void reset();
+  // The values of the voxel box [lo, lo + size) (inside the grid) into
+  // out[size.prod()], x fastest, then y, z: brick row by brick row.
+  void readBox(const Eigen::Vector3i& lo, const Eigen::Vector3i& size, float* out) const;
+
+ private:
+  std::size_t brickOf(int i, int j, int k) const {
+    const Eigen::Vector3i n = brickDims();
+    return std::size_t((i >> kBrickBits) +
+                       std::int64_t(n.x()) *
+                           ((j >> kBrickBits) + std::int64_t(n.y()) * (k >> kBrickBits)));
+  }
+  static int local(int i, int j, int k) {
+    return (i & kBrickMask) | ((j & kBrickMask) << kBrickBits) |
+           ((k & kBrickMask) << (2 * kBrickBits));
+  }
+  const float* brickData(std::size_t b) const {
+    return __atomic_load_n(&bricks_[b], __ATOMIC_ACQUIRE);
+  }
+  bool isTile(const float* p) const {
+    return p == tiles_.get() || p == tiles_.get() + kBrickVoxels;
+  }
+  static bool sameBits(float a, float b);
+  const float* own(std::size_t b);  // the brick's own values (allocated on first use)
+  void release();
+
+  std::vector<const float*> bricks_;  // per brick: its own values (new[]) or a tile of tiles_
+  std::unique_ptr<float[]> tiles_;    // 2 x 512: +band, -band
 };
+
+// Every voxel of a and b holds the same bits, on the same lattice.
+bool sameValues(const SdfGrid& a, const SdfGrid& b);
+// Every value, x fastest, then y, z: a dense copy, for tests and small grids.
+std::vector<float> denseValues(const SdfGrid& grid);
 
 // An empty grid covering [lo, hi] (mm) plus a margin, every value = band.
 SdfGrid makeGrid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double spacing, float band);

@@ -145,73 +145,63 @@ struct In {
   }
 };
 
-// The SDF: its lattice and runs in storage order, varint(length << 2 |
-// kind), kind 0 = +band, 1 = -band, 2 = literal values. The literals go to
-// their own section of the file, stored as they are (distances do not
-// compress), read in place.
-enum RunKind { kPlus = 0, kMinus = 1, kLiteral = 2 };
+// The SDF: its lattice, then one byte per brick (SdfGrid's order): 0 = a
+// +band tile, 1 = a -band tile, 2 = values. The values (512 floats a brick,
+// padding too) go to their own section of the file, stored as they are
+// (distances do not compress), read in place.
+enum BrickKind : std::uint8_t { kPlus = 0, kMinus = 1, kValues = 2 };
+constexpr std::size_t kBrickFloats = SdfGrid::kBrickVoxels;
 
 void writeSdf(Out& out, std::vector<float>& literals, const SdfGrid& g) {
   out.v3(g.origin);
   out.pod(g.spacing);
   for (int i = 0; i < 3; ++i) out.pod(std::int32_t(g.dims[i]));
-  const float* v = g.values.data();
-  const std::size_t n = g.values.size();
-  // The bit patterns, so -0.0f and NaN round-trip as they are.
-  std::uint32_t plus, minus;
-  const float mb = -g.band;
-  std::memcpy(&plus, &g.band, 4);
-  std::memcpy(&minus, &mb, 4);
-  auto kindOf = [&](std::size_t i) {
-    std::uint32_t b;
-    std::memcpy(&b, v + i, 4);
-    return b == plus ? kPlus : b == minus ? kMinus : kLiteral;
-  };
-  Out runs;
-  std::uint64_t count = 0;
-  for (std::size_t i = 0; i < n;) {
-    const RunKind kind = kindOf(i);
-    std::size_t j = i + 1;
-    while (j < n && kindOf(j) == kind) ++j;
-    runs.varint(std::uint64_t(j - i) << 2 | kind);
-    if (kind == kLiteral) literals.insert(literals.end(), v + i, v + j);
-    ++count;
-    i = j;
+  std::string kinds(g.bricks(), '\0');
+  std::size_t valueBricks = 0;
+  for (std::size_t b = 0; b < g.bricks(); ++b) {
+    const SdfGrid::Brick k = g.brickKind(b);
+    kinds[b] = char(k == SdfGrid::Brick::kPlus    ? kPlus
+                    : k == SdfGrid::Brick::kMinus ? kMinus
+                                                  : kValues);
+    valueBricks += k == SdfGrid::Brick::kValues;
   }
-  out.pod(count);
-  out.s.append(runs.s);
+  literals.reserve(literals.size() + valueBricks * kBrickFloats);
+  for (std::size_t b = 0; b < g.bricks(); ++b)
+    if (kinds[b] == char(kValues))
+      literals.insert(literals.end(), g.brickValues(b), g.brickValues(b) + kBrickFloats);
+  out.pod(std::uint64_t(kinds.size()));
+  out.s.append(kinds);
 }
 
-// The lattice and runs (checked against the grid's n voxels and the
-// literals' count); the values are filled in later (applyRuns).
-struct SdfRuns {
-  SdfGrid grid;  // without values
-  std::vector<std::uint64_t> runs;
+// The lattice and the bricks' kinds (checked against the grid's n voxels and
+// the literals' count); the values are filled in later (applyBricks).
+struct SdfBricks {
+  Eigen::Vector3d origin;
+  double spacing = 1;
+  Eigen::Vector3i dims;
+  std::string kinds;
 };
 
-SdfRuns readSdf(In& in, std::uint64_t n, std::uint64_t literalCount) {
-  SdfRuns r;
-  SdfGrid& g = r.grid;
-  g.origin = in.v3();
-  g.spacing = in.pod<double>();
-  for (int i = 0; i < 3; ++i) g.dims[i] = in.pod<std::int32_t>();
-  if (g.dims.minCoeff() < 0 || n != std::uint64_t(g.dims.cast<std::int64_t>().prod()))
+SdfBricks readSdf(In& in, std::uint64_t n, std::uint64_t literalCount) {
+  SdfBricks r;
+  r.origin = in.v3();
+  r.spacing = in.pod<double>();
+  for (int i = 0; i < 3; ++i) r.dims[i] = in.pod<std::int32_t>();
+  if (r.dims.minCoeff() < 0 || n != std::uint64_t(r.dims.cast<std::int64_t>().prod()))
     bad("SDF dims and value count disagree");
-  if (!(g.spacing > 0) || !std::isfinite(g.spacing)) bad("SDF spacing not > 0");
+  if (!(r.spacing > 0) || !std::isfinite(r.spacing)) bad("SDF spacing not > 0");
   const auto count = in.pod<std::uint64_t>();
-  if (count > in.s.size() - in.pos) bad("payload truncated (runs)");
-  r.runs.reserve(count);
-  std::uint64_t total = 0, literals = 0;
-  for (std::uint64_t k = 0; k < count; ++k) {
-    const std::uint64_t run = in.varint();
-    const std::uint64_t length = run >> 2;
-    if ((run & 3) > kLiteral || length == 0 || length > n - total) bad("bad SDF run");
-    total += length;
-    if ((run & 3) == kLiteral) literals += length;
-    r.runs.push_back(run);
+  const Eigen::Vector3i bdims = (r.dims.array() + SdfGrid::kBrickMask) / SdfGrid::kBrick;
+  if (count != std::uint64_t(bdims.cast<std::int64_t>().prod())) bad("SDF brick count disagrees");
+  in.need(count);
+  r.kinds.assign(in.s.substr(in.pos, count));
+  in.pos += count;
+  std::uint64_t values = 0;
+  for (const char k : r.kinds) {
+    if (std::uint8_t(k) > kValues) bad("bad SDF brick kind");
+    values += std::uint8_t(k) == kValues;
   }
-  if (total != n) bad("SDF runs do not cover the grid");
-  if (literals != literalCount) bad("SDF literal count does not match");
+  if (values * kBrickFloats != literalCount) bad("SDF literal count does not match");
   return r;
 }
 
@@ -225,25 +215,22 @@ void releasePages(const char* from, const char* to) {
   if (b > a) ::madvise(reinterpret_cast<void*>(a), b - a, MADV_DONTNEED);
 }
 
-// Writes the runs' -band and literal values into v (already +band); the
-// literals read in order from `lit`. `mapped`: lit is a file mapping, whose
+// The bricks' tiles and values into `grid` (every brick a +band tile); the
+// values read in order from `lit`. `mapped`: lit is a file mapping, whose
 // pages are given back as they are used (4 MiB at a time).
-void applyRuns(const std::vector<std::uint64_t>& runs, float* v, const char* lit, float band,
-               bool mapped) {
+void applyBricks(const std::string& kinds, SdfGrid& grid, const char* lit, bool mapped) {
   const char* released = lit;
-  for (const std::uint64_t run : runs) {
-    const std::size_t length = std::size_t(run >> 2);
-    if ((run & 3) == kMinus)
-      std::fill(v, v + length, -band);
-    else if ((run & 3) == kLiteral) {
-      std::memcpy(v, lit, length * 4);
-      lit += length * 4;
+  for (std::size_t b = 0; b < kinds.size(); ++b) {
+    if (std::uint8_t(kinds[b]) == kMinus) {
+      grid.setTile(b, true);
+    } else if (std::uint8_t(kinds[b]) == kValues) {
+      std::memcpy(grid.brickForWrite(b), lit, kBrickFloats * 4);
+      lit += kBrickFloats * 4;
       if (mapped && lit - released >= (std::ptrdiff_t(4) << 20)) {
         releasePages(released, lit);
         released = lit;
       }
     }
-    v += length;
   }
   if (mapped) releasePages(released, lit);
 }
@@ -574,7 +561,7 @@ fs::path anatomyCacheFile(const fs::path& dir, const std::string& key) {
 
 // The file: a header (magic, format, key, the grid's voxel count and band,
 // the sections' sizes) with its own XXH64, then the payload (zstd: source,
-// SDF lattice and runs, centerline, landmarks, surface, proximal extension
+// SDF lattice and brick kinds, centerline, landmarks, surface, proximal extension
 // and its note), then the SDF's literal values as they are; one XXH64 over
 // both sections.
 namespace {
@@ -613,7 +600,7 @@ EncodedAirway encodeParts(const Airway& a, const std::string& fullKey) {
   file.s.append(kMagic, 8);
   file.pod(kAnatomyCacheFormat);
   file.str(fullKey);
-  file.pod(std::uint64_t(a.sdf.values.size()));
+  file.pod(std::uint64_t(a.sdf.voxels()));
   file.pod(a.sdf.band);
   file.pod(std::uint64_t(payload.s.size()));
   file.pod(std::uint64_t(z.size()));
@@ -657,7 +644,7 @@ Airway decode(std::string_view bytes, const std::string& fullKey, bool mapped) {
   const auto sum = head.pod<std::uint64_t>();
   // Sizes are now the writer's: bounded before anything is allocated.
   if (n > std::uint64_t(kMaxSdfVoxels) || !std::isfinite(band) || rawSize > kMaxPayloadBytes ||
-      literalCount > n)
+      literalCount / kBrickFloats > n)
     bad("sizes out of range");
   // The build refuses a grid beyond the memory budget (chooseSpacing): a
   // file is used only where the build would have passed, else it builds
@@ -667,23 +654,6 @@ Airway decode(std::string_view bytes, const std::string& fullKey, bool mapped) {
     bad("file length does not match (truncated or extended)");
   const std::string_view z = bytes.substr(head.pos, zSize);
   const std::string_view lit = bytes.substr(head.pos + zSize);
-
-  // The grid's +band fill (the longest step: page faults) runs beside the rest.
-  std::vector<float> values;
-  std::exception_ptr fillError;
-  std::thread fill([&] {
-    try {
-      values.assign(std::size_t(n), band);
-    } catch (...) {
-      fillError = std::current_exception();
-    }
-  });
-  struct Join {
-    std::thread& t;
-    ~Join() {
-      if (t.joinable()) t.join();
-    }
-  } join{fill};
 
   if (xxh64(lit, xxh64(z)) != sum) bad("checksum mismatch");
   if (mapped) releasePages(lit.data(), lit.data() + lit.size());  // read again at the end
@@ -695,7 +665,7 @@ Airway decode(std::string_view bytes, const std::string& fullKey, bool mapped) {
   In in{raw};
   Airway a;
   a.source = in.str();
-  SdfRuns sdf = readSdf(in, n, literalCount);
+  const SdfBricks sdf = readSdf(in, n, literalCount);
   a.centerline = readGraph(in);
   a.landmarks = readLandmarks(in);
   a.surface = readMesh(in);
@@ -703,12 +673,8 @@ Airway decode(std::string_view bytes, const std::string& fullKey, bool mapped) {
   a.proximalNote = in.str();
   if (in.pos != raw.size()) bad("payload has trailing bytes");
 
-  fill.join();
-  if (fillError) std::rethrow_exception(fillError);
-  a.sdf = std::move(sdf.grid);
-  a.sdf.band = band;
-  a.sdf.values = std::move(values);
-  applyRuns(sdf.runs, a.sdf.values.data(), lit.data(), band, mapped);
+  a.sdf = makeGridAt(sdf.origin, sdf.spacing, sdf.dims, band);
+  applyBricks(sdf.kinds, a.sdf, lit.data(), mapped);
   return a;
 }
 

@@ -44,7 +44,7 @@
 namespace endoguide {
 
 inline constexpr std::int64_t kDefaultAnatomyCacheBytes = std::int64_t(2) << 30;  // 2 GiB
-inline constexpr std::uint32_t kAnatomyCacheFormat = 1;
+inline constexpr std::uint32_t kAnatomyCacheFormat = 2;  // 2: the SDF as bricks
 
 struct AnatomyCacheSettings {
   bool enabled = false;                               // the library default; the app turns it on

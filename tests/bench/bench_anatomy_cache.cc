@@ -45,7 +45,7 @@ void BM_RealTreeCold(benchmark::State& state) {
   for (auto _ : state) {
     fs::remove_all(cache.dir);
     Airway a = loadAnatomyFile(builtinTreePath(), realTreeOptions(spacing));
-    benchmark::DoNotOptimize(a.sdf.values.data());
+    benchmark::DoNotOptimize(a.sdf.at(0, 0, 0));
     fileMb = double(fs::file_size(lastAnatomyCacheEvent().file)) / 1e6;
   }
   state.counters["file_MB"] = fileMb;
@@ -68,8 +68,8 @@ void BM_RealTreeWarm(benchmark::State& state) {
   for (auto _ : state) {
     Airway a = loadAnatomyFile(builtinTreePath(), realTreeOptions(spacing));
     if (lastAnatomyCacheEvent().outcome != AnatomyCacheEvent::Hit) state.SkipWithError("no hit");
-    values = a.sdf.values.size();
-    benchmark::DoNotOptimize(a.sdf.values.data());
+    values = std::size_t(a.sdf.voxels());
+    benchmark::DoNotOptimize(a.sdf.at(0, 0, 0));
   }
   state.counters["file_MB"] = double(fs::file_size(file)) / 1e6;
   state.counters["dense_MB"] = double(values) * 4 / 1e6;
@@ -88,7 +88,7 @@ void BM_DecodeRealTree(benchmark::State& state) {
   }();
   for (auto _ : state) {
     Airway a = decodeAirwayFile(bytes, "k");
-    benchmark::DoNotOptimize(a.sdf.values.data());
+    benchmark::DoNotOptimize(a.sdf.at(0, 0, 0));
   }
   state.counters["file_MB"] = double(bytes.size()) / 1e6;
 }

@@ -43,7 +43,7 @@ std::uint64_t fnv(const std::vector<T>& v, std::uint64_t h) {
 
 // The result bit for bit, folded to 52 bits (a benchmark counter is a double).
 double fingerprint(const Airway& a) {
-  std::uint64_t h = fnv(a.sdf.values, 1469598103934665603ull);
+  std::uint64_t h = fnv(denseValues(a.sdf), 1469598103934665603ull);
   h = fnv(a.surface.vertices, h);
   h = fnv(a.surface.triangles, h);
   for (const Branch& b : a.centerline.branches) h = fnv(b.radii, fnv(b.points, h));
@@ -89,7 +89,7 @@ void BM_CtToAirway(benchmark::State& state) {
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     result = airwayFromCt(ct);
     cpu = processCpuSeconds() - cpu0;
-    benchmark::DoNotOptimize(result.airway.sdf.values.data());
+    benchmark::DoNotOptimize(result.airway.sdf.at(0, 0, 0));
   }
   const Airway& a = result.airway;
   state.counters["cpu_s"] = cpu;

@@ -49,7 +49,7 @@ void BM_AirwayFromMesh(benchmark::State& state) {
     const Airway a = airwayFromMesh(mesh, "bench", {});
     state.counters["branches"] = double(a.centerline.branches.size());
     state.counters["generations"] = a.centerline.generations();
-    state.counters["voxels"] = double(a.sdf.values.size());
+    state.counters["voxels"] = double(a.sdf.voxels());
     state.counters["triangles"] = double(mesh.triangles.size());
   }
 }
@@ -67,7 +67,7 @@ void BM_RasterizeMesh(benchmark::State& state) {
   for (auto _ : state) {
     SdfGrid grid = makeGrid(box.min().cast<double>(), box.max().cast<double>(), 0.5, 8.0f);
     rasterizeMesh(closed.mesh, grid);
-    benchmark::DoNotOptimize(grid.values.data());
+    benchmark::DoNotOptimize(grid.at(0, 0, 0));
   }
 }
 BENCHMARK(BM_RasterizeMesh)->Unit(benchmark::kMillisecond)->Iterations(1);

@@ -144,8 +144,9 @@ void BM_Dense(benchmark::State& state) {
   std::size_t i = 0;
   for (auto _ : state) benchmark::DoNotOptimize(c.sdf.value(c.points[i++ & 4095]));
   state.counters["build_ms"] = c.buildMs;
-  state.counters["MB"] = double(c.sdf.values.size()) * 4 / 1e6;
-  state.counters["voxels_M"] = double(c.sdf.values.size()) / 1e6;
+  state.counters["MB"] = double(c.sdf.memoryBytes()) / 1e6;  // bricks (the grid's own storage)
+  state.counters["dense_MB"] = double(c.sdf.voxels()) * 4 / 1e6;
+  state.counters["voxels_M"] = double(c.sdf.voxels()) / 1e6;
   state.counters["peak_rss_MB"] = c.rssAfterBuildMb;
 }
 

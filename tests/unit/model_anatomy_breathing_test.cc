@@ -225,7 +225,7 @@ TEST(Breathing, WarpDoesNotDependOnTheThreadCount) {
   const SdfGrid three = deformSdf(before.sdf, g, 1.08, 2.0, 3);
   EXPECT_EQ(one.origin, three.origin);
   EXPECT_EQ(one.dims, three.dims);
-  EXPECT_EQ(one.values, three.values);
+  EXPECT_TRUE(sameValues(one, three));
   // Inspiration grows the grid to hold the longer tree, its lumen inside.
   const CenterlineGraph moved = deformCenterline(g, breathingDeformation(g, 1.08));
   bool outside = false;

@@ -115,8 +115,8 @@ TEST(AnatomyCache, FileRoundTripKeepsEveryField) {
   const std::string file = encodeAirwayFile(a, "key");
   const Airway b = decodeAirwayFile(file, "key");
   EXPECT_TRUE(encodeAirwayFile(b, "key") == file);  // bytes of every field
-  ASSERT_EQ(a.sdf.values.size(), b.sdf.values.size());
-  EXPECT_EQ(std::memcmp(a.sdf.values.data(), b.sdf.values.data(), a.sdf.values.size() * 4), 0);
+  EXPECT_TRUE(sameValues(a.sdf, b.sdf));
+  EXPECT_EQ(a.sdf.valueBricks(), b.sdf.valueBricks());  // tiles stay tiles
   EXPECT_EQ(a.sdf.dims, b.sdf.dims);
   EXPECT_EQ(a.sdf.origin, b.sdf.origin);
   EXPECT_EQ(a.centerline.branches.size(), b.centerline.branches.size());
@@ -125,29 +125,37 @@ TEST(AnatomyCache, FileRoundTripKeepsEveryField) {
   EXPECT_EQ(a.proximal.reference, b.proximal.reference);
   EXPECT_EQ(a.proximalNote, b.proximalNote);
   EXPECT_EQ(a.source, b.source);
-  // Mostly +-band: the file is far smaller than the dense grid.
-  EXPECT_LT(file.size(), a.sdf.values.size() * 4 / 4);
+  // Mostly +-band: the file is far smaller than the dense grid (at 1.5 mm the
+  // 8 mm band fills a quarter of the bricks), and about the bricks' values.
+  EXPECT_LT(file.size(), std::size_t(a.sdf.voxels()) * 4 / 2);
+  EXPECT_LT(file.size(), a.sdf.valueBricks() * SdfGrid::kBrickVoxels * 4 + (8u << 20));
 }
 
-TEST(AnatomyCache, SdfRunsRoundTripAnyValuesBitForBit) {
+TEST(AnatomyCache, SdfBricksRoundTripAnyValuesBitForBit) {
   std::mt19937 rng(3);
   for (int trial = 0; trial < 50; ++trial) {
     Airway a;
-    a.sdf.dims = Eigen::Vector3i(1 + int(rng() % 9), 1 + int(rng() % 9), 1 + int(rng() % 9));
-    a.sdf.band = 2.5f;
-    const std::size_t n = std::size_t(a.sdf.dims.prod());
-    a.sdf.values.resize(n);
-    for (auto& v : a.sdf.values) {
-      const unsigned r = rng() % 6;
-      v = r == 0   ? 2.5f
-          : r == 1 ? -2.5f
-          : r == 2 ? -0.0f
-          : r == 3 ? std::numeric_limits<float>::quiet_NaN()
-                   : float(rng() % 1000) / 200 - 2.5f;
-    }
+    const Eigen::Vector3i dims(1 + int(rng() % 19), 1 + int(rng() % 19), 1 + int(rng() % 19));
+    a.sdf = makeGridAt(Eigen::Vector3d(0.5, -1, 2), 0.75, dims, 2.5f);
+    // Mostly one kind per trial (whole bricks of +band or -band: tiles), some mixed.
+    const unsigned mostly = rng() % 4;
+    for (int k = 0; k < dims.z(); ++k)
+      for (int j = 0; j < dims.y(); ++j)
+        for (int i = 0; i < dims.x(); ++i) {
+          const unsigned r = rng() % 24 < 20 ? mostly : rng() % 6;
+          a.sdf.set(i, j, k,
+                    r == 0   ? 2.5f
+                    : r == 1 ? -2.5f
+                    : r == 2 ? -0.0f
+                    : r == 3 ? std::numeric_limits<float>::quiet_NaN()
+                             : float(rng() % 1000) / 200 - 2.5f);
+        }
+    if (trial % 2) a.sdf.prune();
     const Airway b = decodeAirwayFile(encodeAirwayFile(a, "k"), "k");
-    ASSERT_EQ(b.sdf.values.size(), n);
-    EXPECT_EQ(std::memcmp(a.sdf.values.data(), b.sdf.values.data(), n * 4), 0) << trial;
+    ASSERT_EQ(b.sdf.dims, dims);
+    const std::vector<float> va = denseValues(a.sdf), vb = denseValues(b.sdf);
+    EXPECT_EQ(std::memcmp(va.data(), vb.data(), va.size() * 4), 0) << trial;
+    EXPECT_EQ(a.sdf.valueBricks(), b.sdf.valueBricks()) << trial;
   }
 }
 

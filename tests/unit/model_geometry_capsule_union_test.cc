@@ -154,7 +154,7 @@ TEST(CapsuleUnionSdf, SameForAnyThreadCount) {
   SdfGrid a = makeGrid({-12, -8, -38}, {14, 8, 3}, 0.5, 6.0f), b = a;
   rasterizeCapsuleUnion(c.capsules, a, 1);
   rasterizeCapsuleUnion(c.capsules, b, 2);
-  EXPECT_EQ(a.values, b.values);
+  EXPECT_TRUE(sameValues(a, b));
 }
 
 }  // namespace

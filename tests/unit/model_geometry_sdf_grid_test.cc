@@ -26,20 +26,20 @@ TEST(SdfGrid, MadeUpFrontEqualsGrownAfterwards) {
     const Eigen::Vector3d alsoLo(u(rng), u(rng), u(rng) - 40), alsoHi = alsoLo.array() + 20;
     SdfGrid grown = makeGrid(lo, hi, h, 4.0f);
     // Something written before growing stays on its lattice point.
-    std::uniform_int_distribution<int> pick(0, int(grown.values.size()) - 1);
+    std::uniform_int_distribution<int> pick(0, int(grown.voxels()) - 1);
     std::vector<std::pair<Eigen::Vector3d, float>> written;
     for (int i = 0; i < 50; ++i) {
       const int n = pick(rng);
       const int x = n % grown.dims.x(), y = (n / grown.dims.x()) % grown.dims.y(),
                 z = n / (grown.dims.x() * grown.dims.y());
-      grown.values[std::size_t(n)] = -float(i) / 16;
+      grown.set(x, y, z, -float(i) / 16);
       written.emplace_back(grown.voxelCenter(x, y, z), -float(i) / 16);
     }
     growGrid(grown, alsoLo, alsoHi);
     const SdfGrid upFront = makeGrid(lo, hi, h, 4.0f, Eigen::AlignedBox3d(alsoLo, alsoHi));
     EXPECT_EQ(upFront.dims, grown.dims);
     EXPECT_EQ(upFront.origin, grown.origin);  // bit for bit: the same arithmetic
-    EXPECT_EQ(upFront.values.size(), grown.values.size());
+    EXPECT_EQ(upFront.voxels(), grown.voxels());
     // Both cover the box and the original one.
     for (const Eigen::Vector3d& p : {lo, hi, alsoLo, alsoHi}) {
       EXPECT_TRUE((p.array() >= upFront.origin.array() - 1e-9).all());
@@ -51,20 +51,21 @@ TEST(SdfGrid, MadeUpFrontEqualsGrownAfterwards) {
       EXPECT_LT((g - ijk.cast<double>()).norm(), 1e-6);  // still a lattice point
       EXPECT_EQ(grown.at(ijk.x(), ijk.y(), ijk.z()), v);
     }
-    EXPECT_EQ(std::count(upFront.values.begin(), upFront.values.end(), 4.0f),
-              std::ptrdiff_t(upFront.values.size()));
+    const std::vector<float> all = denseValues(upFront);
+    EXPECT_EQ(std::count(all.begin(), all.end(), 4.0f), std::ptrdiff_t(all.size()));
+    EXPECT_EQ(upFront.valueBricks(), 0u);  // nothing written: tiles only
   }
 }
 
 TEST(SdfGrid, GrowingACoveredBoxCopiesNothing) {
   SdfGrid grid = makeGrid({0, 0, 0}, {20, 10, 30}, 0.5, 3.0f);
-  grid.values[17] = -1;
-  const float* data = grid.values.data();
+  grid.set(17, 0, 0, -1);
+  const float* data = grid.brickValues(grid.brickNumber(2, 0, 0));
   const Eigen::Vector3i dims = grid.dims;
   growGrid(grid, {1, 1, 1}, {19, 9, 29});
-  EXPECT_EQ(grid.values.data(), data);
+  EXPECT_EQ(grid.brickValues(grid.brickNumber(2, 0, 0)), data);
   EXPECT_EQ(grid.dims, dims);
-  EXPECT_EQ(grid.values[17], -1);
+  EXPECT_EQ(grid.at(17, 0, 0), -1);
   const SdfGrid same = makeGrid({0, 0, 0}, {20, 10, 30}, 0.5, 3.0f, Eigen::AlignedBox3d());
   EXPECT_EQ(same.dims, dims);
 }
@@ -97,15 +98,18 @@ TEST(SdfGrid, TreeAirwaySizedUpFrontEqualsTheGrownOne) {
   EXPECT_NE(grown.dims, before);  // the old flow grows (copies)
   EXPECT_EQ(airway.sdf.dims, grown.dims);
   EXPECT_EQ(airway.sdf.origin, grown.origin);
-  ASSERT_EQ(airway.sdf.values.size(), grown.values.size());
+  ASSERT_EQ(airway.sdf.voxels(), grown.voxels());
   std::size_t differ = 0;
   float worst = 0;
-  for (std::size_t i = 0; i < grown.values.size(); ++i)
-    if (airway.sdf.values[i] != grown.values[i]) {
-      ++differ;
-      worst = std::max(worst, std::abs(airway.sdf.values[i] - grown.values[i]));
-    }
+  for (int k = 0; k < grown.dims.z(); ++k)
+    for (int j = 0; j < grown.dims.y(); ++j)
+      for (int i = 0; i < grown.dims.x(); ++i)
+        if (airway.sdf.at(i, j, k) != grown.at(i, j, k)) {
+          ++differ;
+          worst = std::max(worst, std::abs(airway.sdf.at(i, j, k) - grown.at(i, j, k)));
+        }
   EXPECT_EQ(differ, 0u) << "largest difference " << worst << " mm";
+  EXPECT_TRUE(sameValues(airway.sdf, grown));
 }
 
 }  // namespace

@@ -106,7 +106,7 @@ TEST(MeshSdf, SphereDistanceMatchesBruteForceAndSignMatchesSolid) {
   EXPECT_NEAR(closed.volume, 4.0 / 3 * M_PI * r * r * r, 0.01 * closed.volume);
   const SdfGrid sdf = sdfOf(closed.mesh, h, 4.0f);
   std::mt19937 rng(7);
-  std::uniform_int_distribution<int> pick(0, int(sdf.values.size()) - 1);
+  std::uniform_int_distribution<int> pick(0, int(sdf.voxels()) - 1);
   int checked = 0;
   double worst = 0;
   while (checked < 400) {
@@ -133,9 +133,9 @@ TEST(MeshSdf, ThreadCountDoesNotChangeTheResult) {
   const SdfGrid five = sdfOf(closed.mesh, 0.4, 3.0f, 5);
   const SdfGrid eight = sdfOf(closed.mesh, 0.4, 3.0f, 8);
   ASSERT_GE(one.dims.z(), 5 * 8);  // 5+ brick layers of 8 voxels: tasks to share
-  EXPECT_EQ(one.values, two.values);
-  EXPECT_EQ(one.values, five.values);
-  EXPECT_EQ(one.values, eight.values);
+  EXPECT_TRUE(sameValues(one, two));
+  EXPECT_TRUE(sameValues(one, five));
+  EXPECT_TRUE(sameValues(one, eight));
 }
 
 TEST(MeshSdf, WindingIsNotTrusted) {
@@ -147,10 +147,11 @@ TEST(MeshSdf, WindingIsNotTrusted) {
     if (t % 3 == 0) std::swap(m.triangles[t][0], m.triangles[t][1]);
   }
   const SdfGrid sdf = sdfOf(closeLumenMesh(m).mesh, 0.5, 3.0f);
-  ASSERT_EQ(sdf.values.size(), reference.values.size());
-  for (std::size_t v = 0; v < sdf.values.size(); ++v) {
-    ASSERT_NEAR(sdf.values[v], reference.values[v], 0.1 * 0.5) << v;  // propagation order differs
-    ASSERT_EQ(sdf.values[v] < 0, reference.values[v] < 0) << v;
+  ASSERT_EQ(sdf.voxels(), reference.voxels());
+  const std::vector<float> got = denseValues(sdf), want = denseValues(reference);
+  for (std::size_t v = 0; v < got.size(); ++v) {
+    ASSERT_NEAR(got[v], want[v], 0.1 * 0.5) << v;  // propagation order differs
+    ASSERT_EQ(got[v] < 0, want[v] < 0) << v;
   }
 }
 
