@@ -103,16 +103,30 @@ void rasterizeSlab(const std::vector<Capsule>& capsules, SdfGrid& grid, int k0, 
           n2 += h * (2 * x + h);
           x += h;
         }
-        for (int i = i0; i <= i1; ++i) {
-          const double t = std::clamp(dot * inv, 0.0, 1.0);
-          const double d2 = n2 - t * (2 * dot - t * len2);
-          if (d2 < far2) {  // beyond the band: stays clamped
-            const float d = std::max(float(std::sqrt(std::max(d2, 0.0)) - c.radius), -grid.band);
-            if (d < grid.at(i, j, k)) grid.set(i, j, k, d);  // std::min: the lower one
+        // Brick by brick along the row: one lookup per brick, its values
+        // made its own on the first write (this task's bricks: no other
+        // task writes this brick layer).
+        constexpr int kBits = SdfGrid::kBrickBits, kMask = SdfGrid::kBrickMask;
+        const int rowOffset = ((j & kMask) << kBits) | ((k & kMask) << (2 * kBits));
+        for (int i = i0; i <= i1;) {
+          const int end = std::min(i1, i | kMask);
+          const std::size_t brick = grid.brickNumber(i >> kBits, j >> kBits, k >> kBits);
+          const float* row = grid.brickValues(brick) + rowOffset;
+          float* own = nullptr;
+          for (; i <= end; ++i) {
+            const double t = std::clamp(dot * inv, 0.0, 1.0);
+            const double d2 = n2 - t * (2 * dot - t * len2);
+            if (d2 < far2) {  // beyond the band: stays clamped
+              const float d = std::max(float(std::sqrt(std::max(d2, 0.0)) - c.radius), -grid.band);
+              if (d < row[i & kMask]) {  // std::min: the lower one
+                if (!own) row = own = grid.brickForWrite(brick) + rowOffset;
+                own[i & kMask] = d;
+              }
+            }
+            dot += h * ab.x();
+            n2 += h * (2 * x + h);
+            x += h;
           }
-          dot += h * ab.x();
-          n2 += h * (2 * x + h);
-          x += h;
         }
       }
   }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numeric>
+#include <unordered_map>
 
 #include "model/base/parallel_tasks.h"
 
@@ -92,7 +93,9 @@ class CapsuleIndex {
   std::vector<int> ids_;
 };
 
-// Points on a uniform grid of cells (CSR) with a nearest-point query.
+// Points on a uniform grid of cells with a nearest-point query. Only the
+// cells holding points are stored (a hash of cell -> its run of points):
+// 1 mm cells over the real tree's box would be 17 M offsets, 139 MB.
 class PointIndex {
  public:
   PointIndex(std::vector<Eigen::Vector3d> points, double cell) : cell_(cell) {
@@ -101,12 +104,16 @@ class PointIndex {
     Eigen::Vector3d hi = -lo_;
     for (const auto& p : points) lo_ = lo_.cwiseMin(p), hi = hi.cwiseMax(p);
     dims_ = (((hi - lo_) / cell).array().floor().cast<int>() + 1).matrix();
-    start_.assign(std::size_t(dims_.prod()) + 1, 0);
-    for (const auto& p : points) ++start_[cellOf(p) + 1];
-    std::partial_sum(start_.begin(), start_.end(), start_.begin());
+    std::vector<std::pair<std::int64_t, std::uint32_t>> keyed(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i)
+      keyed[i] = {cellOf(points[i]), std::uint32_t(i)};
+    std::sort(keyed.begin(), keyed.end());
     points_.resize(points.size());
-    std::vector<std::int64_t> fill(start_.begin(), start_.end() - 1);
-    for (const auto& p : points) points_[fill[cellOf(p)]++] = p;
+    for (std::size_t i = 0; i < keyed.size(); ++i) {
+      points_[i] = points[keyed[i].second];
+      auto [it, added] = cells_.try_emplace(keyed[i].first, std::uint32_t(i), std::uint32_t(i));
+      it->second.second = std::uint32_t(i + 1);
+    }
   }
 
   // Distance from p to the nearest point, if below `limit`; else `limit`.
@@ -129,8 +136,10 @@ class PointIndex {
             if (x >= 0 && x < dims_.x()) {
               const std::int64_t k =
                   x + std::int64_t(dims_.x()) * (y + std::int64_t(dims_.y()) * z);
-              for (std::int64_t i = start_[k]; i < start_[k + 1]; ++i)
-                best2 = std::min(best2, (points_[i] - p).squaredNorm());
+              const auto it = cells_.find(k);
+              if (it != cells_.end())
+                for (std::uint32_t i = it->second.first; i < it->second.second; ++i)
+                  best2 = std::min(best2, (points_[i] - p).squaredNorm());
             }
             if (s == 0) break;
           }
@@ -149,7 +158,7 @@ class PointIndex {
   double cell_;
   Eigen::Vector3d lo_ = Eigen::Vector3d::Zero();
   Eigen::Vector3i dims_ = Eigen::Vector3i::Zero();
-  std::vector<std::int64_t> start_;
+  std::unordered_map<std::int64_t, std::pair<std::uint32_t, std::uint32_t>> cells_;  // [begin, end)
   std::vector<Eigen::Vector3d> points_;
 };
 
