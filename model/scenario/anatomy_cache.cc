@@ -655,8 +655,9 @@ Airway decode(std::string_view bytes, const std::string& fullKey, bool mapped) {
   const std::string_view z = bytes.substr(head.pos, zSize);
   const std::string_view lit = bytes.substr(head.pos + zSize);
 
-  if (xxh64(lit, xxh64(z)) != sum) bad("checksum mismatch");
-  if (mapped) releasePages(lit.data(), lit.data() + lit.size());  // read again at the end
+  // The payload first (zstd checks its frame; every read of it is bounded),
+  // so that the grid's values (page faults: the longest step) are copied on
+  // a second thread beside the checksum and the rest; a mismatch discards them.
   if (ZSTD_getFrameContentSize(z.data(), z.size()) != rawSize) bad("payload size does not match");
   std::string raw(rawSize, '\0');
   const std::size_t got = ZSTD_decompress(raw.data(), raw.size(), z.data(), z.size());
@@ -666,15 +667,34 @@ Airway decode(std::string_view bytes, const std::string& fullKey, bool mapped) {
   Airway a;
   a.source = in.str();
   const SdfBricks sdf = readSdf(in, n, literalCount);
+  a.sdf = makeGridAt(sdf.origin, sdf.spacing, sdf.dims, band);
+  std::exception_ptr fillError;
+  std::thread fill([&] {
+    try {
+      applyBricks(sdf.kinds, a.sdf, lit.data(), mapped);
+    } catch (...) {
+      fillError = std::current_exception();
+    }
+  });
+  struct Join {
+    std::thread& t;
+    ~Join() {
+      if (t.joinable()) t.join();
+    }
+  } join{fill};
+
+  if (xxh64(lit, xxh64(z)) != sum) bad("checksum mismatch");
   a.centerline = readGraph(in);
   a.landmarks = readLandmarks(in);
   a.surface = readMesh(in);
   a.proximal = readProximal(in);
   a.proximalNote = in.str();
   if (in.pos != raw.size()) bad("payload has trailing bytes");
-
-  a.sdf = makeGridAt(sdf.origin, sdf.spacing, sdf.dims, band);
-  applyBricks(sdf.kinds, a.sdf, lit.data(), mapped);
+  fill.join();
+  if (fillError) std::rethrow_exception(fillError);
+  // The mapped values are in the grid now: their pages (the checksum read
+  // them too) leave this process.
+  if (mapped) releasePages(lit.data(), lit.data() + lit.size());
   return a;
 }
 
