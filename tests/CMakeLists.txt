@@ -16,6 +16,23 @@ foreach(layer model render planning)
   endif()
 endforeach()
 
+# CI's TSan stage runs only the threaded model tests (*Thread*, *Parallel*,
+# *Approx*): test_model_threads holds just the files that define one, so the
+# stage compiles 7 test files under TSan instead of every model test.
+if(ENDOGUIDE_TSAN)
+  file(GLOB model_tests ${CMAKE_CURRENT_SOURCE_DIR}/unit/model_*.cc)
+  set(thread_tests)
+  foreach(source ${model_tests})
+    file(STRINGS ${source} hits REGEX "TEST\\([A-Za-z]*(Thread|Parallel|Approx)|TEST\\([A-Za-z]+, *[A-Za-z]*(Thread|Parallel|Approx)")
+    if(hits)
+      list(APPEND thread_tests ${source})
+    endif()
+  endforeach()
+  add_executable(test_model_threads ${thread_tests})
+  target_link_libraries(test_model_threads PRIVATE endoguide_model GTest::gtest_main)
+  target_compile_definitions(test_model_threads PRIVATE ENDOGUIDE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endif()
+
 # End-to-end tests of the command line: tests/cli/*.sh, each run against build/endoguide.
 file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
 list(FILTER cli_tests EXCLUDE REGEX "/lib\\.sh$")  # sourced by the tests, not one itself
