@@ -15,13 +15,10 @@ namespace endoguide {
 namespace {
 
 SdfGrid everySecond(const SdfGrid& sdf) {
-  SdfGrid c = sdf;
-  c.spacing = 2 * sdf.spacing;
-  c.dims = (sdf.dims.array() + 1) / 2;
-  c.values.assign(std::size_t(c.dims.prod()), 0.f);
+  SdfGrid c = makeGridAt(sdf.origin, 2 * sdf.spacing, (sdf.dims.array() + 1) / 2, sdf.band);
   for (int k = 0; k < c.dims.z(); ++k)
     for (int j = 0; j < c.dims.y(); ++j)
-      for (int i = 0; i < c.dims.x(); ++i) c.values[c.index(i, j, k)] = sdf.at(2 * i, 2 * j, 2 * k);
+      for (int i = 0; i < c.dims.x(); ++i) c.set(i, j, k, sdf.at(2 * i, 2 * j, 2 * k));
   return c;
 }
 
