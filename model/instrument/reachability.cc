@@ -154,7 +154,7 @@ ReachMap reachability(const Airway& airway, const EndoscopeSpec& spec, const Mod
       const Route route = routeToBranch(graph, r.branch);
       const Points3 points(route.points.begin(), route.points.end());
       const std::vector<double> arc = arcLengths(points);
-      const BoundingTube tube(route, options.tubeMarginMm);
+      const BoundingTube tube(graph, route, options.tubeMarginMm);
       const double entryOffset = (start.worldFromStart.translation() - points.front()).norm();
       const double to =
           std::min(spec.shaftLength, r.routeEndMm + entryOffset + 2 * spec.bendingSectionLength() +

@@ -54,7 +54,7 @@ BoundingTube readRoute(const JsonFields& root, const Airway& airway) {
     if (index < 0) f.fail(key, "no branch with id " + std::to_string(id));
     return routeToBranch(g, index);
   };
-  if (v.is_number_integer()) return BoundingTube(byId(v.get<long>(), root, "route"), 3.0);
+  if (v.is_number_integer()) return BoundingTube(g, byId(v.get<long>(), root, "route"), 3.0);
   const JsonFields f = root.object("route");
   f.allowOnly({"branch", "point_mm", "margin_mm"});
   const double margin = f.number("margin_mm", 3.0);
@@ -62,9 +62,9 @@ BoundingTube readRoute(const JsonFields& root, const Airway& airway) {
   if (f.has("branch") == f.has("point_mm")) f.fail("branch", "exactly one of 'branch', 'point_mm'");
   if (f.has("branch")) {
     if (!f.raw("branch").is_number_integer()) f.fail("branch", "expected a branch id (integer)");
-    return BoundingTube(byId(f.raw("branch").get<long>(), f, "branch"), margin);
+    return BoundingTube(g, byId(f.raw("branch").get<long>(), f, "branch"), margin);
   }
-  return BoundingTube(routeToPoint(g, f.vector3("point_mm")), margin);
+  return BoundingTube(g, routeToPoint(g, f.vector3("point_mm")), margin);
 }
 
 }  // namespace
