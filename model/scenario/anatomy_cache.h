@@ -17,14 +17,16 @@
 //
 // File: a header (magic "EGAIRWAY", format, the whole key, the grid's
 // voxel count and band, section sizes) with its XXH64; then the payload
-// (zstd: every field of the Airway but the SDF's values, and the SDF as runs
-// of +band, -band and literal values in storage order); then the literal
-// values as they are (distances do not compress), read in place from a
-// mapping of the file; one XXH64 over both sections. A file that is short,
-// long, foreign (another key, format or program), whose checksums or
-// structure do not hold, is never trusted: the Airway is built and the file
-// replaced. A load costs about the time to touch the dense grid's pages
-// (that fill runs on a second thread beside the checks and decompression).
+// (zstd: every field of the Airway but the SDF's values, and the SDF's
+// lattice with one kind byte per 8^3 brick: a +band tile, a -band tile or
+// values); then the value bricks as they are (512 floats each; distances do
+// not compress), read in place from a mapping of the file; one XXH64 over
+// both sections. A file that is short, long, foreign (another key, format or
+// program), whose checksums or structure do not hold, is never trusted: the
+// Airway is built and the file replaced. A load costs about the time to
+// touch the value bricks' pages (that copy runs on a second thread beside
+// the checksum and the parsing; the real tree at 0.5 mm: 160 MB, not the
+// dense grid's 558 MB).
 // An entry whose grid is beyond the memory budget (--max-memory) is not
 // loaded: the build runs and refuses it, as it would without the cache.
 //
