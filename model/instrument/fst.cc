@@ -40,12 +40,13 @@ void FstSearch::run(const FstProblem& problem, const ChainFrame& start) {
           leastBend_ = std::min(leastBend_, problem.alpha * problem.joints->table[t]->kappa2[c]);
   if (!problem.bendBound || !(leastBend_ > 0) || leastBend_ == INFINITY) leastBend_ = 0;
   cap_ = problem.budget;
-  limit_ = problem.hint;
+  limit_ = std::min(problem.hint, problem.ceiling);
   cut_ = false;
   recurse(0);
-  if (!exceeded_ && found_ < selectivity_ && cut_) {  // the hint was too low: no limit
+  // The hint was too low: again with only the ceiling (none by default).
+  if (!exceeded_ && found_ < selectivity_ && cut_ && problem.hint < problem.ceiling) {
     found_ = 0;
-    limit_ = INFINITY;
+    limit_ = problem.ceiling;
     recurse(0);
   }
 }

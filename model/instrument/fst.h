@@ -52,6 +52,12 @@ struct FstProblem {
   // so the bend bound closes branches before the first leaf is found, and
   // reruns without it if fewer than p leaves turn up: exact either way.
   double hint = INFINITY;
+  // Leaves above this energy are not wanted (at p = 1: the best tentacle
+  // another tree of the (u, v)-approximation already found, which wins over
+  // any leaf above it): branches above it are closed, with no rerun. A leaf
+  // at the ceiling is still found (an earlier tree wins a tie). Exact for
+  // the driver's result: see segmentStep in fst_approx.cc.
+  double ceiling = INFINITY;
 };
 
 // Attaches link `link` of the layout to `from` through joint choice c, with
@@ -93,7 +99,7 @@ class FstSearch {
   int count_ = 0, selectivity_ = 1, found_ = 0;
   long calls_ = 0;
   bool exceeded_ = false;
-  double limit_ = INFINITY;            // energy limit of the current pass (the hint, then none)
+  double limit_ = INFINITY;            // energy limit of the current pass (hint, then ceiling)
   mutable bool cut_ = false;           // a branch was closed by limit_ (not by the p-th best)
   double leastBend_ = 0;               // least alpha kappa^2 of a bent choice offered (0: none)
   long cap_ = 0;                       // calls allowed (the budget, or the first pass's)

@@ -92,10 +92,11 @@ std::vector<BeamState> segmentStep(const FstSetup& setup, const std::vector<Beam
   std::vector<long> taskCalls(tasks, 0);
   std::vector<char> taskExceeded(tasks, 0);
   const int first = int(beam.front().path.size());
-  parallelTasks(tasks, setup.threads, [&](int task, int) {
+  auto runTask = [&](int task, double ceiling) {
     thread_local FstSearch search, seed;
     const int b = task / trees, t = task % trees;
     FstProblem pr = problemFor(setup, setup.trees[t], first, count, selectivity, budget);
+    pr.ceiling = ceiling;
     if (setup.bendBound && selectivity == 1 && beam[b].tree == t && !beam[b].tail.empty()) {
       // Relative slack for the replay's rounding; a hint too low only costs a rerun.
       pr.hint = tailHint(setup, setup.trees[t], beam[b], count, budget, seed, taskCalls[task]) *
@@ -105,7 +106,32 @@ std::vector<BeamState> segmentStep(const FstSetup& setup, const std::vector<Beam
     taskCalls[task] += search.calls();
     taskExceeded[task] = search.exceeded();
     found[task] = collect(search, count);
-  });
+  };
+  if (setup.bendBound && selectivity == 1 && trees > 1) {
+    // Cross-tree ceiling (exact): at p = 1 a state keeps its one lowest
+    // tentacle over all trees, the earlier tree on a tie (the stable sort
+    // below). A leaf of tree t above the lowest energy E another tree found
+    // can therefore never be kept, and a leaf at E is still found (the
+    // ceiling closes only branches above it; energies only grow along a
+    // branch, so a branch above E holds no leaf at or below E). Which leaf
+    // of tree t is lowest, first found, does not change either: no branch
+    // holding a leaf at or below the ceiling is closed (FstSearch's limit
+    // argument). The trees run coarse (largest bends: fewest joints bent,
+    // usually the cheapest) to fine, each under the lowest energy found so
+    // far; the states of the beam in parallel.
+    const int states = int(beam.size());
+    std::vector<double> lowest(states, INFINITY);
+    for (int t = trees - 1; t >= 0; --t) {
+      parallelTasks(states, setup.threads, [&](int b, int) {
+        const int task = b * trees + t;
+        runTask(task, lowest[b]);
+        if (!found[task].empty()) lowest[b] = std::min(lowest[b], found[task].front().energy);
+      });
+      if (std::any_of(taskExceeded.begin(), taskExceeded.end(), [](char c) { return c; })) break;
+    }
+  } else {
+    parallelTasks(tasks, setup.threads, [&](int task, int) { runTask(task, INFINITY); });
+  }
   const long stepCalls = std::accumulate(taskCalls.begin(), taskCalls.end(), 0L);
   calls += stepCalls;
   if (std::any_of(taskExceeded.begin(), taskExceeded.end(), [](char c) { return c; }) ||

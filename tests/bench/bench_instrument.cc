@@ -352,7 +352,9 @@ void BM_MPath_Experiment_1_4(benchmark::State& state) {
   mp.closureLinks = 12;
   mp.bendBound = state.range(1) != 0;
   // v = 3 is not tractable yet (session 4: segment 1's finest tree found no
-  // leaf in > 4 min): capped at 20 M calls, reported as over the budget.
+  // leaf in > 4 min; session 7, with the cross-tree ceiling: still over 20 M
+  // calls, while u = 4, v = 3 now ends at 48.7 M calls, was > 200 M):
+  // capped at 20 M calls, reported as over the budget.
   mp.maxRecursiveCalls = mp.v == 1 ? 2'000'000'000 : 20'000'000;
   SimulationResult r;
   for (auto _ : state) {

@@ -72,6 +72,26 @@ TEST(BendBound, ApproxFstGif100InTheLungPhantom) {
   expectSame(lung, spec, mp, 300, defaultStartPose(lung), &tube, "GIF-100, 300 mm, p = 20");
 }
 
+// The cross-tree ceiling (segmentStep in fst_approx.cc): at p = 1 the finer
+// trees of the (u, v)-approximation search under the lowest energy a coarser
+// one found. v = 3 trees, p = 1 in every segment (the closure too), and
+// p = 1 with p = 7 on the closure, where the closure keeps the plain search.
+TEST(BendBound, CrossTreeCeilingInABentTube) {
+  const Airway bent = bentTube({100, 10, 60, 90}, coarse(1.0));
+  const StartPose s = startAt({0, 0, -70}, Eigen::Vector3d(1, -1, -1).asDiagonal());
+  const EndoscopeSpec spec = uniformShaftSpec("ceiling test", 12, 6, 40, 8, 3);
+  ModelParams mp;
+  mp.nPrime = 6;
+  mp.k = 2;
+  mp.p = 1;
+  for (double depth : {120.0, 168.0, 216.0}) {
+    mp.pLastSegment = 0;
+    expectSame(bent, spec, mp, depth, s, nullptr, "bent tube, u 8 v 3, p 1");
+    mp.pLastSegment = 7;
+    expectSame(bent, spec, mp, depth, s, nullptr, "bent tube, u 8 v 3, p 1, closure p 7");
+  }
+}
+
 // Experiment 1.4 as the text ran it (9 segments), u = 4 (the scenario's).
 TEST(BendBound, MPathExperiment14) {
   const Airway m = mPath(coarse(2.0));
