@@ -134,8 +134,9 @@ struct Renderer::Impl {
   GLuint fbo = 0, colorRb = 0, depthRb = 0;        // single-sampled, read back
   GLuint msFbo = 0, msColorRb = 0, msDepthRb = 0;  // multisampled, resolved into fbo
   int msSamples = 0;
-  GLuint aaFbo = 0,
-         aaTexture = 0;    // FXAA: the picture copied into a texture, filtered back into fbo
+  // FXAA: the picture in a texture (drawn there: aaSceneFbo, with fbo's depth; or copied
+  // there: aaFbo), filtered back into fbo.
+  GLuint aaFbo = 0, aaSceneFbo = 0, aaTexture = 0;
   GlVertexArray emptyVao;  // the full-screen triangle has no attributes
   std::vector<int> chunks, fineChunks, coarseChunks;
   std::vector<GLsizei> counts;
@@ -183,31 +184,44 @@ struct Renderer::Impl {
     }
     if (aaFbo) {
       glDeleteFramebuffers(1, &aaFbo);
+      glDeleteFramebuffers(1, &aaSceneFbo);
       glDeleteTextures(1, &aaTexture);
     }
   }
 
-  // FXAA over fbo's colour (the scissor window, if any): copy it into a
-  // texture, then draw it back through the filter. Depth stays as drawn.
-  void antiAlias() {
+  // The FXAA texture and its two framebuffers, made on first use.
+  void makeAaTarget() {
+    if (aaFbo) return;
+    glGenTextures(1, &aaTexture);
+    glBindTexture(GL_TEXTURE_2D, aaTexture);
+    glTexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA8, width, height);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    glGenFramebuffers(1, &aaFbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, aaFbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, aaTexture, 0);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw std::runtime_error("OpenGL framebuffer incomplete (FXAA)");
+    glGenFramebuffers(1, &aaSceneFbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, aaSceneFbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, aaTexture, 0);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depthRb);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw std::runtime_error("OpenGL framebuffer incomplete (FXAA scene)");
+  }
+
+  // FXAA into fbo's colour (the scissor window, if any) from the picture in
+  // aaTexture (`copy`: copied there from fbo first; else drawn there). Depth stays as drawn.
+  void antiAlias(bool copy) {
     const int w = width, h = height;
-    if (!aaFbo) {
-      glGenTextures(1, &aaTexture);
-      glBindTexture(GL_TEXTURE_2D, aaTexture);
-      glTexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA8, w, h);
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-      glGenFramebuffers(1, &aaFbo);
-      glBindFramebuffer(GL_FRAMEBUFFER, aaFbo);
-      glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, aaTexture, 0);
-      if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-        throw std::runtime_error("OpenGL framebuffer incomplete (FXAA)");
+    makeAaTarget();
+    if (copy) {
+      glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
+      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, aaFbo);
+      glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
     }
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, aaFbo);
-    glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
     glBindFramebuffer(GL_FRAMEBUFFER, fbo);
     glDisable(GL_DEPTH_TEST);
     glDepthMask(GL_FALSE);
@@ -343,7 +357,10 @@ struct Renderer::Impl {
       makeFramebuffer(msFbo, msColorRb, msDepthRb, w, h, style.samples);
       msSamples = style.samples;
     }
-    glBindFramebuffer(GL_FRAMEBUFFER, style.samples > 0 ? msFbo : fbo);
+    // FXAA without multisampling: drawn straight into the texture it filters.
+    const bool intoTexture = style.fxaa && style.samples <= 0;
+    if (intoTexture) makeAaTarget();
+    glBindFramebuffer(GL_FRAMEBUFFER, style.samples > 0 ? msFbo : intoTexture ? aaSceneFbo : fbo);
     glViewport(0, 0, w, h);
     if (window) {
       glEnable(GL_SCISSOR_TEST);
@@ -467,7 +484,7 @@ struct Renderer::Impl {
       glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT,
                         GL_NEAREST);
     }
-    if (style.fxaa) antiAlias();
+    if (style.fxaa) antiAlias(style.samples > 0);
     glBindFramebuffer(GL_FRAMEBUFFER, fbo);
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     const cv::Rect rect = window ? *window : cv::Rect(0, 0, w, h);

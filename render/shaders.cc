@@ -56,17 +56,33 @@ uniform mat4 viewProj;
 out vec3 wpos;
 out vec3 wnrm;
 out vec4 vring;
+out float vblotch;
+float hash(vec3 p) {
+  p = fract(p * 0.3183099 + 0.1) * 17.0;
+  return fract(p.x * p.y * p.z * (p.x + p.y + p.z));
+}
+float vnoise(vec3 x) {
+  vec3 i = floor(x), f = fract(x);
+  f = f * f * (3.0 - 2.0 * f);
+  return mix(mix(mix(hash(i), hash(i + vec3(1, 0, 0)), f.x),
+                 mix(hash(i + vec3(0, 1, 0)), hash(i + vec3(1, 1, 0)), f.x), f.y),
+             mix(mix(hash(i + vec3(0, 0, 1)), hash(i + vec3(1, 0, 1)), f.x),
+                 mix(hash(i + vec3(0, 1, 1)), hash(i + vec3(1, 1, 1)), f.x), f.y), f.z);
+}
 void main() {
   gl_Position = viewProj * vec4(pos, 1);
   wpos = pos;
   wnrm = nrm;
   vring = ring;
+  // The ~3 mm colour blotches, per vertex (the mesh is far finer: 0.5-1 mm).
+  vblotch = vnoise(pos * 0.35);
 })";
 
 const char* const kWetFs = R"(#version 450 core
 in vec3 wpos;
 in vec3 wnrm;
 in vec4 vring;
+in float vblotch;
 uniform vec3 eye;
 uniform vec3 viewDir;
 uniform int ortho;
@@ -87,21 +103,41 @@ float vnoise(vec3 x) {
              mix(mix(hash(i + vec3(0, 0, 1)), hash(i + vec3(1, 0, 1)), f.x),
                  mix(hash(i + vec3(0, 1, 1)), hash(i + vec3(1, 1, 1)), f.x), f.y), f.z);
 }
+// cos and sin of 2 pi t: Taylor polynomials in u = fract(t) - 1/2 (|error| < 1.1e-4;
+// llvmpipe's cos and sin reduce the range at length).
+vec2 cosSin2Pi(float t) {
+  float u = fract(t) - 0.5, v = u * u;
+  float c = 1.0 + v * (-19.7392088 + v * (64.9393940 + v * (-85.4568172 + v * (60.2446087 + v * (-26.4262377 + v * 7.90353442)))));
+  float s = u * (6.28318531 + v * (-41.3417022 + v * (81.6052492 + v * (-76.7058597 + v * (42.0586939 + v * (-15.0946425 + v * 3.81995775))))));
+  return -vec2(c, s);
+}
+// x^(1/2.2) for x in [0, 1] as x^(1/4 + 1/8 + 1/16 + 1/64 + 1/1024) (exponent 0.4541 for
+// 0.4545: under 0.1 grey levels off): square roots are one instruction, pow is two
+// polynomials.
+vec3 gammaEncode(vec3 x) {
+  vec3 a = sqrt(sqrt(x)), b = sqrt(a), c = sqrt(b), d = sqrt(sqrt(c));
+  return a * b * c * d * sqrt(sqrt(sqrt(sqrt(d))));
+}
 void main() {
   vec3 l = ortho == 1 ? -viewDir : eye - wpos;
   float d = length(l);
   l /= max(d, 1e-6);
   vec3 n = normalize(wnrm);
   if (dot(n, l) < 0.0) n = -n;  // the inner wall faces the camera
-  // Cartilage: a raised band every ringPeriod mm, its slope tilting the normal along the axis.
+  // Cartilage: a raised band every ringPeriod mm, its slope tilting the normal along the axis
+  // (only where rings are: llvmpipe skips the branch for blocks of pixels without).
   float w = length(vring.xyz);
-  vec3 axis = vring.xyz / max(w, 1e-6);
-  float phase = 6.2831853 * vring.w / ringPeriod;
-  float ridge = w * pow(0.5 + 0.5 * cos(phase), 2.0);
-  float slope = -w * 0.7 * (0.5 + 0.5 * cos(phase)) * sin(phase);
-  n = normalize(n - slope * (axis - dot(axis, n) * n));
+  float ridge = 0.0;
+  if (w > 0.0) {
+    vec3 axis = vring.xyz / w;
+    vec2 cs = cosSin2Pi(vring.w / ringPeriod);
+    float cp = 0.5 + 0.5 * cs.x;
+    ridge = w * cp * cp;
+    float slope = -w * 0.7 * cp * cs.y;
+    n = normalize(n - slope * (axis - dot(axis, n) * n));
+  }
   // Mucosa colour (linear): blotches of ~3 mm, paler over cartilage, fine dark-red vessels.
-  float blotch = vnoise(wpos * 0.35);
+  float blotch = vblotch;
   vec3 albedo = mix(vec3(0.62, 0.12, 0.09), vec3(0.80, 0.25, 0.19), blotch);
   albedo = mix(albedo, vec3(0.85, 0.55, 0.45), 0.5 * ridge);
   float vein = vnoise(wpos * 0.8 + vec3(3.1)) + 0.5 * vnoise(wpos * 2.3);
@@ -119,10 +155,13 @@ void main() {
   float peak = max(c.r, max(c.g, c.b));
   c *= (1.0 - exp(-1.6 * peak)) / max(peak, 1e-6);
   // The wet highlight: small and sharp, with a faint sheen around it.
-  c += vec3(0.85 * pow(ndl, 220.0) + 0.05 * pow(ndl, 12.0)) * min(fall, 1.2);
+  // ndl^220 and ndl^12 by squaring (pow is two polynomials in llvmpipe).
+  float n2 = ndl * ndl, n4 = n2 * n2, n8 = n4 * n4, n16 = n8 * n8, n32 = n16 * n16;
+  float n64 = n32 * n32, n128 = n64 * n64;
+  c += vec3(0.85 * (n128 * n64 * n16 * n8 * n4) + 0.05 * (n8 * n4)) * min(fall, 1.2);
   vec2 q = gl_FragCoord.xy / viewport * 2.0 - 1.0;
   c = min(c * (1.0 - 0.22 * dot(q, q)), vec3(1.0));
-  color = vec4(pow(c, vec3(1.0 / 2.2)), 1.0);
+  color = vec4(gammaEncode(c), 1.0);
 })";
 
 const char* const kInstanceVs = R"(#version 450 core

@@ -3,6 +3,8 @@
 // 9.1 in its own process under Xvfb in the same run, and a 240-step
 // insertion movie (simulation, rendering, encoding).
 #include <benchmark/benchmark.h>
+#include <linux/perf_event.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -91,7 +93,38 @@ BENCHMARK(BM_TipView512RealTree)
 // (trachea to a segmental bronchus), after one untimed frame that uploads the
 // mesh, so runs of different lengths time the same frames. cpu_ms is the
 // process's CPU time per frame: with LP_NUM_THREADS=0 llvmpipe renders in the
-// calling thread and that is the whole render work, whatever the load.
+// calling thread and that is the whole render work, whatever the load;
+// minstr, its instructions per frame in millions (where perf events are
+// allowed), is the same under any load.
+// This thread's user-space instruction count (perf_event_open), -1 where the
+// kernel does not allow it: with LP_NUM_THREADS=0 the whole render work, and
+// unlike time the same under any load.
+class InstructionCounter {
+ public:
+  InstructionCounter() {
+    perf_event_attr a{};
+    a.size = sizeof a;
+    a.type = PERF_TYPE_HARDWARE;
+    a.config = PERF_COUNT_HW_INSTRUCTIONS;
+    a.exclude_kernel = 1;
+    a.exclude_hv = 1;
+    fd_ = int(syscall(SYS_perf_event_open, &a, 0, -1, -1, 0));
+  }
+  ~InstructionCounter() {
+    if (fd_ >= 0) close(fd_);
+  }
+  InstructionCounter(const InstructionCounter&) = delete;
+  InstructionCounter& operator=(const InstructionCounter&) = delete;
+  long long read() const {
+    long long n = -1;
+    if (fd_ < 0 || ::read(fd_, &n, sizeof n) != sizeof n) return -1;
+    return n;
+  }
+
+ private:
+  int fd_ = -1;
+};
+
 void BM_TipViewLookRealTree(benchmark::State& state) {
   RealTree& t = tree();
   const int w = int(state.range(0)), h = int(state.range(1));
@@ -136,6 +169,8 @@ void BM_TipViewLookRealTree(benchmark::State& state) {
     state.counters["ref_mean_diff"] = sumDiff / (3 * pixels);
   }
   long tris = 0;
+  const InstructionCounter instructions;
+  const long long instr0 = instructions.read();
   const std::clock_t cpu0 = std::clock();
   for (auto _ : state)
     for (const Camera& c : frames) {
@@ -145,6 +180,8 @@ void BM_TipViewLookRealTree(benchmark::State& state) {
     }
   const double n = double(state.iterations() * frames.size());
   state.counters["cpu_ms"] = 1000.0 * double(std::clock() - cpu0) / CLOCKS_PER_SEC / n;
+  if (instr0 >= 0)  // this thread's: the render work only with LP_NUM_THREADS=0
+    state.counters["minstr"] = double(instructions.read() - instr0) / n / 1e6;
   state.counters["fps"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
   state.counters["triangles_drawn"] = double(tris) / n;
 }
