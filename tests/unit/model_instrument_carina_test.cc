@@ -161,5 +161,47 @@ TEST(InstrumentScenario, ReadsKeysAndNamesBadFields) {
             std::string::npos);
 }
 
+// Every form of "route" builds the junction tube (issue 11): the same
+// membership as BoundingTube(graph, route, margin) around the left main
+// bronchus's end, where it differs from the round tube (sibling branch 2).
+TEST(InstrumentScenario, RouteIsTheJunctionTube) {
+  testing::TempDir dir;
+  const std::string spec =
+      std::string(ENDOGUIDE_SOURCE_DIR) + "/assets/endoscopes/olympus-gif-100.json";
+  const CenterlineGraph& g = lung().centerline;
+  const int b736 = g.indexOfId(736);
+  const Eigen::Vector3d end = g.branches[b736].points.back();
+  std::ostringstream point;
+  point.precision(17);
+  point << "[" << end.x() << ", " << end.y() << ", " << end.z() << "]";
+  const Eigen::Vector3d j = g.branches[g.indexOfId(1)].points.back();  // the LMB's end
+  const struct {
+    std::string route;
+    double margin;
+    Route expected;
+  } forms[] = {{"736", 3, routeToBranch(g, b736)},
+               {R"({"branch": 736, "margin_mm": 2})", 2, routeToBranch(g, b736)},
+               {R"({"point_mm": )" + point.str() + "}", 3, routeToPoint(g, end)}};
+  for (const auto& f : forms) {
+    const InstrumentScenario s = readInstrumentScenario(
+        readScenario(dir.file("r.json", R"({"anatomy": {"phantom": "lung"}, "endoscope": ")" +
+                                            spec + R"(", "route": )" + f.route + "}")),
+        lung());
+    ASSERT_TRUE(s.tube.has_value()) << f.route;
+    EXPECT_TRUE(s.tube->junctions()) << f.route;
+    const BoundingTube junction(g, f.expected, f.margin), round(f.expected, f.margin);
+    int differ = 0, n = 0;
+    for (double x = -30; x <= 30; x += 2.5)
+      for (double y = -30; y <= 30; y += 2.5)
+        for (double z = -30; z <= 30; z += 2.5, ++n) {
+          const Eigen::Vector3d p = j + Eigen::Vector3d(x, y, z);
+          ASSERT_EQ(s.tube->contains(p), junction.contains(p))
+              << f.route << " at " << p.transpose();
+          differ += s.tube->contains(p) != round.contains(p);
+        }
+    EXPECT_GT(differ, 0) << f.route << ": the same as the round tube at all " << n << " points";
+  }
+}
+
 }  // namespace
 }  // namespace endoguide
