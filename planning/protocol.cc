@@ -306,7 +306,8 @@ void takeRegistration(const CarinaRegistration& reg, Protocol& p) {
 BoundingTube insertToSite(const Inputs& in, Protocol& p) {
   const BoundingTube tube =
       in.instrument.tube ? *in.instrument.tube
-                         : BoundingTube(routeToPoint(in.airway.centerline, p.site.point), 3.0);
+                         : BoundingTube(in.airway.centerline,
+                                        routeToPoint(in.airway.centerline, p.site.point), 3.0);
   findBiopsyDepth(in.airway, in.instrument, tube, p);
   p.insertionDepthMm = std::abs(p.biopsyDepthMm - p.carinaTouchDepthMm);
   p.distal = p.biopsyDepthMm >= p.rotationSiteDepthMm;
