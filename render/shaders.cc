@@ -125,7 +125,7 @@ void main() {
   vec3 n = normalize(wnrm);
   if (dot(n, l) < 0.0) n = -n;  // the inner wall faces the camera
   // Cartilage: a raised band every ringPeriod mm, its slope tilting the normal along the axis
-  // (only where rings are: llvmpipe skips the branch for blocks of pixels without).
+  // (only where rings are; the branch alone saves no instructions in llvmpipe, measured).
   float w = length(vring.xyz);
   float ridge = 0.0;
   if (w > 0.0) {
