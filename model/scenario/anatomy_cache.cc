@@ -655,9 +655,18 @@ Airway decode(std::string_view bytes, const std::string& fullKey, bool mapped) {
   const std::string_view z = bytes.substr(head.pos, zSize);
   const std::string_view lit = bytes.substr(head.pos + zSize);
 
-  // The payload first (zstd checks its frame; every read of it is bounded),
-  // so that the grid's values (page faults: the longest step) are copied on
-  // a second thread beside the checksum and the rest; a mismatch discards them.
+  // The checksum runs on a second thread beside the decompression, the
+  // parsing and the copy of the value bricks (their fresh pages: the longest
+  // step; allocated on this thread, whose heap is the cheap one to grow);
+  // every read of the payload is bounded, and a mismatch discards it all.
+  std::uint64_t summed = 0;
+  std::thread check([&] { summed = xxh64(lit, xxh64(z)); });
+  struct Join {
+    std::thread& t;
+    ~Join() {
+      if (t.joinable()) t.join();
+    }
+  } join{check};
   if (ZSTD_getFrameContentSize(z.data(), z.size()) != rawSize) bad("payload size does not match");
   std::string raw(rawSize, '\0');
   const std::size_t got = ZSTD_decompress(raw.data(), raw.size(), z.data(), z.size());
@@ -667,33 +676,18 @@ Airway decode(std::string_view bytes, const std::string& fullKey, bool mapped) {
   Airway a;
   a.source = in.str();
   const SdfBricks sdf = readSdf(in, n, literalCount);
-  a.sdf = makeGridAt(sdf.origin, sdf.spacing, sdf.dims, band);
-  std::exception_ptr fillError;
-  std::thread fill([&] {
-    try {
-      applyBricks(sdf.kinds, a.sdf, lit.data(), mapped);
-    } catch (...) {
-      fillError = std::current_exception();
-    }
-  });
-  struct Join {
-    std::thread& t;
-    ~Join() {
-      if (t.joinable()) t.join();
-    }
-  } join{fill};
-
-  if (xxh64(lit, xxh64(z)) != sum) bad("checksum mismatch");
   a.centerline = readGraph(in);
   a.landmarks = readLandmarks(in);
   a.surface = readMesh(in);
   a.proximal = readProximal(in);
   a.proximalNote = in.str();
   if (in.pos != raw.size()) bad("payload has trailing bytes");
-  fill.join();
-  if (fillError) std::rethrow_exception(fillError);
-  // The mapped values are in the grid now: their pages (the checksum read
-  // them too) leave this process.
+
+  a.sdf = makeGridAt(sdf.origin, sdf.spacing, sdf.dims, band);
+  applyBricks(sdf.kinds, a.sdf, lit.data(), mapped);
+  check.join();
+  if (summed != sum) bad("checksum mismatch");
+  // The checksum read the values too: their pages leave this process.
   if (mapped) releasePages(lit.data(), lit.data() + lit.size());
   return a;
 }
