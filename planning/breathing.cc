@@ -57,8 +57,8 @@ std::string phaseKey(const CenterlineGraph& g, const std::string& source, const 
     add(warped->origin.x()), add(warped->origin.y()), add(warped->origin.z());
     add(warped->spacing), add(warped->dims.x()), add(warped->dims.y()), add(warped->dims.z());
     add(warped->band);
-    grid.append(reinterpret_cast<const char*>(warped->values.data()),
-                warped->values.size() * sizeof(float));
+    const std::vector<float> dv = denseValues(*warped);
+    grid.append(reinterpret_cast<const char*>(dv.data()), dv.size() * sizeof(float));
     std::snprintf(from, sizeof from, "%016llx:%zu node %g", (unsigned long long)xxh64(grid),
                   grid.size(), kWarpNodeMm);
   }
