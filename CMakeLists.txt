@@ -19,8 +19,19 @@ endif()
 # Sanitizer builds at -O1 (after the build type's -O3, so it wins): with GCC 12
 # at -O3, ASan + UBSan took over 10 min for one nlohmann-json file; -O1 is what
 # the sanitizers' documentation recommends.
+# Five UBSan checks are left out: with them clang (and GCC) no longer inline
+# Eigen's one-line functions, so geometry ran 3-10x slower than it must under
+# the sanitizers (an M-path SDF test: 88 s CPU; the compile of one file 10 s
+# CPU, 3.6 s without). ASan reports what object-size and null would (bounds,
+# null dereferences); alignment, pointer-overflow and function (a call
+# through a pointer of the wrong type) are rarely what goes wrong here.
+set(ubsan_off object-size,alignment,null,pointer-overflow)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  string(APPEND ubsan_off ",function")
+endif()
 if(ENDOGUIDE_SANITIZE)
-  add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_compile_options(-O1 -fsanitize=address,undefined -fno-sanitize=${ubsan_off}
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(ENDOGUIDE_TSAN)
@@ -31,7 +42,8 @@ if(ENDOGUIDE_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "ENDOGUIDE_FUZZ needs clang++ (libFuzzer): CXX=clang++ cmake -S . -B build-fuzz -DENDOGUIDE_FUZZ=ON")
   endif()
-  add_compile_options(-O1 -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_compile_options(-O1 -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize=${ubsan_off}
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(ENDOGUIDE_SANITIZE OR ENDOGUIDE_TSAN OR ENDOGUIDE_FUZZ)
