@@ -57,8 +57,13 @@ std::string phaseKey(const CenterlineGraph& g, const std::string& source, const 
     add(warped->origin.x()), add(warped->origin.y()), add(warped->origin.z());
     add(warped->spacing), add(warped->dims.x()), add(warped->dims.y()), add(warped->dims.z());
     add(warped->band);
-    const std::vector<float> dv = denseValues(*warped);
-    grid.append(reinterpret_cast<const char*>(dv.data()), dv.size() * sizeof(float));
+    for (std::size_t b = 0; b < warped->bricks(); ++b) {  // a kind byte, a brick's values
+      const SdfGrid::Brick kind = warped->brickKind(b);
+      grid.push_back(char(kind));
+      if (kind == SdfGrid::Brick::kValues)
+        grid.append(reinterpret_cast<const char*>(warped->brickValues(b)),
+                    SdfGrid::kBrickVoxels * sizeof(float));
+    }
     std::snprintf(from, sizeof from, "%016llx:%zu node %g", (unsigned long long)xxh64(grid),
                   grid.size(), kWarpNodeMm);
   }
