@@ -119,13 +119,19 @@ class Walk {
   // Walks group 0002 (explicit little endian) from `pos`; returns where it
   // ends and the transfer syntax UID.
   std::uint64_t meta(std::uint64_t pos, std::string& transferSyntax) {
-    for (unsigned char h[8];;) {
+    bool first = true;
+    for (unsigned char h[8];; first = false) {
       // GDCM asserts (abort) when the file ends in or right after the meta
       // group: at least one element header must follow it (fuzz, session 4).
       if (!bytes_.read(pos, h, 8))
         throw inputError(path_, 0,
                          "DICOM file meta information cut short at byte " + std::to_string(pos) +
                              " (no data set after it)");
+      // PS3.10 7.1: group 0002 follows "DICM". Without it GDCM guesses the byte
+      // order: a 498-byte file whose first tag read (0250,0000) big endian made it
+      // allocate 1.6 GB for an OL value (fuzz, session 7).
+      if (first && u16(h, false) != 0x0002)
+        fail(pos, h, "no file meta information (group 0002) after the DICM prefix");
       if (u16(h, false) != 0x0002) break;
       // PS3.10 7.1: the meta group is explicit VR. GDCM reads a bad VR there
       // some other way and allocated 775 MB for a 588-byte file (fuzz).

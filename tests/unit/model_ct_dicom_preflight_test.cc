@@ -91,6 +91,27 @@ TEST(DicomPreflight, ALengthBeyondTheFileIsRefusedNamingTheElement) {
   EXPECT_NE(refusal(slice).find("(7fe0,0010)"), std::string::npos);
 }
 
+// PS3.10 puts group 0002 right after "DICM". Without it GDCM guesses the
+// byte order; the fuzz input (session 7) read (0250,0000) big endian and
+// allocated 1.6 GB. A real slice with its meta group's first tag renumbered
+// (0002 -> 5002) and the fuzz input itself are refused; the real slice passes.
+TEST(DicomPreflight, APart10FileWithoutItsMetaGroupIsRefused) {
+  TempDir dir;
+  writeDicomSeries(vol(), (dir.path / "s").string());
+  const fs::path slice = dir.path / "s" / "slice_0000.dcm";
+  EXPECT_EQ(refusal(slice), "");
+  std::string bytes = bytesOf(slice);
+  ASSERT_EQ(bytes.substr(128, 6), std::string("DICM\x02\x00", 6));
+  bytes[132] = 0x02, bytes[133] = 0x50;
+  write(slice, bytes);
+  const std::string why = refusal(slice);
+  EXPECT_NE(why.find("(5002,"), std::string::npos) << why;
+  EXPECT_NE(why.find("no file meta information"), std::string::npos) << why;
+  const fs::path fuzz = fs::path(ENDOGUIDE_SOURCE_DIR) / "tests/fuzz/corpus/dicom" /
+                        "oom-no-meta-group-big-endian-guess";
+  EXPECT_NE(refusal(fuzz).find("no file meta information"), std::string::npos);
+}
+
 TEST(DicomPreflight, AFileEndingInOrRightAfterTheMetaGroupIsRefused) {
   // GDCM aborts (an assert) on those: fuzz_dicom found a file cut after the
   // group length; any cut from the preamble up to the first data set element
