@@ -1,5 +1,7 @@
 #include "render/shaders.h"
 
+#include <string>
+
 namespace endoguide {
 
 // Lit per vertex (the mesh is finer than the pixels it covers): mode 0
@@ -48,15 +50,11 @@ void main() { color = vec4(vcolor, 1.0); })";
 // vessel-like lines, cartilage rings as a bump along the branch axis
 // (`ring`: axis times weight, arc length; render/cartilage_rings), the
 // headlight's falloff, the scope's vignetting, then gamma 2.2.
-const char* const kWetVs = R"(#version 450 core
-layout(location = 0) in vec3 pos;
-layout(location = 1) in vec3 nrm;
-layout(location = 2) in vec4 ring;
-uniform mat4 viewProj;
-out vec3 wpos;
-out vec3 wnrm;
-out vec4 vring;
-out float vblotch;
+namespace {
+
+// Value noise on a hashed integer lattice, shared by the wet look's two
+// stages (the vertex shader's blotches, the fragment shader's vessels).
+const char* const kValueNoise = R"(
 float hash(vec3 p) {
   p = fract(p * 0.3183099 + 0.1) * 17.0;
   return fract(p.x * p.y * p.z * (p.x + p.y + p.z));
@@ -69,6 +67,24 @@ float vnoise(vec3 x) {
              mix(mix(hash(i + vec3(0, 0, 1)), hash(i + vec3(1, 0, 1)), f.x),
                  mix(hash(i + vec3(0, 1, 1)), hash(i + vec3(1, 1, 1)), f.x), f.y), f.z);
 }
+)";
+
+// "#version" first, then the noise, then the stage's own code.
+std::string withNoise(const char* stage) {
+  return std::string("#version 450 core\n") + kValueNoise + stage;
+}
+
+}  // namespace
+
+const std::string kWetVsText = withNoise(R"(
+layout(location = 0) in vec3 pos;
+layout(location = 1) in vec3 nrm;
+layout(location = 2) in vec4 ring;
+uniform mat4 viewProj;
+out vec3 wpos;
+out vec3 wnrm;
+out vec4 vring;
+out float vblotch;
 void main() {
   gl_Position = viewProj * vec4(pos, 1);
   wpos = pos;
@@ -76,9 +92,10 @@ void main() {
   vring = ring;
   // The ~3 mm colour blotches, per vertex (the mesh is far finer: 0.5-1 mm).
   vblotch = vnoise(pos * 0.35);
-})";
+})");
+const char* const kWetVs = kWetVsText.c_str();
 
-const char* const kWetFs = R"(#version 450 core
+const std::string kWetFsText = withNoise(R"(
 in vec3 wpos;
 in vec3 wnrm;
 in vec4 vring;
@@ -91,18 +108,6 @@ uniform float lightDistance;
 uniform float ringPeriod;
 uniform vec2 viewport;
 out vec4 color;
-float hash(vec3 p) {
-  p = fract(p * 0.3183099 + 0.1) * 17.0;
-  return fract(p.x * p.y * p.z * (p.x + p.y + p.z));
-}
-float vnoise(vec3 x) {
-  vec3 i = floor(x), f = fract(x);
-  f = f * f * (3.0 - 2.0 * f);
-  return mix(mix(mix(hash(i), hash(i + vec3(1, 0, 0)), f.x),
-                 mix(hash(i + vec3(0, 1, 0)), hash(i + vec3(1, 1, 0)), f.x), f.y),
-             mix(mix(hash(i + vec3(0, 0, 1)), hash(i + vec3(1, 0, 1)), f.x),
-                 mix(hash(i + vec3(0, 1, 1)), hash(i + vec3(1, 1, 1)), f.x), f.y), f.z);
-}
 // cos and sin of 2 pi t: Taylor polynomials in u = fract(t) - 1/2 (|error| < 1.1e-4;
 // llvmpipe's cos and sin reduce the range at length).
 vec2 cosSin2Pi(float t) {
@@ -162,7 +167,8 @@ void main() {
   vec2 q = gl_FragCoord.xy / viewport * 2.0 - 1.0;
   c = min(c * (1.0 - 0.22 * dot(q, q)), vec3(1.0));
   color = vec4(gammaEncode(c), 1.0);
-})";
+})");
+const char* const kWetFs = kWetFsText.c_str();
 
 const char* const kInstanceVs = R"(#version 450 core
 layout(location = 0) in vec3 pos;
