@@ -239,23 +239,18 @@ TEST(SdfBricks, SlabSurfaceIsTheWholeGridsSurface) {
     EXPECT_EQ(m.triangles.size(), whole.triangles.size()) << slab;
     EXPECT_TRUE(triangleSet(m) == want) << slab;
     // Closed: every edge in exactly two triangles, as in the whole pass.
-    std::map<std::pair<int, int>, int> edges;
-    for (const Eigen::Vector3i& t : m.triangles)
-      for (int e = 0; e < 3; ++e) {
-        const int a = t[e], b = t[(e + 1) % 3];
-        ++edges[{std::min(a, b), std::max(a, b)}];
-      }
-    std::size_t open = 0;
-    for (const auto& [e, n] : edges) open += n != 2;
-    std::map<std::pair<int, int>, int> wholeEdges;
-    for (const Eigen::Vector3i& t : whole.triangles)
-      for (int e = 0; e < 3; ++e) {
-        const int a = t[e], b = t[(e + 1) % 3];
-        ++wholeEdges[{std::min(a, b), std::max(a, b)}];
-      }
-    std::size_t wholeOpen = 0;
-    for (const auto& [e, n] : wholeEdges) wholeOpen += n != 2;
-    EXPECT_EQ(open, wholeOpen) << slab;
+    const auto openEdges = [](const TriangleMesh& mesh) {
+      std::map<std::pair<int, int>, int> edges;
+      for (const Eigen::Vector3i& t : mesh.triangles)
+        for (int e = 0; e < 3; ++e) {
+          const int a = t[e], b = t[(e + 1) % 3];
+          ++edges[{std::min(a, b), std::max(a, b)}];
+        }
+      std::size_t open = 0;
+      for (const auto& [e, n] : edges) open += n != 2;
+      return open;
+    };
+    EXPECT_EQ(openEdges(m), openEdges(whole)) << slab;
   }
 }
 
