@@ -37,7 +37,8 @@ const gdcm::Tag kSopClass(0x0008, 0x0016), kImageType(0x0008, 0x0008), kStudyUid
     kPosition(0x0020, 0x0032), kPixelSpacing(0x0028, 0x0030), kRows(0x0028, 0x0010),
     kColumns(0x0028, 0x0011), kFrames(0x0028, 0x0008), kBitsAllocated(0x0028, 0x0100),
     kPatientId(0x0010, 0x0020), kStudyId(0x0020, 0x0010), kStudyDate(0x0008, 0x0020),
-    kSliceThickness(0x0018, 0x0050), kContrast(0x0018, 0x0010);
+    kSliceThickness(0x0018, 0x0050), kContrast(0x0018, 0x0010), kIntercept(0x0028, 0x1052),
+    kSlope(0x0028, 0x1053);
 constexpr int kMinSlices = 8;  // a stack with fewer is not a CT volume (checkCtVolume)
 
 // GDCM reports problems on std::cerr unless told not to.
@@ -75,6 +76,19 @@ struct DicomImage {
   std::string key;  // the stack it belongs to
 };
 
+// InputError naming the file, the field, its tag and its text.
+[[noreturn]] void badField(const gdcm::Scanner& s, const std::string& f, const gdcm::Tag& tag,
+                           const char* field, const char* why) {
+  char text[300];
+  std::snprintf(text, sizeof text, "%s (%04x,%04x) '%s': %s", field, tag.GetGroup(),
+                tag.GetElement(), trimmed(s.GetValue(f.c_str(), tag)).substr(0, 80).c_str(), why);
+  throw inputError(f, 0, text);
+}
+
+bool allFinite(const std::vector<double>& v) {
+  return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+}
+
 // Why a file is not a slice of a CT stack ("" if it is one).
 std::string skipReason(const gdcm::Scanner& s, const std::string& f) {
   const char* name = f.c_str();
@@ -86,7 +100,9 @@ std::string skipReason(const gdcm::Scanner& s, const std::string& f) {
   if (numbers(s.GetValue(name, kFrames)).size() == 1 && numbers(s.GetValue(name, kFrames))[0] > 1)
     return "";  // multi-frame (Enhanced CT): geometry in functional groups
   if (numbers(s.GetValue(name, kOrientation)).size() != 6) return "no orientation";
-  if (numbers(s.GetValue(name, kPosition)).size() != 3) return "no position";
+  if (!s.GetValue(name, kPosition)) return "no position";
+  if (numbers(s.GetValue(name, kPosition)).size() != 3)  // there, but not numbers: a lie
+    badField(s, f, kPosition, "ImagePositionPatient", "not three finite numbers");
   return "";
 }
 
@@ -103,6 +119,28 @@ int boundedField(const gdcm::Scanner& s, const std::string& f, const gdcm::Tag& 
     throw inputError(f, 0, text);
   }
   return int(x);
+}
+
+// A slice's geometry and HU scaling as numbers that can be trusted: a NaN
+// position sorts anywhere, a zero orientation makes every slice "the same
+// position", a slope of 1e300 saturates every voxel (held-out files, session 8).
+void checkGeometry(const gdcm::Scanner& s, const std::string& f, const std::vector<double>& o,
+                   const DicomImage& im) {
+  const Eigen::Vector3d row(o[0], o[1], o[2]), col(o[3], o[4], o[5]);
+  if (!allFinite(o) || std::abs(row.norm() - 1) > 0.01 || std::abs(col.norm() - 1) > 0.01 ||
+      std::abs(row.dot(col)) > 0.01)
+    badField(s, f, kOrientation, "ImageOrientationPatient", "not two orthogonal unit vectors");
+  if (!im.position.allFinite())
+    badField(s, f, kPosition, "ImagePositionPatient", "not three finite numbers");
+  if (s.GetValue(f.c_str(), kPixelSpacing) &&
+      !(im.pixel.allFinite() && im.pixel.minCoeff() > 0 && im.pixel.maxCoeff() <= 100))
+    badField(s, f, kPixelSpacing, "PixelSpacing", "not two spacings in (0, 100] mm");
+  const std::vector<double> slope = numbers(s.GetValue(f.c_str(), kSlope));
+  if (!slope.empty() && !(slope.size() == 1 && slope[0] > 0 && slope[0] <= 1000))
+    badField(s, f, kSlope, "RescaleSlope", "not a slope in (0, 1000] (HU per stored unit)");
+  const std::vector<double> intercept = numbers(s.GetValue(f.c_str(), kIntercept));
+  if (!intercept.empty() && !(intercept.size() == 1 && std::abs(intercept[0]) <= 32768))
+    badField(s, f, kIntercept, "RescaleIntercept", "not an intercept in [-32768, 32768] HU");
 }
 
 DicomImage describe(const gdcm::Scanner& s, const std::string& f) {
@@ -131,6 +169,7 @@ DicomImage describe(const gdcm::Scanner& s, const std::string& f) {
     im.position = Eigen::Vector3d(image.GetOrigin()[0], image.GetOrigin()[1], image.GetOrigin()[2]);
   }
   if (o.size() != 6) throw inputError(f, 0, "missing ImageOrientationPatient");
+  checkGeometry(s, f, o, im);
   im.row = Eigen::Vector3d(o[0], o[1], o[2]).normalized();
   im.col = Eigen::Vector3d(o[3], o[4], o[5]).normalized();
   // Anonymizers blank the Series UID: a stack is also one study, frame of
@@ -371,6 +410,15 @@ std::string plural(int n, const char* what) {
   return std::to_string(n) + " " + what + (n == 1 ? "" : "s");
 }
 
+// "skipped 3 files (localizer), 1 file (small stack)".
+std::string skippedText(const std::map<std::string, int>& skipped) {
+  if (skipped.empty()) return "";
+  std::string text = "skipped";
+  for (const auto& [why, n] : skipped) text += " " + plural(n, "file") + " (" + why + "),";
+  text.pop_back();
+  return text;
+}
+
 // The study's records from the stack's first slice (CtMetadata).
 // A header string for the sheet: at most 64 bytes (LO), printable ASCII
 // (control bytes blanked, other character sets' bytes shown as '?').
@@ -419,9 +467,10 @@ ChosenStack chooseStack(const std::string& directory) {
     throw inputError(directory, 0,
                      "number of files " + std::to_string(files) + ": above the limit of " +
                          std::to_string(kMaxDicomFiles));
-  for (const gdcm::Tag& t : {kSopClass, kImageType, kStudyUid, kSeriesUid, kFrameUid, kOrientation,
-                             kPosition, kPixelSpacing, kRows, kColumns, kFrames, kBitsAllocated,
-                             kPatientId, kStudyId, kStudyDate, kSliceThickness, kContrast})
+  for (const gdcm::Tag& t :
+       {kSopClass, kImageType, kStudyUid, kSeriesUid, kFrameUid, kOrientation, kPosition,
+        kPixelSpacing, kRows, kColumns, kFrames, kBitsAllocated, kPatientId, kStudyId, kStudyDate,
+        kSliceThickness, kContrast, kSlope, kIntercept})
     scanner.AddTag(t);
   // GDCM allocates what an element's length claims: lengths are checked first.
   gdcm::Directory::FilenamesType candidates;
@@ -432,7 +481,11 @@ ChosenStack chooseStack(const std::string& directory) {
   std::map<std::string, std::vector<DicomImage>> stacks;
   std::map<std::string, int> skipped;
   for (const std::string& f : candidates) {
-    if (!scanner.IsKey(f.c_str())) continue;  // not DICOM
+    if (!scanner.IsKey(f.c_str())) {  // not DICOM, or DICOM that GDCM cannot read
+      const std::string syntax = dicomTransferSyntax(f);
+      if (!syntax.empty()) ++skipped["unreadable by GDCM, transfer syntax " + syntax];
+      continue;
+    }
     const std::string why = skipReason(scanner, f);
     if (!why.empty()) {
       ++skipped[why];
@@ -460,7 +513,8 @@ ChosenStack chooseStack(const std::string& directory) {
     throw inputError(directory, 0,
                      "no CT image stack in the directory (" +
                          std::to_string(dir.GetFilenames().size()) + " files, none " +
-                         "a stack of >= 8 axial slices)");
+                         "a stack of >= 8 axial slices" +
+                         (skipped.empty() ? "" : "; " + skippedText(skipped)) + ")");
   }
   if (volumes.size() > 1) {
     std::string list;
@@ -520,12 +574,7 @@ CtVolume readDicomSeries(const std::string& directory) {
   CtVolume ct = stackToVolume(std::move(s), directory);
   ct.source = directory;
   ct.metadata = chosen.metadata;
-  if (!skipped.empty()) {
-    std::string text = "skipped";
-    for (const auto& [why, n] : skipped) text += " " + plural(n, "file") + " (" + why + "),";
-    text.pop_back();
-    ct.notes.insert(ct.notes.begin(), text);
-  }
+  if (!skipped.empty()) ct.notes.insert(ct.notes.begin(), skippedText(skipped));
   return ct;
 }
 

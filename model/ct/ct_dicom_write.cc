@@ -258,8 +258,12 @@ void writeDicomDirOf(const std::string& root) {
   if (!writer.Write()) throw inputError(file, 0, "cannot write DICOM file");
 }
 
-void setDicomHeaderField(const std::string& file, std::uint16_t group, std::uint16_t element,
-                         int value) {
+namespace {
+
+// Rewrites `file` with `change` applied to the data element (group, element).
+template <typename Change>
+void rewriteField(const std::string& file, std::uint16_t group, std::uint16_t element,
+                  Change change) {
   QuietGdcm quiet;
   gdcm::Reader reader;
   reader.SetFileName(file.c_str());
@@ -267,18 +271,33 @@ void setDicomHeaderField(const std::string& file, std::uint16_t group, std::uint
   gdcm::DataSet& ds = reader.GetFile().GetDataSet();
   const gdcm::Tag tag(group, element);
   if (!ds.FindDataElement(tag)) throw inputError(file, 0, "no such DICOM field");
-  gdcm::DataElement de = ds.GetDataElement(tag);
-  if (de.GetVR() == gdcm::VR::US) {
-    const std::uint16_t v = std::uint16_t(value);
-    de.SetByteValue(reinterpret_cast<const char*>(&v), 2);
-    ds.Replace(de);
-  } else {
-    put(ds, group, element, std::to_string(value), de.GetVR());
-  }
+  change(ds, ds.GetDataElement(tag));
   gdcm::Writer writer;
   writer.SetFile(reader.GetFile());
   writer.SetFileName(file.c_str());
   if (!writer.Write()) throw inputError(file, 0, "cannot write DICOM file");
+}
+
+}  // namespace
+
+void setDicomHeaderField(const std::string& file, std::uint16_t group, std::uint16_t element,
+                         int value) {
+  rewriteField(file, group, element, [&](gdcm::DataSet& ds, gdcm::DataElement de) {
+    if (de.GetVR() == gdcm::VR::US) {
+      const std::uint16_t v = std::uint16_t(value);
+      de.SetByteValue(reinterpret_cast<const char*>(&v), 2);
+      ds.Replace(de);
+    } else {
+      put(ds, group, element, std::to_string(value), de.GetVR());
+    }
+  });
+}
+
+void setDicomHeaderText(const std::string& file, std::uint16_t group, std::uint16_t element,
+                        const std::string& value) {
+  rewriteField(file, group, element, [&](gdcm::DataSet& ds, const gdcm::DataElement& de) {
+    put(ds, group, element, value, de.GetVR());
+  });
 }
 
 }  // namespace endoguide

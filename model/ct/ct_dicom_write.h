@@ -50,4 +50,9 @@ void writeDicomDirOf(const std::string& root);
 void setDicomHeaderField(const std::string& file, std::uint16_t group, std::uint16_t element,
                          int value);
 
+// The same with a text value (DS, IS, UI, ... fields such as RescaleSlope
+// (0028,1053) or ImagePositionPatient (0020,0032): "nan\\nan\\nan").
+void setDicomHeaderText(const std::string& file, std::uint16_t group, std::uint16_t element,
+                        const std::string& value);
+
 }  // namespace endoguide

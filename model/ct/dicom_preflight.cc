@@ -336,4 +336,19 @@ bool checkDicomFile(const std::string& path) {
   return true;
 }
 
+std::string dicomTransferSyntax(const std::string& path) {
+  if (!isRegularFile(path)) return "";
+  const FileBytes file(path);
+  char magic[4] = {};
+  if (!file.open() || !file.read(kPreamble, magic, 4) || std::memcmp(magic, "DICM", 4) != 0)
+    return "";
+  std::string syntax;
+  try {
+    Walk(file, path).meta(kPreamble + 4, syntax);
+  } catch (const InputError&) {
+    return "";
+  }
+  return syntax;
+}
+
 }  // namespace endoguide

@@ -20,4 +20,9 @@ constexpr int kMaxDicomNesting = 32;  // sequence / item depth (real CTs: 4 or l
 // with the DICOM preamble that lies.
 bool checkDicomFile(const std::string& path);
 
+// The transfer syntax UID (0002,0010) of a Part 10 file; "" for a file without
+// the DICM preamble or whose meta group cannot be read. For saying why GDCM
+// would not read a file that checkDicomFile let through.
+std::string dicomTransferSyntax(const std::string& path);
+
 }  // namespace endoguide

@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include <filesystem>
+#include <fstream>
 
 #include "model/base/error.h"
 #include "model/base/resource_limits.h"
@@ -220,6 +221,53 @@ TEST(CtDicom, HeaderFieldsAreBoundedBeforeAnyPixelIsRead) {
   expectInputError((dir.path / "s").string(), "memory budget");
   setMemoryBudget(budget);
   expectSameVolume(ct, readCtVolume((dir.path / "s").string()));
+}
+
+// Geometry and HU scaling that are there but not numbers one can use (held-out
+// files, session 8): refused naming the file, the field and its text, where
+// they once sorted anywhere (NaN position), made every slice "the same
+// position" (zero orientation) or saturated every voxel (slope 1e300).
+TEST(CtDicom, GeometryAndScalingThatAreNotUsableNumbersAreRefused) {
+  const CtVolume ct = smallVolume({16, 12, 9}, Eigen::Matrix3d::Identity());
+  struct Lie {
+    std::uint16_t group, element;
+    std::string value, message;
+  };
+  for (const Lie& lie : {Lie{0x0020, 0x0032, "nan\\nan\\nan", "ImagePositionPatient (0020,0032)"},
+                         Lie{0x0020, 0x0037, "0\\0\\0\\0\\0\\0", "ImageOrientationPatient"},
+                         Lie{0x0020, 0x0037, "1\\0\\0\\1\\0\\0", "ImageOrientationPatient"},
+                         Lie{0x0028, 0x0030, "0\\0", "PixelSpacing (0028,0030) '0\\0'"},
+                         Lie{0x0028, 0x1053, "0", "RescaleSlope (0028,1053) '0'"},
+                         Lie{0x0028, 0x1053, "1e300", "RescaleSlope (0028,1053) '1e300'"},
+                         Lie{0x0028, 0x1052, "-1e9", "RescaleIntercept (0028,1052) '-1e9'"}}) {
+    TempDir dir;
+    writeDicomSeries(ct, (dir.path / "s").string(), DicomWriteOptions{});
+    const std::string file = fs::directory_iterator(dir.path / "s")->path().string();
+    setDicomHeaderText(file, lie.group, lie.element, lie.value);
+    SCOPED_TRACE(lie.message);
+    expectInputError((dir.path / "s").string(), lie.message);
+    expectInputError((dir.path / "s").string(), fs::path(file).filename().string());
+  }
+}
+
+// Files with a transfer syntax GDCM does not know are not read, and the
+// error says so (it once said "no DICOM files in the directory").
+TEST(CtDicom, AnUnknownTransferSyntaxIsNamed) {
+  const CtVolume ct = smallVolume({16, 12, 9}, Eigen::Matrix3d::Identity());
+  TempDir dir;
+  writeDicomSeries(ct, (dir.path / "s").string(), DicomWriteOptions{});
+  const std::string explicitLittle("1.2.840.10008.1.2.1\0", 20),
+      unknown("1.2.3.4.5.6.7.8.9.1\0", 20);
+  for (const auto& entry : fs::directory_iterator(dir.path / "s")) {
+    std::ifstream in(entry.path(), std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    in.close();
+    const std::size_t at = bytes.find(explicitLittle);
+    ASSERT_NE(at, std::string::npos);
+    bytes.replace(at, unknown.size(), unknown);
+    std::ofstream(entry.path(), std::ios::binary) << bytes;
+  }
+  expectInputError((dir.path / "s").string(), "transfer syntax 1.2.3.4.5.6.7.8.9.1");
 }
 
 }  // namespace
