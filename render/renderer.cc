@@ -310,8 +310,11 @@ struct Renderer::Impl {
     // kCoarseRadiusMm wide (their walls are smooth on the coarse voxels: the same picture
     // within a grey level on average, tests/bench/bench_render) and beyond the distance where
     // a coarse voxel spans kLodPixels pixels; small bronchi near the camera stay fine (their
-    // walls, and the lumen camera's SDF, need the fine voxels).
-    constexpr double kLodPixels = 2.5;
+    // walls, and the lumen camera's SDF, need the fine voxels). 8 px, not 2.5: most chunks the
+    // portal walk finds are hidden behind nearer walls, so on the bench's 30 real-tree frames
+    // 0.16% of the pixels change (mean 0.006 grey levels), for 41% fewer triangles (58.8k ->
+    // 34.7k a 512 x 512 frame) and 32% less work on the thread that feeds llvmpipe.
+    constexpr double kLodPixels = 8;
     const Eigen::Vector2d tanHalf = tanHalfExtents(cam, w, h);
     const double pixel = 2 * std::min(tanHalf.x() / w, tanHalf.y() / h);  // radians, about
     const float fineMm = float(gpu.lodSpacingMm / (kLodPixels * pixel));
