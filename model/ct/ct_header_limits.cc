@@ -76,6 +76,24 @@ T field(const unsigned char* h, std::size_t offset, bool swap) {
   return v;
 }
 
+// The bytes a gzip file inflates to, read through to its end; InputError for a
+// stream that is corrupt or cut short. VTK's NIfTI reader filled the missing
+// voxels of a truncated .nii.gz with zeros without a word (held-out campaign,
+// session 8). Costs one inflate of the file (~0.3 s for a 150 MB CT).
+std::int64_t inflatedSize(const std::string& path) {
+  gzFile f = gzopen(path.c_str(), "rb");
+  if (!f) throw inputError(path, 0, "cannot open file");
+  std::vector<char> buffer(1 << 20);
+  std::int64_t total = 0;
+  for (int got; (got = gzread(f, buffer.data(), unsigned(buffer.size()))) > 0;) total += got;
+  int status = Z_OK;
+  const std::string why = gzerror(f, &status);
+  gzclose(f);
+  if (status != Z_OK && status != Z_STREAM_END)
+    throw inputError(path, 0, "corrupt or truncated gzip stream (" + why + ")");
+  return total;
+}
+
 void checkNifti(const std::string& path, bool gz) {
   std::array<unsigned char, 540> h{};
   int got = 0;
@@ -134,16 +152,15 @@ void checkNifti(const std::string& path, bool gz) {
   if (!(offset >= 0 && offset < 1e12))
     throw inputError(path, 0,
                      "field 'vox_offset': " + std::to_string(offset) + " (not a file offset)");
-  if (!gz) {
-    double voxels = 1;
-    for (std::int64_t d : dims) voxels *= double(d);
-    const double need = std::max(offset, double(sizeofHdr)) + voxels * bitpix / 8;
-    const double have = double(fs::file_size(path));
-    if (have < need && !endsWith(lower(path), ".hdr"))
-      throw inputError(path, 0,
-                       "truncated NIfTI: the header needs " + std::to_string(std::int64_t(need)) +
-                           " bytes, the file has " + std::to_string(std::int64_t(have)));
-  }
+  double voxels = 1;
+  for (std::int64_t d : dims) voxels *= double(d);
+  const double need = std::max(offset, double(sizeofHdr)) + voxels * bitpix / 8;
+  const double have = gz ? double(inflatedSize(path)) : double(fs::file_size(path));
+  if (have < need && !endsWith(lower(path), ".hdr"))
+    throw inputError(path, 0,
+                     std::string("truncated NIfTI: the header needs ") +
+                         std::to_string(std::int64_t(need)) + " bytes, the file has " +
+                         std::to_string(std::int64_t(have)) + (gz ? " inflated" : ""));
 }
 
 // ---- NRRD and MetaImage text headers.

@@ -16,6 +16,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -172,6 +173,24 @@ CtMetadata niftiMetadata(vtkNIFTIImageHeader* h) {
   return m;
 }
 
+// Millimetres per unit of NIfTI's space unit (xyzt_units & 7). Converters
+// write mm (2); 0 (unknown) is taken as mm. A file in metres or microns was
+// read 1000x off in size (held-out campaign, session 8).
+double niftiMmPerUnit(int xyztUnits, const std::string& path) {
+  switch (xyztUnits & 7) {
+    case 0:
+    case 2:
+      return 1;
+    case 1:
+      return 1000;
+    case 3:
+      return 1e-3;
+  }
+  throw inputError(path, 0,
+                   "field 'xyzt_units': space unit " + std::to_string(xyztUnits & 7) +
+                       " (NIfTI knows 1 m, 2 mm, 3 um)");
+}
+
 CtVolume readNifti(const std::string& path) {
   vtkNew<vtkNIFTIImageReader> reader;
   {
@@ -189,8 +208,12 @@ CtVolume readNifti(const std::string& path) {
                      "not a CT volume: a 2D image (" +
                          std::to_string(std::max<long>(h->GetDim(3), 1)) + " slice)");
   for (int a = 1; a <= 3; ++a)
-    if (!(h->GetPixDim(a) > 0))
-      throw inputError(path, 0, "missing voxel spacing (pixdim[" + std::to_string(a) + "] = 0)");
+    if (!(h->GetPixDim(a) > 0 && std::isfinite(h->GetPixDim(a)))) {
+      char text[120];
+      std::snprintf(text, sizeof text, "field 'pixdim[%d]': %g (the voxel spacing must be > 0)", a,
+                    h->GetPixDim(a));
+      throw inputError(path, 0, text);
+    }
   // A NaN slope made every voxel NaN -> 0 HU, and the scan "had no trachea".
   if (!std::isfinite(h->GetSclSlope()) || !std::isfinite(h->GetSclInter()))
     throw inputError(path, 0,
@@ -213,6 +236,8 @@ CtVolume readNifti(const std::string& path) {
     }
   ct.origin = kLpsFromRas * (rot * Eigen::Vector3d(o[0], o[1], o[2]) + t);
   splitDirection(kLpsFromRas * rot, ct);
+  const double mm = niftiMmPerUnit(h->GetXYZTUnits(), path);
+  ct.origin *= mm, ct.spacing *= mm;
   return ct;
 }
 

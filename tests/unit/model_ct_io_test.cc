@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -80,18 +81,22 @@ TEST(CtIo, MixedDicomSeriesAreRefusedWithTheirList) {
 }
 
 // NIfTI-1 bytes by hand: sform (RAS) with flips, one bright voxel.
-std::string handNifti(const TempDir& dir, short nz, float pixdim) {
+// `unitsPerMm`, `units`: the lengths written in another space unit (xyzt_units).
+std::string handNifti(const TempDir& dir, short nz, float pixdim, float unitsPerMm = 1,
+                      char units = 0) {
   std::vector<char> h(352, 0);
   auto put = [&](int at, auto v) { std::memcpy(h.data() + at, &v, sizeof v); };
   put(0, std::int32_t(348));
   const std::int16_t dim[8] = {3, 10, 12, nz, 1, 1, 1, 1};
   std::memcpy(h.data() + 40, dim, sizeof dim);
   put(70, std::int16_t(4)), put(72, std::int16_t(16));
-  const float pix[8] = {1, pixdim, 0.6f, 0.7f, 1, 1, 1, 1};
+  const float u = unitsPerMm;
+  const float pix[8] = {1, pixdim * u, 0.6f * u, 0.7f * u, 1, 1, 1, 1};
   std::memcpy(h.data() + 76, pix, sizeof pix);
   put(108, 352.0f), put(112, 1.0f), put(116, 0.0f);
   put(254, std::int16_t(1));  // sform_code
-  const float srow[12] = {-0.5f, 0, 0, 10, 0, -0.6f, 0, 20, 0, 0, 0.7f, 30};
+  const float srow[12] = {-0.5f * u, 0, 0, 10 * u, 0, -0.6f * u, 0, 20 * u, 0, 0, 0.7f * u, 30 * u};
+  h[123] = units;
   std::memcpy(h.data() + 280, srow, sizeof srow);
   std::memcpy(h.data() + 344, "n+1\0", 4);
   std::vector<std::int16_t> v(std::size_t(10 * 12 * nz), -1000);
@@ -157,6 +162,7 @@ TEST(CtIo, BrokenFilesAreInputErrors) {
   TempDir dir;
   expectInputError(handNifti(dir, 1, 0.5f), "2D");
   expectInputError(handNifti(dir, 14, 0.0f), "spacing");
+  expectInputError(handNifti(dir, 14, std::nanf("")), "field 'pixdim[1]': nan");
   expectInputError(dir.file("text.nii", "this is not an image\n"), "NIfTI");
   expectInputError((dir.path / "missing.nii.gz").string(), "not found");
   // Truncated: half a gzipped file.
@@ -165,6 +171,7 @@ TEST(CtIo, BrokenFilesAreInputErrors) {
   writeNifti(ct, gz);
   fs::resize_file(gz, fs::file_size(gz) / 2);
   expectInputError(gz, "t.nii.gz");
+  expectInputError(gz, "truncated");  // VTK once filled the rest with zeros
   const std::string nii = (dir.path / "t.nii").string();
   writeNifti(ct, nii);
   fs::resize_file(nii, fs::file_size(nii) / 2);
@@ -181,6 +188,22 @@ TEST(CtIo, BrokenFilesAreInputErrors) {
   // A directory without DICOM files.
   fs::create_directory(dir.path / "empty");
   expectInputError((dir.path / "empty").string(), "no DICOM");
+}
+
+// The same image in metres, millimetres and microns (xyzt_units 1, 2, 3) is
+// the same volume in mm; an unknown unit (0) is taken as mm, a unit NIfTI
+// does not have is refused.
+TEST(CtIo, NiftiSpaceUnitsAreConvertedToMm) {
+  TempDir mmDir, mDir, umDir, badDir;
+  const CtVolume mm = readCtVolume(handNifti(mmDir, 14, 0.5f, 1, 2));
+  const CtVolume m = readCtVolume(handNifti(mDir, 14, 0.5f, 1e-3f, 1));
+  const CtVolume um = readCtVolume(handNifti(umDir, 14, 0.5f, 1e3f, 3));
+  for (const CtVolume* other : {&m, &um}) {
+    EXPECT_TRUE(other->spacing.isApprox(mm.spacing, 1e-5)) << other->spacing.transpose();
+    EXPECT_LT((brightest(*other) - brightest(mm)).norm(), 1e-3) << brightest(*other).transpose();
+  }
+  EXPECT_LT((brightest(mm) - Eigen::Vector3d(-9.5, -18.8, 32.1)).norm(), 1e-4);
+  expectInputError(handNifti(badDir, 14, 0.5f, 1, 5), "xyzt_units");
 }
 
 TEST(CtIo, DetachedNrrdHeadersNameOneFileBesideThem) {
