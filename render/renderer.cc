@@ -127,6 +127,7 @@ struct Renderer::Impl {
   GlProgram instance{kInstanceVs, kInstanceFs};
   GlProgram line{kLineVs, kLineFs};
   GlProgram fxaa{kFxaaVs, kFxaaFs};
+  GlProgram fxaaFlat{kFxaaVs, kFxaaFlatFs};
   GlBuffer instances;
   UnitMesh cylinder, sphere;
   GlVertexArray lineVao;
@@ -207,7 +208,8 @@ struct Renderer::Impl {
     glGenFramebuffers(1, &aaSceneFbo);
     glBindFramebuffer(GL_FRAMEBUFFER, aaSceneFbo);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, aaTexture, 0);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depthRb);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
+                              depthRb);
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
       throw std::runtime_error("OpenGL framebuffer incomplete (FXAA scene)");
   }
@@ -225,12 +227,26 @@ struct Renderer::Impl {
     glBindFramebuffer(GL_FRAMEBUFFER, fbo);
     glDisable(GL_DEPTH_TEST);
     glDepthMask(GL_FALSE);
-    glUseProgram(fxaa.id());
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, aaTexture);
-    glUniform1i(fxaa.uniform("picture"), 0);
     glBindVertexArray(emptyVao.id);
+    // Two passes: the flat pixels copied (and marked in the stencil), then the filter over
+    // the others only. llvmpipe runs both sides of a shader's branch on every pixel, but
+    // skips pixels the stencil test rejects before the shader: the filter's cost only where
+    // there are edges (the same picture as one pass, tests/unit/render_tissue_test.cc).
+    glEnable(GL_STENCIL_TEST);
+    glStencilMask(0xff);
+    glStencilFunc(GL_ALWAYS, 1, 0xff);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
+    glUseProgram(fxaaFlat.id());
+    glUniform1i(fxaaFlat.uniform("picture"), 0);
     glDrawArrays(GL_TRIANGLES, 0, 3);
+    glStencilFunc(GL_NOTEQUAL, 1, 0xff);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
+    glUseProgram(fxaa.id());
+    glUniform1i(fxaa.uniform("picture"), 0);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glDisable(GL_STENCIL_TEST);
     glDepthMask(GL_TRUE);
     glEnable(GL_DEPTH_TEST);
   }
@@ -244,8 +260,8 @@ struct Renderer::Impl {
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, c);
     glGenRenderbuffers(1, &d);
     glBindRenderbuffer(GL_RENDERBUFFER, d);
-    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT32F, w, h);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, d);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH32F_STENCIL8, w, h);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, d);
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
       throw std::runtime_error("OpenGL framebuffer incomplete");
   }
@@ -371,7 +387,8 @@ struct Renderer::Impl {
     }
     glClearColor(style.background.x(), style.background.y(), style.background.z(), 1);
     glClearDepth(1.0);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glClearStencil(0);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glDepthMask(GL_TRUE);

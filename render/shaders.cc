@@ -245,27 +245,53 @@ void main() {
   gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
 })";
 
-const char* const kFxaaFs = R"(#version 450 core
+namespace {
+
+// FXAA's test for a flat neighbourhood: the luma of the pixel and its four diagonal neighbours
+// spans less than the local contrast threshold.
+const char* const kFxaaFlat = R"(#version 450 core
 uniform sampler2D picture;
 out vec4 color;
 float luma(vec3 c) { return dot(c, vec3(0.299, 0.587, 0.114)); }
-void main() {
-  vec2 texel = 1.0 / vec2(textureSize(picture, 0));
-  vec2 uv = gl_FragCoord.xy * texel;
+vec3 m;
+float lm, nw, ne, sw, se, lo, hi;
+bool isFlat() {
   ivec2 p = ivec2(gl_FragCoord.xy);
-  vec3 m = texelFetch(picture, p, 0).rgb;
-  float lm = luma(m);
+  m = texelFetch(picture, p, 0).rgb;
+  lm = luma(m);
   ivec2 top = textureSize(picture, 0) - 1;  // unfiltered fetches clamped to the picture
-  float nw = luma(texelFetch(picture, clamp(p + ivec2(-1, 1), ivec2(0), top), 0).rgb);
-  float ne = luma(texelFetch(picture, clamp(p + ivec2(1, 1), ivec2(0), top), 0).rgb);
-  float sw = luma(texelFetch(picture, clamp(p + ivec2(-1, -1), ivec2(0), top), 0).rgb);
-  float se = luma(texelFetch(picture, clamp(p + ivec2(1, -1), ivec2(0), top), 0).rgb);
-  float lo = min(lm, min(min(nw, ne), min(sw, se)));
-  float hi = max(lm, max(max(nw, ne), max(sw, se)));
-  if (hi - lo < max(0.05, 0.125 * hi)) {
+  nw = luma(texelFetch(picture, clamp(p + ivec2(-1, 1), ivec2(0), top), 0).rgb);
+  ne = luma(texelFetch(picture, clamp(p + ivec2(1, 1), ivec2(0), top), 0).rgb);
+  sw = luma(texelFetch(picture, clamp(p + ivec2(-1, -1), ivec2(0), top), 0).rgb);
+  se = luma(texelFetch(picture, clamp(p + ivec2(1, -1), ivec2(0), top), 0).rgb);
+  lo = min(lm, min(min(nw, ne), min(sw, se)));
+  hi = max(lm, max(max(nw, ne), max(sw, se)));
+  return hi - lo < max(0.05, 0.125 * hi);
+}
+)";
+
+std::string fxaaStage(const char* main) {
+  return std::string(kFxaaFlat) + main;
+}
+
+}  // namespace
+
+// The first pass: flat pixels copied, the others discarded (left to kFxaaFs).
+const std::string kFxaaFlatFsText = fxaaStage(R"(
+void main() {
+  if (!isFlat()) discard;
+  color = vec4(m, 1.0);
+})");
+const char* const kFxaaFlatFs = kFxaaFlatFsText.c_str();
+
+const std::string kFxaaFsText = fxaaStage(R"(
+void main() {
+  if (isFlat()) {
     color = vec4(m, 1.0);
     return;
   }
+  vec2 texel = 1.0 / vec2(textureSize(picture, 0));
+  vec2 uv = gl_FragCoord.xy * texel;
   vec2 dir = vec2((sw + se) - (nw + ne), (nw + sw) - (ne + se));
   float reduce = max(0.03125 * (nw + ne + sw + se), 1.0 / 128.0);
   dir = clamp(dir / (min(abs(dir.x), abs(dir.y)) + reduce), -8.0, 8.0) * texel;
@@ -275,6 +301,7 @@ void main() {
                              texture(picture, uv + 0.5 * dir).rgb);
   float lb = luma(b);
   color = vec4(lb < lo || lb > hi ? a : b, 1.0);
-})";
+})");
+const char* const kFxaaFs = kFxaaFsText.c_str();
 
 }  // namespace endoguide

@@ -14,5 +14,6 @@ extern const char* const kLineVs;
 extern const char* const kLineFs;
 extern const char* const kFxaaVs;
 extern const char* const kFxaaFs;
+extern const char* const kFxaaFlatFs;  // FXAA's first pass: flat pixels only
 
 }  // namespace endoguide
