@@ -124,6 +124,7 @@ void addShape(const InstrumentShape& s, float diameterScale, const Eigen::Vector
 struct Renderer::Impl {
   GlProgram airway{kAirwayVs, kAirwayFs};
   GlProgram wet{kWetVs, kWetFs};
+  GlProgram wetRingless{kWetRinglessVs, kWetRinglessFs};
   GlProgram instance{kInstanceVs, kInstanceFs};
   GlProgram line{kLineVs, kLineFs};
   GlProgram fxaa{kFxaaVs, kFxaaFs};
@@ -139,7 +140,10 @@ struct Renderer::Impl {
   // there: aaFbo), filtered back into fbo.
   GLuint aaFbo = 0, aaSceneFbo = 0, aaTexture = 0;
   GlVertexArray emptyVao;  // the full-screen triangle has no attributes
-  std::vector<int> chunks, fineChunks, coarseChunks;
+  std::vector<int> chunks, fineChunks, coarseChunks, ringChunks, ringlessChunks;
+  // The wet look: chunks of the trachea and main bronchi drawn with `ringed`, the others with
+  // `ringless` (0: one program for all).
+  GLuint ringed = 0, ringless = 0;
   std::vector<GLsizei> counts;
   std::vector<const void*> offsets;
   cv::Mat bgra;
@@ -341,8 +345,25 @@ struct Renderer::Impl {
            drawChunks(gpu.coarseCells, coarseChunks, gpu.coarseVao.id);
   }
 
-  // `list`'s chunks of `cells` as one multi-draw from `vao`, adjacent index ranges merged.
+  // `list`'s chunks of `cells` from `vao` (in two programs: ringed, ringless).
   int drawChunks(const AirwayCells& cells, const std::vector<int>& list, GLuint vao) {
+    if (!ringless || !cells.graph) return multiDraw(cells, list, vao);
+    // Rings only in generations 0 and 1 (render/cartilage_rings: the weight fades to 0 at a
+    // main bronchus's end and the carina, where the next cells' triangles join).
+    ringChunks.clear();
+    ringlessChunks.clear();
+    for (int k : list)
+      (cells.graph->branches[cells.chunks[k].cell].generation <= 1 ? ringChunks : ringlessChunks)
+          .push_back(k);
+    glUseProgram(ringed);
+    int triangles = multiDraw(cells, ringChunks, vao);
+    glUseProgram(ringless);
+    triangles += multiDraw(cells, ringlessChunks, vao);
+    return triangles;
+  }
+
+  // `list`'s chunks of `cells` as one multi-draw from `vao`, adjacent index ranges merged.
+  int multiDraw(const AirwayCells& cells, const std::vector<int>& list, GLuint vao) {
     counts.clear(), offsets.clear();
     int triangles = 0;
     std::uint32_t end = ~0u;
@@ -404,9 +425,12 @@ struct Renderer::Impl {
     // From inside, the walls' inner (back) faces face the camera.
     if (scene.airway && style.airway == AirwayStyle::Tissue) {
       if (style.look == TissueLook::Wet) {
-        setLighting(wet.id(), camera, style, viewProj);
-        glUniform1f(wet.uniform("ringPeriod"), float(style.ringPeriodMm));
-        glUniform2f(wet.uniform("viewport"), float(width), float(height));
+        for (const GlProgram* p : {&wetRingless, &wet}) {
+          setLighting(p->id(), camera, style, viewProj);
+          glUniform1f(p->uniform("ringPeriod"), float(style.ringPeriodMm));
+          glUniform2f(p->uniform("viewport"), float(width), float(height));
+        }
+        ringed = wet.id(), ringless = wetRingless.id();
       } else {
         setLighting(airway.id(), camera, style, viewProj);
         glUniform1i(airway.uniform("mode"), 0);
@@ -414,6 +438,7 @@ struct Renderer::Impl {
       if (!twoSided) glEnable(GL_CULL_FACE);
       glCullFace(ortho ? GL_BACK : GL_FRONT);
       out.triangles = drawAirway(*scene.airway, camera, width, height, cull, !ortho);
+      ringed = ringless = 0;
       glDisable(GL_CULL_FACE);
     }
     std::vector<Instance> cyl, sph;

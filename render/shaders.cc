@@ -69,36 +69,46 @@ float vnoise(vec3 x) {
 }
 )";
 
-// "#version" first, then the noise, then the stage's own code.
-std::string withNoise(const char* stage) {
-  return std::string("#version 450 core\n") + kValueNoise + stage;
+// "#version" first, RINGS (1: the stage draws cartilage rings), the noise, the stage's own code.
+std::string withNoise(const char* stage, bool rings = true) {
+  return std::string("#version 450 core\n#define RINGS ") + (rings ? "1" : "0") + "\n" +
+         kValueNoise + stage;
 }
 
 }  // namespace
 
-const std::string kWetVsText = withNoise(R"(
+const char* const kWetVsSource = R"(
 layout(location = 0) in vec3 pos;
 layout(location = 1) in vec3 nrm;
+#if RINGS
 layout(location = 2) in vec4 ring;
+out vec4 vring;
+#endif
 uniform mat4 viewProj;
 out vec3 wpos;
 out vec3 wnrm;
-out vec4 vring;
 out float vblotch;
 void main() {
   gl_Position = viewProj * vec4(pos, 1);
   wpos = pos;
   wnrm = nrm;
+#if RINGS
   vring = ring;
+#endif
   // The ~3 mm colour blotches, per vertex (the mesh is far finer: 0.5-1 mm).
   vblotch = vnoise(pos * 0.35);
-})");
+})";
+const std::string kWetVsText = withNoise(kWetVsSource),
+                  kWetRinglessVsText = withNoise(kWetVsSource, false);
 const char* const kWetVs = kWetVsText.c_str();
+const char* const kWetRinglessVs = kWetRinglessVsText.c_str();
 
-const std::string kWetFsText = withNoise(R"(
+const char* const kWetFsSource = R"(
 in vec3 wpos;
 in vec3 wnrm;
+#if RINGS
 in vec4 vring;
+#endif
 in float vblotch;
 uniform vec3 eye;
 uniform vec3 viewDir;
@@ -130,9 +140,11 @@ void main() {
   vec3 n = normalize(wnrm);
   if (dot(n, l) < 0.0) n = -n;  // the inner wall faces the camera
   // Cartilage: a raised band every ringPeriod mm, its slope tilting the normal along the axis
-  // (only where rings are; the branch alone saves no instructions in llvmpipe, measured).
-  float w = length(vring.xyz);
+  // (only where rings are; llvmpipe runs both sides of a branch, so the bronchi beyond the
+  // main ones are drawn by the program compiled without: RINGS 0).
   float ridge = 0.0;
+#if RINGS
+  float w = length(vring.xyz);
   if (w > 0.0) {
     vec3 axis = vring.xyz / w;
     vec2 cs = cosSin2Pi(vring.w / ringPeriod);
@@ -141,6 +153,7 @@ void main() {
     float slope = -w * 0.7 * cp * cs.y;
     n = normalize(n - slope * (axis - dot(axis, n) * n));
   }
+#endif
   // Mucosa colour (linear): blotches of ~3 mm, paler over cartilage, fine dark-red vessels.
   float blotch = vblotch;
   vec3 albedo = mix(vec3(0.62, 0.12, 0.09), vec3(0.80, 0.25, 0.19), blotch);
@@ -167,8 +180,11 @@ void main() {
   vec2 q = gl_FragCoord.xy / viewport * 2.0 - 1.0;
   c = min(c * (1.0 - 0.22 * dot(q, q)), vec3(1.0));
   color = vec4(gammaEncode(c), 1.0);
-})");
+})";
+const std::string kWetFsText = withNoise(kWetFsSource),
+                  kWetRinglessFsText = withNoise(kWetFsSource, false);
 const char* const kWetFs = kWetFsText.c_str();
+const char* const kWetRinglessFs = kWetRinglessFsText.c_str();
 
 const char* const kInstanceVs = R"(#version 450 core
 layout(location = 0) in vec3 pos;

@@ -8,6 +8,8 @@ extern const char* const kAirwayVs;
 extern const char* const kAirwayFs;
 extern const char* const kWetVs;
 extern const char* const kWetFs;
+extern const char* const kWetRinglessVs;  // the wet look without cartilage rings (smaller bronchi)
+extern const char* const kWetRinglessFs;
 extern const char* const kInstanceVs;
 extern const char* const kInstanceFs;
 extern const char* const kLineVs;
