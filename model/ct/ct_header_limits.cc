@@ -87,7 +87,8 @@ std::int64_t inflatedSize(const std::string& path) {
   std::int64_t total = 0;
   for (int got; (got = gzread(f, buffer.data(), unsigned(buffer.size()))) > 0;) total += got;
   int status = Z_OK;
-  const std::string why = gzerror(f, &status);
+  std::string why = gzerror(f, &status);  // "<path>: unexpected end of file"
+  if (why.rfind(path + ": ", 0) == 0) why.erase(0, path.size() + 2);
   gzclose(f);
   if (status != Z_OK && status != Z_STREAM_END)
     throw inputError(path, 0, "corrupt or truncated gzip stream (" + why + ")");

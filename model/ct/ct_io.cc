@@ -295,11 +295,9 @@ CtVolume readNrrd(const std::string& path) {
   };
   if (get("dimension") != "3")
     throw inputError(path, 0, "not a CT volume: NRRD dimension " + get("dimension") + " (need 3)");
-  vtkNew<vtkNrrdReader> reader;
-  readWith(reader, path, "NRRD");
+  // The geometry first: VTK reads zero space directions as "no scalar data".
   CtVolume ct;
   ct.source = path;
-  imageToHu(reader->GetOutput(), path, 1.0, 0.0, ct);
   const std::string space = lower(get("space"));
   Eigen::Vector3d flip(1, 1, 1);  // world LPS from the file's space
   if (space == "right-anterior-superior" || space == "ras")
@@ -319,11 +317,18 @@ CtVolume readNrrd(const std::string& path) {
     splitDirection(m, ct);
   } else if (spacings.size() == 3) {
     ct.spacing = Eigen::Vector3d(spacings[0], spacings[1], spacings[2]);
+    if (!(ct.spacing.allFinite() && ct.spacing.minCoeff() > 0))
+      throw inputError(path, 0, "field 'spacings': '" + get("spacings") + "' (each must be > 0)");
   } else {
     throw inputError(path, 0, "missing voxel spacing (no 'space directions' or 'spacings')");
   }
   const std::vector<double> o = numbers(get("space origin"));
   if (o.size() == 3) ct.origin = flip.asDiagonal() * Eigen::Vector3d(o[0], o[1], o[2]);
+  if (!ct.origin.allFinite())
+    throw inputError(path, 0, "field 'space origin': '" + get("space origin") + "': not numbers");
+  vtkNew<vtkNrrdReader> reader;
+  readWith(reader, path, "NRRD");
+  imageToHu(reader->GetOutput(), path, 1.0, 0.0, ct);
   return ct;
 }
 
