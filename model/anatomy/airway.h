@@ -1,6 +1,7 @@
 #pragma once
 // The Airway: everything the instrument model and the renderer need to know
 // of the patient. Built once, then constant (`const Airway&` everywhere).
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -21,6 +22,9 @@ struct Airway {
   ProximalExtension proximal;  // airway added above the source's top cut up to r (length 0: none)
   std::string proximalNote;    // that, in words for the outputs ("" when nothing was added)
   double buildMs = 0;          // wall time to build, ms
+  // The SDF's bytes the build checked against the memory budget (chooseSpacing's
+  // estimate); 0: not estimated (sdfBytesBound of its dims applies).
+  double sdfBudgetBytes = 0;
 };
 
 struct AirwayOptions {
@@ -49,11 +53,21 @@ Airway finishAirway(SdfGrid sdf, CenterlineGraph graph, TriangleMesh surface,
 // The spacing an SDF over `extent` mm gets: `requested` if > 0, else
 // `preferred`, coarsened until the grid has at most `maxVoxels` voxels.
 // InputError naming `source` and sdf_spacing_mm when the grid would exceed
-// kMaxSdfVoxels or the memory budget (kSdfBytesPerVoxel each).
+// kMaxSdfVoxels or the memory budget: `sdfBytes(spacing)` (the bricks the
+// anatomy can give values), else sdfBytesBound (every brick). `checkedBytes`:
+// the bytes checked, if not null.
 double chooseSpacing(const Eigen::Vector3d& extent, double requested, double preferred,
-                     long maxVoxels, const std::string& source);
+                     long maxVoxels, const std::string& source,
+                     const std::function<double(double)>& sdfBytes = {},
+                     double* checkedBytes = nullptr);
 
 constexpr double kMaxSdfVoxels = 2147483648.0;  // 2^31, as for CT volumes
-constexpr double kSdfBytesPerVoxel = 8;         // the grid (float) and the copy extendSdf grows
+
+// Bytes of a bricked SDF (model/geometry/sdf_grid.h) of `dims` voxels per axis
+// whose bricks all hold values (the most it can need): 2 KiB a value brick and
+// the brick table.
+double sdfBytesBound(const Eigen::Vector3d& dims);
+// The same for `valueBricks` value bricks of `bricks`.
+double sdfBrickBytes(double valueBricks, double bricks);
 
 }  // namespace endoguide

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include "model/base/parallel_tasks.h"
 
@@ -142,6 +143,35 @@ void rasterizeCapsules(const std::vector<Capsule>& capsules, SdfGrid& grid, int 
     rasterizeSlab(capsules, grid, kLayer * s, std::min(grid.dims.z(), kLayer * s + kLayer));
     grid.prune(s, s + 1);  // bricks now all -band (deep inside) become tiles
   });
+}
+
+std::vector<std::uint8_t> capsuleBandBricks(const std::vector<Capsule>& capsules,
+                                            const SdfGrid& grid) {
+  const Eigen::Vector3i n = grid.brickDims();
+  const double edge = SdfGrid::kBrick * grid.spacing;
+  // A brick's voxel centres span 7 voxels an axis around its centre.
+  const double halfDiagonal = std::sqrt(3.0) * 0.5 * (SdfGrid::kBrick - 1) * grid.spacing;
+  const double slack = halfDiagonal + 0.01 * grid.spacing;  // and the rounding of distances
+  const Eigen::Vector3d first =
+      grid.origin + Eigen::Vector3d::Constant(0.5 * (SdfGrid::kBrick - 1) * grid.spacing);
+  std::vector<std::uint8_t> near(std::size_t(n.cast<std::int64_t>().prod()), 0);
+  for (const Capsule& c : capsules) {
+    const double reach = c.radius + grid.band + slack;
+    const Eigen::Vector3d lo = c.a.cwiseMin(c.b).array() - reach;
+    const Eigen::Vector3d hi = c.a.cwiseMax(c.b).array() + reach;
+    const Eigen::Vector3i blo = ((lo - first) / edge).array().ceil().cast<int>().max(0);
+    const Eigen::Vector3i bhi =
+        ((hi - first) / edge).array().floor().cast<int>().min(n.array() - 1);
+    for (int bk = blo.z(); bk <= bhi.z(); ++bk)
+      for (int bj = blo.y(); bj <= bhi.y(); ++bj)
+        for (int bi = blo.x(); bi <= bhi.x(); ++bi) {
+          std::uint8_t& mark = near[grid.brickNumber(bi, bj, bk)];
+          if (mark) continue;
+          const Eigen::Vector3d centre = first + edge * Eigen::Vector3d(bi, bj, bk);
+          if (capsuleDistance(c, centre) < grid.band + slack) mark = 1;
+        }
+  }
+  return near;
 }
 
 }  // namespace endoguide

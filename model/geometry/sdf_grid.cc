@@ -32,7 +32,7 @@ bool SdfGrid::sameBits(float a, float b) {
 
 const float* SdfGrid::own(std::size_t b) {
   const float* p = brickData(b);
-  if (!isTile(p)) return p;
+  if (owned(p)) return p;
   float* mine = new float[kBrickVoxels];
   std::copy_n(p, kBrickVoxels, mine);
   const float* expected = p;
@@ -45,13 +45,36 @@ const float* SdfGrid::own(std::size_t b) {
 
 void SdfGrid::setTile(std::size_t b, bool minus) {
   const float* p = bricks_[b];
-  if (!isTile(p)) delete[] p;
+  if (owned(p)) delete[] p;
   bricks_[b] = tiles_.get() + (minus ? kBrickVoxels : 0);
+}
+
+void SdfGrid::shareValues(std::shared_ptr<const void> keeper, const float* begin,
+                          const float* end) {
+  CHECK(!bricks_.empty() && keeper && begin <= end);
+  CHECK(sharedBytes_ == 0 || keeper == sharedKeeper_);  // one range a grid
+  sharedKeeper_ = std::move(keeper);
+  sharedBegin_ = std::uintptr_t(begin);
+  sharedBytes_ = std::uintptr_t(end) - std::uintptr_t(begin);
+}
+
+void SdfGrid::setShared(std::size_t b, const float* values) {
+  CHECK(b < bricks_.size() && isShared(values) && isShared(values + kBrickVoxels - 1) &&
+        std::uintptr_t(values) % alignof(float) == 0);
+  const float* p = bricks_[b];
+  if (owned(p)) delete[] p;
+  bricks_[b] = values;
 }
 
 std::size_t SdfGrid::valueBricks() const {
   std::size_t n = 0;
   for (const float* p : bricks_) n += !isTile(p);
+  return n;
+}
+
+std::size_t SdfGrid::sharedBricks() const {
+  std::size_t n = 0;
+  for (const float* p : bricks_) n += isShared(p);
   return n;
 }
 
@@ -81,9 +104,11 @@ void SdfGrid::prune(int layer0, int layer1) {
 
 void SdfGrid::release() {
   for (const float* p : bricks_)
-    if (!isTile(p)) delete[] p;
+    if (owned(p)) delete[] p;
   bricks_.clear();
   tiles_.reset();
+  sharedKeeper_.reset();
+  sharedBegin_ = sharedBytes_ = 0;
 }
 
 SdfGrid::~SdfGrid() {
@@ -91,7 +116,13 @@ SdfGrid::~SdfGrid() {
 }
 
 SdfGrid::SdfGrid(const SdfGrid& other)
-    : origin(other.origin), spacing(other.spacing), dims(other.dims), band(other.band) {
+    : origin(other.origin),
+      spacing(other.spacing),
+      dims(other.dims),
+      band(other.band),
+      sharedKeeper_(other.sharedKeeper_),
+      sharedBegin_(other.sharedBegin_),
+      sharedBytes_(other.sharedBytes_) {
   if (other.bricks_.empty()) return;
   tiles_.reset(new float[2 * kBrickVoxels]);
   std::copy_n(other.tiles_.get(), 2 * kBrickVoxels, tiles_.get());
@@ -100,6 +131,8 @@ SdfGrid::SdfGrid(const SdfGrid& other)
     const float* p = other.bricks_[b];
     if (p == other.tiles_.get() + kBrickVoxels) {
       bricks_[b] = tiles_.get() + kBrickVoxels;
+    } else if (other.isShared(p)) {
+      bricks_[b] = p;  // read-only: the copy shares them too
     } else if (!other.isTile(p)) {
       float* mine = new float[kBrickVoxels];
       std::copy_n(p, kBrickVoxels, mine);
@@ -114,8 +147,12 @@ SdfGrid::SdfGrid(SdfGrid&& other) noexcept
       dims(other.dims),
       band(other.band),
       bricks_(std::move(other.bricks_)),
-      tiles_(std::move(other.tiles_)) {
+      tiles_(std::move(other.tiles_)),
+      sharedKeeper_(std::move(other.sharedKeeper_)),
+      sharedBegin_(other.sharedBegin_),
+      sharedBytes_(other.sharedBytes_) {
   other.bricks_.clear();
+  other.sharedBegin_ = other.sharedBytes_ = 0;
 }
 
 SdfGrid& SdfGrid::operator=(const SdfGrid& other) {
@@ -129,7 +166,10 @@ SdfGrid& SdfGrid::operator=(SdfGrid&& other) noexcept {
   origin = other.origin, spacing = other.spacing, dims = other.dims, band = other.band;
   bricks_ = std::move(other.bricks_);
   tiles_ = std::move(other.tiles_);
+  sharedKeeper_ = std::move(other.sharedKeeper_);
+  sharedBegin_ = other.sharedBegin_, sharedBytes_ = other.sharedBytes_;
   other.bricks_.clear();
+  other.sharedBegin_ = other.sharedBytes_ = 0;
   return *this;
 }
 

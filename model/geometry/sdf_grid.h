@@ -7,8 +7,10 @@
 // -band (far outside, deep inside) is a constant tile and costs no memory; a
 // brick is given its own 512 values when a voxel of it is first set to
 // something else (set() may run on many threads at once, for distinct
-// voxels). prune() turns bricks that became constant back into tiles. Every
-// read gives the bits a dense array would hold.
+// voxels). prune() turns bricks that became constant back into tiles. A
+// brick may also read values held elsewhere (shareValues: a read-only file
+// mapping, the anatomy cache), copied on its first write. Every read gives
+// the bits a dense array would hold.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cmath>
@@ -57,7 +59,7 @@ struct SdfGrid {
     const std::size_t b = brickOf(i, j, k);
     const int l = local(i, j, k);
     const float* p = brickData(b);
-    if (isTile(p)) {
+    if (!owned(p)) {
       if (sameBits(p[l], v)) return;
       p = own(b);
     }
@@ -130,8 +132,14 @@ struct SdfGrid {
   float* brickForWrite(std::size_t b) { return const_cast<float*>(own(b)); }
   // Makes the brick a tile, dropping its values.
   void setTile(std::size_t b, bool minus);
-  std::size_t valueBricks() const;  // bricks with their own values
-  std::size_t memoryBytes() const;  // values, tiles and brick table
+  // Shared values: brick b reads the 512 floats at `values` (4-byte aligned,
+  // inside [begin, end) of the memory `keeper` holds alive) until its first
+  // write gives it a copy of its own. One range a grid; its copies share it.
+  void shareValues(std::shared_ptr<const void> keeper, const float* begin, const float* end);
+  void setShared(std::size_t b, const float* values);
+  std::size_t valueBricks() const;   // bricks with values (their own or shared)
+  std::size_t sharedBricks() const;  // of those, the shared ones
+  std::size_t memoryBytes() const;   // values (own and shared), tiles and brick table
   // Bricks whose values are all +band or all -band (bit for bit) become
   // tiles; those of the brick layers [layer0, layer1) along z (-1: all), so
   // tasks may prune disjoint layers at once.
@@ -159,12 +167,20 @@ struct SdfGrid {
   bool isTile(const float* p) const {
     return p == tiles_.get() || p == tiles_.get() + kBrickVoxels;
   }
+  bool isShared(const float* p) const {  // one compare (an empty range: never)
+    return std::uintptr_t(p) - sharedBegin_ < sharedBytes_;
+  }
+  bool owned(const float* p) const { return !isTile(p) && !isShared(p); }  // new[]'ed here
   static bool sameBits(float a, float b);
   const float* own(std::size_t b);  // the brick's own values (allocated on first use)
   void release();
 
-  std::vector<const float*> bricks_;  // per brick: its own values (new[]) or a tile of tiles_
-  std::unique_ptr<float[]> tiles_;    // 2 x 512: +band, -band
+  std::vector<const float*> bricks_;          // per brick: its own values (new[]), a tile of tiles_
+                                              // or shared values (sharedBegin_, sharedBytes_)
+  std::unique_ptr<float[]> tiles_;            // 2 x 512: +band, -band
+  std::shared_ptr<const void> sharedKeeper_;  // holds the shared values alive
+  std::uintptr_t sharedBegin_ = 0;
+  std::uintptr_t sharedBytes_ = 0;
 };
 
 // Every voxel of a and b holds the same bits, on the same lattice.

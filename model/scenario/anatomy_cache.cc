@@ -205,34 +205,26 @@ SdfBricks readSdf(In& in, std::uint64_t n, std::uint64_t literalCount) {
   return r;
 }
 
-// Gives back the whole pages of [from, to) of a read-only file mapping:
-// they leave this process's RSS and fault back in from the page cache if
-// read again. Only for memory mmap'ed from a file, never the heap.
-void releasePages(const char* from, const char* to) {
-  const auto page = std::uintptr_t(sysconf(_SC_PAGESIZE));
-  const std::uintptr_t a = (std::uintptr_t(from) + page - 1) & ~(page - 1);
-  const std::uintptr_t b = std::uintptr_t(to) & ~(page - 1);
-  if (b > a) ::madvise(reinterpret_cast<void*>(a), b - a, MADV_DONTNEED);
-}
-
 // The bricks' tiles and values into `grid` (every brick a +band tile); the
-// values read in order from `lit`. `mapped`: lit is a file mapping, whose
-// pages are given back as they are used (4 MiB at a time).
-void applyBricks(const std::string& kinds, SdfGrid& grid, const char* lit, bool mapped) {
-  const char* released = lit;
+// values read in order from `lit`. `keeper` (not null): lit lies in memory
+// it holds alive (the file's read-only mapping), which the value bricks then
+// read in place, copied only on a write; else they are copied.
+void applyBricks(const std::string& kinds, SdfGrid& grid, const char* lit, std::size_t litBytes,
+                 std::shared_ptr<const void> keeper) {
+  const auto* values = reinterpret_cast<const float*>(lit);
+  const bool shared = keeper != nullptr;
+  if (shared) grid.shareValues(std::move(keeper), values, values + litBytes / 4);
   for (std::size_t b = 0; b < kinds.size(); ++b) {
     if (std::uint8_t(kinds[b]) == kMinus) {
       grid.setTile(b, true);
     } else if (std::uint8_t(kinds[b]) == kValues) {
-      std::memcpy(grid.brickForWrite(b), lit, kBrickFloats * 4);
-      lit += kBrickFloats * 4;
-      if (mapped && lit - released >= (std::ptrdiff_t(4) << 20)) {
-        releasePages(released, lit);
-        released = lit;
-      }
+      if (shared)
+        grid.setShared(b, values);
+      else
+        std::memcpy(grid.brickForWrite(b), values, kBrickFloats * 4);
+      values += kBrickFloats;
     }
   }
-  if (mapped) releasePages(released, lit);
 }
 
 void writeGraph(Out& out, const CenterlineGraph& g) {
@@ -348,7 +340,9 @@ double msSince(std::chrono::steady_clock::time_point t0) {
 
 // A file mapped read-only (MAP_POPULATE: one call maps it all), or empty if
 // it cannot be opened or mapped. Cache files are replaced by rename and
-// removed by unlink, never truncated in place, so the mapping stays whole.
+// removed by unlink, never truncated or written in place, so the mapping
+// stays whole and unchanged (the old inode lives on) for as long as an
+// Airway's SDF reads its value bricks from it.
 struct MappedFile {
   void* data = MAP_FAILED;
   std::size_t size = 0;
@@ -559,15 +553,50 @@ fs::path anatomyCacheFile(const fs::path& dir, const std::string& key) {
   return dir / (hex16(xxh64(fullAnatomyCacheKey(key))) + ".airway");
 }
 
-// The file: a header (magic, format, key, the grid's voxel count and band,
-// the sections' sizes) with its own XXH64, then the payload (zstd: source,
-// SDF lattice and brick kinds, centerline, landmarks, surface, proximal extension
-// and its note), then the SDF's literal values as they are; one XXH64 over
-// both sections.
+// The file: a header (magic, format, key, the grid's voxel count, band and
+// budget bytes, the sections' sizes) with its own XXH64, then the payload
+// (zstd: source, SDF lattice and brick kinds, centerline, landmarks,
+// surface, proximal extension and its note), zeros up to a multiple of
+// kLiteralAlign bytes, then the SDF's value bricks as they are; the sections'
+// checksum is the XXH64 of the XXH64s of (payload + zeros) and of each
+// kChunkBytes of the value bricks (so two threads can check it).
 namespace {
 
-// The file in two parts, written one after the other: header + payload,
-// and the literals (so no third copy of them is made).
+constexpr std::size_t kLiteralAlign = 4096;                // the value bricks start on a page
+constexpr std::size_t kChunkBytes = std::size_t(4) << 20;  // checksum chunks of the bricks
+
+std::uint64_t paddingBytes(std::uint64_t offset) {
+  return (kLiteralAlign - offset % kLiteralAlign) % kLiteralAlign;
+}
+
+// The sections' checksum on `threads` threads (the calling one and the
+// rest); `alsoRun` runs on the calling thread first, beside the others.
+std::uint64_t sectionsSum(std::string_view head, std::string_view lit, int threads,
+                          const std::function<void()>& alsoRun = {}) {
+  const std::size_t chunks = (lit.size() + kChunkBytes - 1) / kChunkBytes;
+  std::vector<std::uint64_t> sums(chunks + 1);
+  std::atomic<std::size_t> next{0};
+  const auto work = [&] {
+    for (std::size_t c; (c = next.fetch_add(1)) <= chunks;)
+      sums[c] = c == 0 ? xxh64(head) : xxh64(lit.substr((c - 1) * kChunkBytes, kChunkBytes));
+  };
+  std::vector<std::thread> helpers;
+  for (int t = 1; t < threads && std::size_t(t) <= chunks; ++t) helpers.emplace_back(work);
+  struct Join {
+    std::vector<std::thread>& ts;
+    ~Join() {
+      for (std::thread& t : ts)
+        if (t.joinable()) t.join();
+    }
+  } join{helpers};
+  if (alsoRun) alsoRun();
+  work();
+  for (std::thread& t : helpers) t.join();
+  return xxh64(std::string_view(reinterpret_cast<const char*>(sums.data()), sums.size() * 8));
+}
+
+// The file in two parts, written one after the other: header + payload +
+// zeros, and the literals (so no third copy of them is made).
 struct EncodedAirway {
   std::string head;
   std::vector<float> literals;
@@ -602,11 +631,13 @@ EncodedAirway encodeParts(const Airway& a, const std::string& fullKey) {
   file.str(fullKey);
   file.pod(std::uint64_t(a.sdf.voxels()));
   file.pod(a.sdf.band);
+  file.pod(a.sdfBudgetBytes);
   file.pod(std::uint64_t(payload.s.size()));
   file.pod(std::uint64_t(z.size()));
   file.pod(std::uint64_t(e.literals.size()));
-  file.pod(xxh64(file.s));         // the header
-  file.pod(xxh64(lit, xxh64(z)));  // the sections
+  file.pod(xxh64(file.s));  // the header
+  z.append(paddingBytes(file.s.size() + 8 + z.size()), '\0');
+  file.pod(sectionsSum(z, lit, 2));  // the sections
   file.s.append(z);
   e.head = std::move(file.s);
   return e;
@@ -623,9 +654,10 @@ std::string encodeAirwayFile(const Airway& a, const std::string& fullKey) {
 
 namespace {
 
-// decodeAirwayFile; `mapped`: bytes are a read-only file mapping, whose
-// literal pages are given back once read (the grid needs the memory).
-Airway decode(std::string_view bytes, const std::string& fullKey, bool mapped) {
+// decodeAirwayFile; `keeper` (not null): bytes lie in a read-only file
+// mapping it holds alive, which the SDF's value bricks then read in place.
+Airway decode(std::string_view bytes, const std::string& fullKey,
+              std::shared_ptr<const void> keeper) {
   In head{bytes};
   if (bytes.size() < 8 || std::memcmp(bytes.data(), kMagic, 8) != 0) bad("not an Airway file");
   head.pos = 8;
@@ -636,6 +668,7 @@ Airway decode(std::string_view bytes, const std::string& fullKey, bool mapped) {
   if (head.str() != fullKey) bad("another key (a foreign file)");
   const auto n = head.pod<std::uint64_t>();
   const auto band = head.pod<float>();
+  const auto budgetBytes = head.pod<double>();
   const auto rawSize = head.pod<std::uint64_t>();
   const auto zSize = head.pod<std::uint64_t>();
   const auto literalCount = head.pod<std::uint64_t>();
@@ -644,58 +677,59 @@ Airway decode(std::string_view bytes, const std::string& fullKey, bool mapped) {
   const auto sum = head.pod<std::uint64_t>();
   // Sizes are now the writer's: bounded before anything is allocated.
   if (n > std::uint64_t(kMaxSdfVoxels) || !std::isfinite(band) || rawSize > kMaxPayloadBytes ||
-      literalCount / kBrickFloats > n)
+      zSize > bytes.size() || literalCount / kBrickFloats > n || !(budgetBytes >= 0) ||
+      !std::isfinite(budgetBytes))
     bad("sizes out of range");
-  // The build refuses a grid beyond the memory budget (chooseSpacing): a
-  // file is used only where the build would have passed, else it builds
-  // (and fails as it would have without the cache).
-  if (double(n) * kSdfBytesPerVoxel > double(memoryBudget())) bad("grid above the memory budget");
-  if (bytes.size() - head.pos != zSize + 4 * literalCount)
+  const std::uint64_t pad = paddingBytes(head.pos + zSize);
+  if (bytes.size() - head.pos != zSize + pad + 4 * literalCount)
     bad("file length does not match (truncated or extended)");
-  const std::string_view z = bytes.substr(head.pos, zSize);
-  const std::string_view lit = bytes.substr(head.pos + zSize);
+  const std::string_view z = bytes.substr(head.pos, zSize + pad);
+  const std::string_view lit = bytes.substr(head.pos + zSize + pad);
 
-  // The checksum runs on a second thread beside the decompression, the
-  // parsing and the copy of the value bricks (their fresh pages: the longest
-  // step; allocated on this thread, whose heap is the cheap one to grow);
-  // every read of the payload is bounded, and a mismatch discards it all.
-  std::uint64_t summed = 0;
-  std::thread check([&] { summed = xxh64(lit, xxh64(z)); });
-  struct Join {
-    std::thread& t;
-    ~Join() {
-      if (t.joinable()) t.join();
-    }
-  } join{check};
-  if (ZSTD_getFrameContentSize(z.data(), z.size()) != rawSize) bad("payload size does not match");
-  std::string raw(rawSize, '\0');
-  const std::size_t got = ZSTD_decompress(raw.data(), raw.size(), z.data(), z.size());
-  if (ZSTD_isError(got) || got != rawSize) bad("payload does not decompress");
-
-  In in{raw};
+  // The checksum runs on two threads (this one joins in when the rest is
+  // done); the decompression, the parsing and the bricks run first beside
+  // it. Every read of the payload is bounded, and a mismatch discards it
+  // all before anything is returned.
   Airway a;
-  a.source = in.str();
-  const SdfBricks sdf = readSdf(in, n, literalCount);
-  a.centerline = readGraph(in);
-  a.landmarks = readLandmarks(in);
-  a.surface = readMesh(in);
-  a.proximal = readProximal(in);
-  a.proximalNote = in.str();
-  if (in.pos != raw.size()) bad("payload has trailing bytes");
-
-  a.sdf = makeGridAt(sdf.origin, sdf.spacing, sdf.dims, band);
-  applyBricks(sdf.kinds, a.sdf, lit.data(), mapped);
-  check.join();
+  std::string failed;
+  const auto parse = [&] {
+    try {
+      if (ZSTD_getFrameContentSize(z.data(), zSize) != rawSize) bad("payload size does not match");
+      std::string raw(rawSize, '\0');
+      const std::size_t got = ZSTD_decompress(raw.data(), raw.size(), z.data(), zSize);
+      if (ZSTD_isError(got) || got != rawSize) bad("payload does not decompress");
+      In in{raw};
+      a.source = in.str();
+      const SdfBricks sdf = readSdf(in, n, literalCount);
+      a.centerline = readGraph(in);
+      a.landmarks = readLandmarks(in);
+      a.surface = readMesh(in);
+      a.proximal = readProximal(in);
+      a.proximalNote = in.str();
+      if (in.pos != raw.size()) bad("payload has trailing bytes");
+      // The build refuses a grid beyond the memory budget (chooseSpacing): a
+      // file is used only where the build would have passed (its estimate,
+      // or every brick if it made none), else it builds (and fails as it
+      // would have without the cache).
+      const double need = budgetBytes > 0 ? budgetBytes : sdfBytesBound(sdf.dims.cast<double>());
+      if (need > double(memoryBudget())) bad("grid above the memory budget");
+      a.sdfBudgetBytes = budgetBytes;
+      a.sdf = makeGridAt(sdf.origin, sdf.spacing, sdf.dims, band);
+      applyBricks(sdf.kinds, a.sdf, lit.data(), lit.size(), std::move(keeper));
+    } catch (const std::exception& e) {
+      failed = e.what();
+    }
+  };
+  const std::uint64_t summed = sectionsSum(z, lit, 2, parse);
+  if (!failed.empty()) bad(failed);
   if (summed != sum) bad("checksum mismatch");
-  // The checksum read the values too: their pages leave this process.
-  if (mapped) releasePages(lit.data(), lit.data() + lit.size());
   return a;
 }
 
 }  // namespace
 
 Airway decodeAirwayFile(std::string_view bytes, const std::string& fullKey) {
-  return decode(bytes, fullKey, false);
+  return decode(bytes, fullKey, nullptr);
 }
 
 Airway cachedAirway(const std::string& key, const std::function<Airway()>& build) {
@@ -707,9 +741,10 @@ Airway cachedAirway(const std::string& key, const std::function<Airway()>& build
   const fs::path file = anatomyCacheFile(s.dir, key);
   AnatomyCacheEvent event;
   event.file = file;
-  if (const MappedFile mapped(file); mapped.ok()) {
+  if (auto mapped = std::make_shared<const MappedFile>(file); mapped->ok()) {
     try {
-      Airway a = decode(mapped.bytes(), fullKey, true);
+      const std::string_view bytes = mapped->bytes();
+      Airway a = decode(bytes, fullKey, std::move(mapped));
       a.buildMs = msSince(t0);
       std::error_code ignored;
       fs::last_write_time(file, fs::file_time_type::clock::now(), ignored);  // recently used

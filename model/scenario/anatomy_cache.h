@@ -16,17 +16,19 @@
 // key's hash and holds the whole key, compared byte for byte.
 //
 // File: a header (magic "EGAIRWAY", format, the whole key, the grid's
-// voxel count and band, section sizes) with its XXH64; then the payload
-// (zstd: every field of the Airway but the SDF's values, and the SDF's
-// lattice with one kind byte per 8^3 brick: a +band tile, a -band tile or
-// values); then the value bricks as they are (512 floats each; distances do
-// not compress), read in place from a mapping of the file; one XXH64 over
-// both sections. A file that is short, long, foreign (another key, format or
-// program), whose checksums or structure do not hold, is never trusted: the
-// Airway is built and the file replaced. A load costs about the time to
-// touch the value bricks' pages (that copy runs on a second thread beside
-// the checksum and the parsing; the real tree at 0.5 mm: 160 MB, not the
-// dense grid's 558 MB).
+// voxel count, band and the build's memory estimate, section sizes) with its
+// XXH64; then the payload (zstd: every field of the Airway but the SDF's
+// values, and the SDF's lattice with one kind byte per 8^3 brick: a +band
+// tile, a -band tile or values), zeros up to a 4 KiB boundary; then the value
+// bricks as they are (512 floats each; distances do not compress). The
+// sections' checksum: XXH64 of the XXH64s of the payload and of each 4 MiB
+// of bricks (two threads check it). A file that is short, long, foreign
+// (another key, format or program), whose checksums or structure do not
+// hold, is never trusted: the Airway is built and the file replaced.
+// A hit's SDF reads its value bricks in place from a read-only mapping of
+// the file (SdfGrid::shareValues; a write copies the brick), which it holds
+// alive: a load costs the checksum, the payload and the brick table, not a
+// copy of the values (the real tree at 0.5 mm: 158 MB of bricks).
 // An entry whose grid is beyond the memory budget (--max-memory) is not
 // loaded: the build runs and refuses it, as it would without the cache.
 //
@@ -46,7 +48,7 @@
 namespace endoguide {
 
 inline constexpr std::int64_t kDefaultAnatomyCacheBytes = std::int64_t(2) << 30;  // 2 GiB
-inline constexpr std::uint32_t kAnatomyCacheFormat = 2;  // 2: the SDF as bricks
+inline constexpr std::uint32_t kAnatomyCacheFormat = 3;  // 2: the SDF as bricks; 3: read in place
 
 struct AnatomyCacheSettings {
   bool enabled = false;                               // the library default; the app turns it on

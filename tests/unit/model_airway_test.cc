@@ -10,6 +10,7 @@
 #include "model/anatomy/phantoms.h"
 #include "model/base/atomic_file.h"
 #include "model/base/error.h"
+#include "model/base/resource_limits.h"
 #include "model/geometry/capsule_sdf.h"
 #include "model/instrument/bounding_tube.h"
 #include "model/scenario/scenario.h"
@@ -163,6 +164,34 @@ TEST(Phantoms, HaveTheirDocumentedLengths) {
   EXPECT_FALSE(straight.landmarks.hasCarina);
   const CenterlineGraph lung = readBranchTable(builtinTreePath(), lungPhantomScale());
   EXPECT_NEAR(2 * lung.branches[0].radii[0], 30.0, 1e-9);
+}
+
+// The memory budget is checked against the bricks the capsules can give
+// values (issue 17), not every brick: at least the grid's own bytes, far
+// below the bound of every brick; a budget just above it builds, just below
+// refuses (naming the key).
+TEST(SdfMemory, TheBudgetEstimateIsTheBrickedGrid) {
+  const Airway& tree = realTree();
+  const double grid = double(tree.sdf.valueBricks()) * SdfGrid::kBrickVoxels * 4 +
+                      double(tree.sdf.bricks()) * sizeof(float*);
+  EXPECT_GE(tree.sdfBudgetBytes, grid);
+  EXPECT_LE(tree.sdfBudgetBytes, 2.5 * grid);
+  EXPECT_LT(tree.sdfBudgetBytes, 0.5 * sdfBytesBound(tree.sdf.dims.cast<double>()));
+  const std::int64_t budget = memoryBudget();
+  setMemoryBudget(std::int64_t(tree.sdfBudgetBytes * 1.01));
+  const CenterlineGraph graph = readBranchTable(builtinTreePath());
+  EXPECT_NO_THROW(airwayFromCenterline(graph, "tree", noSurface(0.75)));
+  setMemoryBudget(std::int64_t(tree.sdfBudgetBytes * 0.99));
+  try {
+    airwayFromCenterline(graph, "tree", noSurface(0.75));
+    ADD_FAILURE() << "no error below the estimate";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("sdf_spacing_mm"), std::string::npos) << e.what();
+  }
+  setMemoryBudget(budget);
+  // Without an estimate: every brick and the table.
+  EXPECT_EQ(sdfBytesBound(Eigen::Vector3d(16, 9, 8)),
+            4.0 * (SdfGrid::kBrickVoxels * 4 + sizeof(float*)));  // 2 x 2 x 1 bricks
 }
 
 using testing::TempDir;

@@ -318,6 +318,48 @@ TEST(AnatomyCache, ACorruptFileIsRebuiltAndReplaced) {
   }
 }
 
+// A hit's value bricks are read in place from the file's mapping: they
+// stay right when the file is replaced (rename) or removed meanwhile (the
+// old inode lives on), and a write to the grid copies its brick, never the file.
+TEST(AnatomyCache, AHitReadsTheFileInPlaceAndSurvivesItsReplacement) {
+  TreeCase c;
+  TempDir cache;
+  CacheOn on(cache.path);
+  const Airway built = load(c.scenario);
+  const fs::path file = lastAnatomyCacheEvent().file;
+  const std::string stored = readAll(file);
+  Airway hit = load(c.scenario);
+  ASSERT_EQ(lastAnatomyCacheEvent().outcome, AnatomyCacheEvent::Hit);
+  ASSERT_GT(hit.sdf.valueBricks(), 0u);
+  EXPECT_EQ(hit.sdf.sharedBricks(), hit.sdf.valueBricks());
+  EXPECT_EQ(hit.sdfBudgetBytes, built.sdfBudgetBytes);
+  EXPECT_GT(hit.sdfBudgetBytes, 0);
+  const Airway second = load(c.scenario);  // another hit, while the first is alive
+  // Replaced by another file (as a second process's write: a rename), then removed.
+  const fs::path other = cache.path / "other.tmp";
+  writeAll(other, encodeAirwayFile(straightTube({}, AirwayOptions{}), "x"));
+  fs::rename(other, file);
+  EXPECT_TRUE(sameValues(hit.sdf, built.sdf));
+  fs::remove(file);
+  EXPECT_TRUE(sameValues(hit.sdf, built.sdf));
+  EXPECT_TRUE(bytesOf(hit) == bytesOf(built));
+  // A write: the brick gets its own values; the other hit (the same file) is unchanged.
+  const std::size_t shared = hit.sdf.sharedBricks();
+  for (int k = 0; k < hit.sdf.dims.z(); ++k)
+    for (int j = 0; j < hit.sdf.dims.y(); ++j)
+      for (int i = 0; i < hit.sdf.dims.x(); ++i)
+        if (hit.sdf.at(i, j, k) != hit.sdf.band && hit.sdf.at(i, j, k) != -hit.sdf.band) {
+          const float v = hit.sdf.at(i, j, k) / 2 + 0.25f;  // another value
+          hit.sdf.set(i, j, k, v);
+          EXPECT_EQ(hit.sdf.at(i, j, k), v);
+          EXPECT_EQ(hit.sdf.sharedBricks(), shared - 1);
+          EXPECT_TRUE(sameValues(second.sdf, built.sdf));
+          EXPECT_FALSE(sameValues(hit.sdf, built.sdf));
+          return;
+        }
+  ADD_FAILURE() << "no value voxel";
+}
+
 TEST(AnatomyCache, BoundedLeastRecentlyUsedFirst) {
   TempDir dir, cache;
   const auto tube = [&](int length) {

@@ -7,9 +7,11 @@
 #include <algorithm>
 #include <cstring>
 #include <map>
+#include <memory>
 #include <random>
 #include <thread>
 
+#include "model/geometry/capsule_sdf.h"
 #include "model/geometry/capsule_union_sdf.h"
 #include "model/geometry/sdf_grid.h"
 #include "model/geometry/surface_from_sdf.h"
@@ -251,6 +253,125 @@ TEST(SdfBricks, SlabSurfaceIsTheWholeGridsSurface) {
       return open;
     };
     EXPECT_EQ(openEdges(m), openEdges(whole)) << slab;
+  }
+}
+
+// Shared values (the anatomy cache's read-only mapping): read in place, a
+// write copies the brick and leaves the memory as it was, copies of the
+// grid share them, and the memory lives as long as a grid reads it.
+TEST(SdfBricks, SharedValuesAreReadInPlaceAndCopiedOnWrite) {
+  std::mt19937 rng(11);
+  const Eigen::Vector3i dims(13, 16, 9);  // padding in x and z
+  auto memory = std::make_shared<std::vector<float>>(3 * SdfGrid::kBrickVoxels);
+  for (float& v : *memory) v = float(rng() % 1000) / 250 - 2;
+  std::fill_n(memory->data() + 2 * SdfGrid::kBrickVoxels, SdfGrid::kBrickVoxels, 2.0f);  // +band
+  const std::vector<float> before = *memory;
+  std::weak_ptr<std::vector<float>> alive = memory;
+  Dense d{dims, std::vector<float>(std::size_t(dims.prod()), 2.0f)};
+  SdfGrid copy;
+  {
+    SdfGrid g = makeGridAt(Eigen::Vector3d(1, 2, 3), 0.5, dims, 2.0f);
+    g.shareValues(memory, memory->data(), memory->data() + memory->size());
+    const std::size_t shared[3] = {g.brickNumber(0, 0, 0), g.brickNumber(1, 1, 1),
+                                   g.brickNumber(1, 0, 1)};
+    for (int s = 0; s < 3; ++s) g.setShared(shared[s], memory->data() + s * SdfGrid::kBrickVoxels);
+    memory.reset();  // the grid holds it now
+    for (int k = 0; k < dims.z(); ++k)
+      for (int j = 0; j < dims.y(); ++j)
+        for (int i = 0; i < dims.x(); ++i) {
+          const std::size_t b = g.brickNumber(i / 8, j / 8, k / 8);
+          const int s = b == shared[0] ? 0 : b == shared[1] ? 1 : b == shared[2] ? 2 : -1;
+          if (s < 0) continue;
+          d.v[std::size_t(i + dims.x() * (j + dims.y() * k))] =
+              before[std::size_t(s * SdfGrid::kBrickVoxels + (i & 7) + 8 * (j & 7) + 64 * (k & 7))];
+        }
+    EXPECT_EQ(g.valueBricks(), 3u);
+    EXPECT_EQ(g.sharedBricks(), 3u);
+    expectSame(d, g, rng, "shared");
+    EXPECT_EQ(g.brickValues(shared[1]), alive.lock()->data() + SdfGrid::kBrickVoxels);  // in place
+    // Writes: own copies, the memory unchanged.
+    g.set(2, 3, 4, before[std::size_t(2 + 8 * 3 + 64 * 4)]);  // the same bits: stays shared
+    EXPECT_EQ(g.sharedBricks(), 3u);
+    g.set(2, 3, 4, 0.125f);
+    d.v[std::size_t(2 + dims.x() * (3 + dims.y() * 4))] = 0.125f;
+    EXPECT_EQ(g.sharedBricks(), 2u);
+    EXPECT_EQ(g.valueBricks(), 3u);
+    expectSame(d, g, rng, "written");
+    EXPECT_TRUE(*alive.lock() == before);
+    // prune: the all +band shared brick becomes a tile (nothing freed).
+    g.prune();
+    EXPECT_EQ(g.valueBricks(), 2u);
+    EXPECT_EQ(g.sharedBricks(), 1u);
+    expectSame(d, g, rng, "pruned");
+    copy = g;  // shares the memory too
+    EXPECT_EQ(copy.sharedBricks(), 1u);
+    EXPECT_EQ(copy.brickValues(shared[1]), g.brickValues(shared[1]));
+    EXPECT_NE(copy.brickValues(shared[0]), g.brickValues(shared[0]));  // own values: copied
+  }
+  ASSERT_FALSE(alive.expired());  // the copy reads it
+  expectSame(d, copy, rng, "copy, original gone");
+  SdfGrid moved = std::move(copy);
+  expectSame(d, moved, rng, "moved");
+  moved.reset();
+  EXPECT_TRUE(alive.expired());
+}
+
+TEST(SdfBricks, ThreadsWritingOneSharedBrickLoseNothing) {
+  for (int round = 0; round < 20; ++round) {
+    auto memory = std::make_shared<std::vector<float>>(SdfGrid::kBrickVoxels, 0.5f);
+    const std::vector<float> before = *memory;
+    SdfGrid g = makeGridAt(Eigen::Vector3d::Zero(), 1.0, Eigen::Vector3i(8, 8, 8), 3.0f);
+    g.shareValues(memory, memory->data(), memory->data() + memory->size());
+    g.setShared(0, memory->data());
+    std::vector<std::thread> threads;
+    for (int t = 0; t < 4; ++t)
+      threads.emplace_back([&g, t] {
+        for (int k = 0; k < 8; ++k)
+          for (int j = t; j < 8; j += 4)
+            for (int i = 0; i < 8; ++i) g.set(i, j, k, float(i + 8 * j + 64 * k) / 512);
+      });
+    for (auto& t : threads) t.join();
+    std::size_t bad = 0;
+    for (int k = 0; k < 8; ++k)
+      for (int j = 0; j < 8; ++j)
+        for (int i = 0; i < 8; ++i) bad += g.at(i, j, k) != float(i + 8 * j + 64 * k) / 512;
+    ASSERT_EQ(bad, 0u) << round;
+    EXPECT_EQ(g.sharedBricks(), 0u);
+    EXPECT_TRUE(*memory == before);
+  }
+}
+
+// The memory estimate's bricks hold every value brick the union's SDF
+// gives the grid, and not many more (random trees of capsules, spacings).
+TEST(CapsuleBandBricks, MarkEveryValueBrickOfTheUnion) {
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int trial = 0; trial < 12; ++trial) {
+    std::vector<Capsule> capsules;
+    Eigen::Vector3d p(0, 0, 0), lo = p, hi = p;
+    for (int c = 0; c < 6; ++c) {
+      const Eigen::Vector3d q = p + 9 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+      const double r = 0.5 + 2.5 * (u(rng) + 1) / 2;
+      capsules.push_back({p, q, r});
+      const Eigen::Vector3d rr = Eigen::Vector3d::Constant(r);
+      lo = lo.cwiseMin(q - rr).cwiseMin(p - rr);
+      hi = hi.cwiseMax(q + rr).cwiseMax(p + rr);
+      p = c % 2 ? q : capsules.front().a;  // a chain and branches from the root
+    }
+    const double h = 0.3 + 0.1 * (trial % 4);
+    const float band = trial % 3 == 0 ? 1.5f : 4.0f;
+    SdfGrid g = makeGrid(lo, hi, h, band);
+    const std::vector<std::uint8_t> near = capsuleBandBricks(capsules, g);
+    ASSERT_EQ(near.size(), g.bricks());
+    rasterizeCapsuleUnion(capsules, g);
+    std::size_t missed = 0, marked = 0;
+    for (std::size_t b = 0; b < g.bricks(); ++b) {
+      missed += g.brickKind(b) == SdfGrid::Brick::kValues && !near[b];
+      marked += near[b];
+    }
+    EXPECT_EQ(missed, 0u) << trial;
+    EXPECT_GT(g.valueBricks(), 0u) << trial;
+    EXPECT_LE(marked, 3 * g.valueBricks() + 8) << trial;
   }
 }
 
