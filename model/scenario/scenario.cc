@@ -47,10 +47,16 @@ Airway loadPhantom(const JsonFields& a, const AirwayOptions& options) {
   bound("radius_mm", p.radius, 500);
   bound("bend_radius_mm", p.bendRadius, 5000);
   bound("angle_deg", p.angleDeg, 360);
-  if (name == "straight") return straightTube(p, options);
-  if (name == "bent") return bentTube(p, options);
-  if (name == "m-path") return mPath(options);
-  if (name == "lung") return lungPhantom(options);
+  // A phantom has no file of its own: its errors (sdf_spacing_mm too fine for
+  // the voxel limit or the memory budget) name the scenario and the field.
+  try {
+    if (name == "straight") return straightTube(p, options);
+    if (name == "bent") return bentTube(p, options);
+    if (name == "m-path") return mPath(options);
+    if (name == "lung") return lungPhantom(options);
+  } catch (const InputError& e) {
+    throw inputError(a.file(), 0, "field '" + a.pathOf("phantom") + "': " + e.what());
+  }
   a.fail("phantom", "unknown phantom '" + name + "' (m-path, straight, bent, lung)");
 }
 
