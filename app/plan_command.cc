@@ -12,13 +12,16 @@
 
 namespace endoguide::app {
 
-// Plans, writes and reports; shared with `demo`.
+// Plans, writes and reports; shared with `demo`. The process draws nothing
+// else, so the pictures go to the render worker.
 std::vector<std::filesystem::path> runPlan(const std::string& scenario, const std::string& out,
                                            const PlanOptions& options) {
   std::unique_ptr<ProgressBar> bar;
   std::string stageName;
+  PlanOptions withWorker = options;
+  withWorker.renderWorker = true;
   const std::vector<Protocol> plans =
-      planProtocols(scenario, options, [&](int i, int n, const std::string& what) {
+      planProtocols(scenario, withWorker, [&](int i, int n, const std::string& what) {
         if (!bar) bar = std::make_unique<ProgressBar>("plan", n);
         bar->update(i);
         stageName = what;

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "model/base/error.h"
+#include "model/base/parallel_tasks.h"
 #include "model/ct/ct_io.h"
 #include "model/instrument/tip_alignment.h"
 #include "model/scenario/instrument_scenario.h"
@@ -14,6 +15,7 @@
 #include "planning/needle_scans.h"
 #include "planning/protocol_views.h"
 #include "planning/registration.h"
+#include "planning/render_worker.h"
 #include "planning/vessel_clearance.h"
 #include "render/instrument_view.h"
 #include "render/renderer.h"
@@ -421,12 +423,20 @@ void describeNeedleSites(const Inputs& in, const TipGeometry& tip, Protocol& p) 
   }
 }
 
-// Stages 2-6 for one target, after the registration.
+// The renderer and the airway as drawn: made, used and destroyed on the render worker.
+struct Drawing {
+  std::optional<Renderer> renderer;
+  std::optional<RenderAirway> airway;
+  CarinaRegistration registration;                        // as drawn: the view, the image roll
+  std::vector<std::pair<std::string, double>> timingsMs;  // the worker's stages
+};
+
+// Stages 2-6 for one target, after the registration: `reg` as far as the planner needs it (the
+// registration's pictures are drawn on `worker` into `drawing`).
 template <class Stage>
 void planTarget(const Inputs& in, const BreathingAnatomies* anatomies,
-                const CarinaRegistration& reg, const TipGeometry& tip,
-                const RenderAirway& renderAirway, Renderer& renderer, const PlanOptions& options,
-                const Stage& stage, Protocol& p) {
+                const CarinaRegistration& reg, const TipGeometry& tip, Drawing& drawing,
+                RenderWorker& worker, const PlanOptions& options, const Stage& stage, Protocol& p) {
   Stopwatch watch(p);
   stage(2, "insertion to the biopsy site");
   InstrumentScenario along = in.instrument;
@@ -460,9 +470,20 @@ void planTarget(const Inputs& in, const BreathingAnatomies* anatomies,
   writeInstructions(p);
 
   stage(6, "views");
-  if (options.render)
-    renderProtocolViews(in.airway, renderAirway, tip, in.render, renderer, reg, p);
-  watch.lap("render");
+  worker.wait();  // the renderer and the registration's pictures (or their errors)
+  if (options.render) {
+    worker
+        .post([&] {
+          const auto t0 = Clock::now();
+          renderProtocolViews(in.airway, *drawing.airway, tip, in.render, *drawing.renderer,
+                              drawing.registration, p);
+          drawing.timingsMs.emplace_back(
+              "render", std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+        })
+        .get();
+  }
+  if (drawing.registration.image) p.rollImageDeg = drawing.registration.image->rollDeg;
+  watch.lap("views_wait");
 }
 
 }  // namespace
@@ -500,11 +521,51 @@ std::vector<Protocol> planProtocols(const std::string& path, const PlanOptions& 
   }
 
   stage(1, "carina registration");  // once for all targets
-  Renderer renderer(in.render.width, in.render.height);
-  const RenderAirway renderAirway(in.airway);
-  const CarinaRegistration reg =
-      registerCarina(in.airway, renderAirway, in.instrument, in.render, renderer, path);
+  // Every picture is drawn on the render worker, beside the planner (with one thread, inline in
+  // the same order): the renderer and the airway's drawing copy while the touch is searched, the
+  // registration's views while the planner inserts to the site, then the protocol's views.
+  Drawing drawing;
+  RenderWorker worker(options.renderWorker && workerCount(in.instrument.params.threads) > 1);
+  struct Release {  // GL objects go on the thread they were made on, before `drawing` goes
+    Drawing& d;
+    RenderWorker& w;
+    ~Release() {
+      try {
+        w.post([this] {
+           d.renderer.reset();
+           d.airway.reset();
+         }).wait();
+      } catch (...) {
+      }
+    }
+  } release{drawing, worker};
+  auto lapOnWorker = [&drawing](const char* name, Clock::time_point t0) {
+    drawing.timingsMs.emplace_back(
+        name, std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+  };
+  const std::shared_future<void> setup = worker.post([&] {
+    const auto t0 = Clock::now();
+    drawing.renderer.emplace(in.render.width, in.render.height);
+    drawing.airway.emplace(in.airway);
+    drawing.airway->gpu();
+    lapOnWorker("render_setup", t0);
+  });
+  CarinaRegistration reg = registerCarinaGeometry(in.airway, in.instrument, in.render,
+                                                  in.render.width, in.render.height, path);
   watch.lap("registration");
+  drawing.registration = reg;
+  const std::shared_future<void> carina = worker.post([&] {
+    setup.get();  // its error, if the renderer could not be made
+    const auto t0 = Clock::now();
+    drawCarinaRegistration(in.airway, *drawing.airway, in.render, *drawing.renderer,
+                           drawing.registration);
+    lapOnWorker("carina_view", t0);
+  });
+  if (!reg.geometric) {  // rotation zero from the picture
+    carina.get();
+    reg = drawing.registration;
+    watch.lap("carina_view_wait");
+  }
 
   std::vector<Protocol> plans;
   for (std::size_t i = 0; i < order.size(); ++i) {
@@ -514,17 +575,21 @@ std::vector<Protocol> planProtocols(const std::string& path, const PlanOptions& 
     if (i > 0) p.previousMoveMm = plans.back().biopsyDepthMm - plans.back().rotationSiteDepthMm;
     takeRegistration(reg, p);
     try {
-      planTarget(in, anatomies ? &*anatomies : nullptr, reg, tip, renderAirway, renderer, options,
-                 stage, p);
+      planTarget(in, anatomies ? &*anatomies : nullptr, reg, tip, drawing, worker, options, stage,
+                 p);
     } catch (const InfeasibleError& e) {
       if (order.size() == 1) throw;
       throw InfeasibleError(p.targetName + " (" + p.target.field + "): " + e.what());
     }
     plans.push_back(std::move(p));
   }
-  // The shared stages' times go with the first block; "total" covers all.
+  // The shared stages' times go with the first block, then the worker's (beside the others:
+  // the planner's stages and its waits add up to "total", which covers all).
   plans.front().timingsMs.insert(plans.front().timingsMs.begin(), shared.timingsMs.begin(),
                                  shared.timingsMs.end());
+  worker.wait();
+  plans.front().timingsMs.insert(plans.front().timingsMs.end(), drawing.timingsMs.begin(),
+                                 drawing.timingsMs.end());
   plans.front().timingsMs.emplace_back(
       "total", std::chrono::duration<double, std::milli>(Clock::now() - start).count());
   return plans;

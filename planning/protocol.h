@@ -168,6 +168,10 @@ struct PlanOptions {
   bool render = true;              // false: no views (and no PDF pictures)
   int defaultWorkspace = 150;      // p when the scenario's "model" has none (Figure 1.28)
   std::string patient, author;     // --patient, --author: printed on the sheet as given
+  // Draw the pictures on the process's render thread beside the planner (planning/render_worker.h;
+  // inline when the model has one thread). Only for a process that draws nothing on any other
+  // thread (`plan`, `demo`): the shared GL context is current on one thread.
+  bool renderWorker = false;
 };
 
 // Algorithm 3.1 on a scenario file, for each of its targets in the staging

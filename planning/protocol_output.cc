@@ -2,11 +2,13 @@
 
 #include <chrono>
 #include <cstdio>
+#include <future>
 #include <sstream>
 
 #include "endoguide/version.h"
 #include "model/base/atomic_file.h"
 #include "model/base/json_fields.h"
+#include "model/base/parallel_tasks.h"
 #include "planning/protocol_views.h"
 #include "render/video.h"
 
@@ -629,21 +631,34 @@ std::vector<ProtocolSheet> protocolSheets(const std::vector<Protocol>& plans) {
 std::vector<std::filesystem::path> writeProtocolOutputs(const std::vector<Protocol>& plans,
                                                         const std::filesystem::path& dir) {
   makeOutputDirectories(dir / "views");  // taken back if the run fails
+  // The sheet (cairo's deflate of every picture: the longest file) on a second thread while
+  // this one writes the PNGs, scans.csv and protocol.json; inline with one thread. Each file
+  // is its own, so the bytes do not depend on it.
+  const std::filesystem::path pdf = dir / "protocol.pdf";
+  const bool beside = workerCount(0) > 1;
+  std::future<void> sheet =
+      std::async(beside ? std::launch::async : std::launch::deferred,
+                 [&plans, &pdf] { writeProtocolPdf(protocolSheets(plans), pdf); });
   std::vector<std::filesystem::path> written;
-  for (const Protocol& p : plans) {
-    for (const ProtocolView& v : p.views) {
-      written.push_back(dir / "views" / outputName(p, v.name));
-      writePng(written.back(), withAimMark(v));
+  try {
+    for (const Protocol& p : plans) {
+      for (const ProtocolView& v : p.views) {
+        written.push_back(dir / "views" / outputName(p, v.name));
+        writePng(written.back(), withAimMark(v));
+      }
+      for (const ProtocolView& v : p.routeViews) {
+        written.push_back(dir / "views" / outputName(p, v.name));
+        writePng(written.back(), v.image);
+      }
+      written.push_back(dir / outputName(p, "scans.csv"));
+      writeScansCsv(p.scans, written.back());
     }
-    for (const ProtocolView& v : p.routeViews) {
-      written.push_back(dir / "views" / outputName(p, v.name));
-      writePng(written.back(), v.image);
-    }
-    written.push_back(dir / outputName(p, "scans.csv"));
-    writeScansCsv(p.scans, written.back());
+  } catch (...) {
+    if (beside) sheet.wait();  // its own error, if any, is dropped: this one is reported
+    throw;
   }
-  writeProtocolPdf(protocolSheets(plans), dir / "protocol.pdf");
-  written.push_back(dir / "protocol.pdf");
+  sheet.get();
+  written.push_back(pdf);
   writeTextAtomically(dir / "protocol.json", protocolJson(plans).dump(1) + "\n");
   written.push_back(dir / "protocol.json");
   return written;

@@ -74,6 +74,22 @@ double unfoldRollZero(const Airway& airway, const Camera& cam, int right, double
   return foldedDeg > 0 ? foldedDeg - 180 : foldedDeg + 180;
 }
 
+// Which side of the image at rotation zero the right main bronchus opens on
+// (when the bronchi project into the view) and the main bronchi's ids.
+void nameBronchi(const Airway& airway, const Camera& cam, int width, int height,
+                 CarinaRegistration& r) {
+  const Landmarks& lm = airway.landmarks;
+  const int right = r.rightMainBronchusIndex;
+  const auto at = geometricCarinaRoll(airway, cam.rolled(r.rollZeroDeg), width, height);
+  if (at) {
+    const double rx = at->centers[right].x(), lx = at->centers[1 - right].x();
+    r.rightBronchusImageSide = rx <= lx ? "left" : "right";
+  }
+  for (int i = 0; i < 2; ++i)
+    r.mainBronchusIds[i] =
+        airway.centerline.branches[lm.mainBronchi[i == 0 ? right : 1 - right]].id;
+}
+
 // The view turned to rotation zero with the reference line through the
 // ridge (undistorted views only) and the openings the picture shows.
 void drawTurnedView(const Airway& airway, const Scene& scene, const Camera& cam,
@@ -84,23 +100,17 @@ void drawTurnedView(const Airway& airway, const Scene& scene, const Camera& cam,
   r.view = frame.color;
   r.shown = imageCarinaRoll(frame.depth);
   // Which opening is which: the main bronchi projected into the turned view.
-  const Landmarks& lm = airway.landmarks;
   const int right = r.rightMainBronchusIndex;
   const auto at =
       geometricCarinaRoll(airway, rolled.rolled(0), renderer.width(), renderer.height());
   std::array<std::string, 2> labels;
   if (at) {
-    const double rx = at->centers[right].x(), lx = at->centers[1 - right].x();
-    r.rightBronchusImageSide = rx <= lx ? "left" : "right";
     if (!r.shown) r.shown = at;  // nothing measured in the picture: mark the projections
     // The measured opening nearer the right bronchus's projection is "R".
     const bool first = (r.shown->centers[0] - at->centers[right]).norm() <=
                        (r.shown->centers[1] - at->centers[right]).norm();
     labels = first ? std::array<std::string, 2>{"R", "L"} : std::array<std::string, 2>{"L", "R"};
   }
-  for (int i = 0; i < 2; ++i)
-    r.mainBronchusIds[i] =
-        airway.centerline.branches[lm.mainBronchi[i == 0 ? right : 1 - right]].id;
   const auto ridge = projectToPixel(rolled.rolled(0), renderer.width(), renderer.height(),
                                     airway.landmarks.carinaRidge);
   std::ostringstream caption;
@@ -126,10 +136,10 @@ nlohmann::json openingsJson(const std::optional<CarinaOpenings>& o) {
 
 }  // namespace
 
-CarinaRegistration registerCarina(const Airway& airway, const RenderAirway& renderAirway,
-                                  const InstrumentScenario& instrument,
-                                  const RenderSettings& settings, Renderer& renderer,
-                                  const std::string& scenarioPath) {
+CarinaRegistration registerCarinaGeometry(const Airway& airway,
+                                          const InstrumentScenario& instrument,
+                                          const RenderSettings& settings, int width, int height,
+                                          const std::string& scenarioPath) {
   checkCarina(airway, scenarioPath);
   ModelParams best = instrument.params;  // the registration needs the best shape only
   best.p = 1;
@@ -138,20 +148,43 @@ CarinaRegistration registerCarina(const Airway& airway, const RenderAirway& rend
   r.touch = carinaTouchDepth(airway, instrument.spec, best, instrument.start);
   r.rotationSiteDepthMm = r.touch.depthMm - kRotationSiteBackMm;
   r.rotationSiteShape = rotationSiteShape(airway, instrument, best, r.rotationSiteDepthMm);
-  Scene scene;
-  scene.airway = &renderAirway;
   const Camera cam = tipCamera(r.rotationSiteShape, tipFovDeg(settings, instrument.spec), 0);
   r.fovDeg = cam.fovDeg;
+  r.geometric = geometricCarinaRoll(airway, cam, width, height);
+  r.rightMainBronchusIndex = rightMainBronchusByAnatomy(airway, r.mainBronchiNamedBy);
+  if (r.geometric) {
+    r.rollZeroDeg =
+        unfoldRollZero(airway, cam, r.rightMainBronchusIndex, r.geometric->rollDeg, width, height);
+    nameBronchi(airway, cam, width, height, r);
+  }
+  return r;
+}
+
+void drawCarinaRegistration(const Airway& airway, const RenderAirway& renderAirway,
+                            const RenderSettings& settings, Renderer& renderer,
+                            CarinaRegistration& r) {
+  Scene scene;
+  scene.airway = &renderAirway;
+  const Camera cam = tipCamera(r.rotationSiteShape, r.fovDeg, 0);
   const RenderedImage frame = renderer.render(scene, cam, tipStyle(settings), true);
-  r.geometric = geometricCarinaRoll(airway, cam, renderer.width(), renderer.height());
   r.image = imageCarinaRoll(frame.depth);
   if (!r.geometric && !r.image)
     throw InfeasibleError("the main carina is not in view from the rotation site");
-  r.rightMainBronchusIndex = rightMainBronchusByAnatomy(airway, r.mainBronchiNamedBy);
-  r.rollZeroDeg = unfoldRollZero(airway, cam, r.rightMainBronchusIndex,
-                                 r.geometric ? r.geometric->rollDeg : r.image->rollDeg,
-                                 renderer.width(), renderer.height());
+  if (!r.geometric) {
+    r.rollZeroDeg = unfoldRollZero(airway, cam, r.rightMainBronchusIndex, r.image->rollDeg,
+                                   renderer.width(), renderer.height());
+    nameBronchi(airway, cam, renderer.width(), renderer.height(), r);
+  }
   drawTurnedView(airway, scene, cam, settings, renderer, r);
+}
+
+CarinaRegistration registerCarina(const Airway& airway, const RenderAirway& renderAirway,
+                                  const InstrumentScenario& instrument,
+                                  const RenderSettings& settings, Renderer& renderer,
+                                  const std::string& scenarioPath) {
+  CarinaRegistration r = registerCarinaGeometry(airway, instrument, settings, renderer.width(),
+                                                renderer.height(), scenarioPath);
+  drawCarinaRegistration(airway, renderAirway, settings, renderer, r);
   return r;
 }
 

@@ -52,6 +52,22 @@ CarinaRegistration registerCarina(const Airway& airway, const RenderAirway& rend
                                   const RenderSettings& settings, Renderer& renderer,
                                   const std::string& scenarioPath);
 
+// registerCarina in two parts, so the planner can go on while a render
+// worker draws (registerCarina is the one followed by the other). The
+// first: touch, rotation site, the main bronchi's names and, when they
+// project into the view, rotation zero (geometric) and the image sides;
+// nothing is drawn. `width` x `height`: the views' size.
+CarinaRegistration registerCarinaGeometry(const Airway& airway,
+                                          const InstrumentScenario& instrument,
+                                          const RenderSettings& settings, int width, int height,
+                                          const std::string& scenarioPath);
+// The second: the rotation site's view, the image roll (rotation zero from
+// it when there is no geometric one) and the turned view with its overlay.
+// InfeasibleError if the carina is in neither.
+void drawCarinaRegistration(const Airway& airway, const RenderAirway& renderAirway,
+                            const RenderSettings& settings, Renderer& renderer,
+                            CarinaRegistration& r);
+
 // The fields of carina.json (also under "registration" in protocol.json).
 nlohmann::json registrationToJson(const CarinaRegistration& r);
 
