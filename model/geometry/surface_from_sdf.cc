@@ -12,6 +12,8 @@
 #include <cstring>
 #include <unordered_map>
 
+#include "model/base/parallel_tasks.h"
+
 namespace endoguide {
 
 namespace {
@@ -35,16 +37,16 @@ PlaneKey keyOf(const Eigen::Vector3f& v) {
   return k;
 }
 
-// Flying edges on the voxel layers [k0, k1] of the grid (cells k0 .. k1 - 1),
-// appended to `mesh`. The plane k0 is shared with the slab before: a vertex
-// near it is that slab's vertex of the same position, bit for bit, if it has
-// one (`below`, filled by that slab); the vertices near plane k1 are listed
-// in `above` for the next one.
-void extractSlab(const SdfGrid& sdf, int k0, int k1, std::vector<float>& buffer, TriangleMesh& mesh,
-                 std::unordered_multimap<PlaneKey, int, PlaneKeyHash>& below,
-                 std::unordered_multimap<PlaneKey, int, PlaneKeyHash>& above) {
+// Flying edges on the voxel layers [k0, k1] of the grid (cells k0 .. k1 - 1):
+// its vertices and triangles (numbered within the slab).
+struct Slab {
+  std::vector<Eigen::Vector3f> points;
+  std::vector<Eigen::Vector3i> triangles;
+};
+
+Slab contourSlab(const SdfGrid& sdf, int k0, int k1) {
   const Eigen::Vector3i size(sdf.dims.x(), sdf.dims.y(), k1 - k0 + 1);
-  buffer.resize(std::size_t(size.cast<std::int64_t>().prod()));
+  std::vector<float> buffer(std::size_t(size.cast<std::int64_t>().prod()));
   sdf.readBox(Eigen::Vector3i(0, 0, k0), size, buffer.data());
   vtkNew<vtkImageData> image;
   image->SetExtent(0, size.x() - 1, 0, size.y() - 1, k0, k1);
@@ -64,20 +66,36 @@ void extractSlab(const SdfGrid& sdf, int k0, int k1, std::vector<float>& buffer,
   contour->Update();
   vtkPolyData* poly = contour->GetOutput();
 
+  Slab out;
   const vtkIdType np = poly->GetNumberOfPoints();
-  std::vector<int> id(static_cast<std::size_t>(np));
-  std::vector<Eigen::Vector3f> points(static_cast<std::size_t>(np));
+  out.points.resize(static_cast<std::size_t>(np));
   for (vtkIdType i = 0; i < np; ++i) {
     double p[3];
     poly->GetPoint(i, p);
-    points[std::size_t(i)] = Eigen::Vector3f(float(p[0]), float(p[1]), float(p[2]));
+    out.points[std::size_t(i)] = Eigen::Vector3f(float(p[0]), float(p[1]), float(p[2]));
   }
+  vtkCellArray* polys = poly->GetPolys();
+  vtkIdType n;
+  const vtkIdType* ids;
+  for (polys->InitTraversal(); polys->GetNextCell(n, ids);)
+    if (n == 3) out.triangles.emplace_back(int(ids[0]), int(ids[1]), int(ids[2]));
+  return out;
+}
+
+// A slab's vertices and triangles appended to `mesh`. The plane k0 is
+// shared with the slab before: a vertex near it is that slab's vertex of the
+// same position, bit for bit, if it has one (`below`, filled by that slab);
+// the vertices near plane k1 are listed in `above` for the next one.
+void appendSlab(const SdfGrid& sdf, int k0, int k1, const Slab& slab, TriangleMesh& mesh,
+                std::unordered_multimap<PlaneKey, int, PlaneKeyHash>& below,
+                std::unordered_multimap<PlaneKey, int, PlaneKeyHash>& above) {
+  std::vector<int> id(slab.points.size());
   const double zLo = sdf.origin.z() + sdf.spacing * (k0 + 0.5);
   const double zHi = sdf.origin.z() + sdf.spacing * (k1 - 0.5);
   std::unordered_map<PlaneKey, int, PlaneKeyHash> usedBelow;  // matches taken per position
-  for (vtkIdType i = 0; i < np; ++i) {
-    const Eigen::Vector3f& v = points[std::size_t(i)];
-    int& out = id[std::size_t(i)];
+  for (std::size_t i = 0; i < slab.points.size(); ++i) {
+    const Eigen::Vector3f& v = slab.points[i];
+    int& out = id[i];
     out = -1;
     if (!below.empty() && v.z() < zLo) {
       const auto range = below.equal_range(keyOf(v));
@@ -91,13 +109,9 @@ void extractSlab(const SdfGrid& sdf, int k0, int k1, std::vector<float>& buffer,
     }
     if (v.z() > zHi) above.emplace(keyOf(v), out);
   }
-  vtkCellArray* polys = poly->GetPolys();
-  vtkIdType n;
-  const vtkIdType* ids;
-  for (polys->InitTraversal(); polys->GetNextCell(n, ids);)
-    if (n == 3)
-      mesh.triangles.emplace_back(id[std::size_t(ids[0])], id[std::size_t(ids[1])],
-                                  id[std::size_t(ids[2])]);
+  for (const Eigen::Vector3i& t : slab.triangles)
+    mesh.triangles.emplace_back(id[std::size_t(t[0])], id[std::size_t(t[1])],
+                                id[std::size_t(t[2])]);
 }
 
 }  // namespace
@@ -106,13 +120,27 @@ TriangleMesh surfaceFromSdf(const SdfGrid& sdf, int slabCells) {
   TriangleMesh mesh;
   if (sdf.empty() || (sdf.dims.array() < 2).any()) return mesh;
   slabCells = std::max(1, slabCells);
-  std::vector<float> buffer;
+  const int slabs = (sdf.dims.z() - 1 + slabCells - 1) / slabCells;
+  // The slabs' flying edges in waves of one slab a thread (a dense copy of
+  // its layers each), appended in slab order: the mesh does not depend on
+  // the thread count.
+  const int wave = std::max(1, workerCount(0));
+  std::vector<Slab> done(static_cast<std::size_t>(wave));
   std::unordered_multimap<PlaneKey, int, PlaneKeyHash> below, above;
-  for (int k0 = 0; k0 + 1 < sdf.dims.z(); k0 += slabCells) {
-    const int k1 = std::min(sdf.dims.z() - 1, k0 + slabCells);
-    above.clear();
-    extractSlab(sdf, k0, k1, buffer, mesh, below, above);
-    std::swap(below, above);
+  for (int first = 0; first < slabs; first += wave) {
+    const int count = std::min(wave, slabs - first);
+    parallelTasks(count, 0, [&](int t, int) {
+      const int k0 = (first + t) * slabCells;
+      done[std::size_t(t)] = contourSlab(sdf, k0, std::min(sdf.dims.z() - 1, k0 + slabCells));
+    });
+    for (int t = 0; t < count; ++t) {
+      const int k0 = (first + t) * slabCells;
+      above.clear();
+      appendSlab(sdf, k0, std::min(sdf.dims.z() - 1, k0 + slabCells), done[std::size_t(t)], mesh,
+                 below, above);
+      done[std::size_t(t)] = Slab();
+      std::swap(below, above);
+    }
   }
   computeVertexNormals(mesh);
   // Normals must point out of the lumen, along the SDF's gradient. One

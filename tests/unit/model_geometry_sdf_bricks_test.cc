@@ -11,6 +11,7 @@
 #include <random>
 #include <thread>
 
+#include "model/base/parallel_tasks.h"
 #include "model/geometry/capsule_sdf.h"
 #include "model/geometry/capsule_union_sdf.h"
 #include "model/geometry/sdf_grid.h"
@@ -254,6 +255,20 @@ TEST(SdfBricks, SlabSurfaceIsTheWholeGridsSurface) {
     };
     EXPECT_EQ(openEdges(m), openEdges(whole)) << slab;
   }
+  // The slabs run on the pool's threads, appended in slab order: the same
+  // mesh (vertex and triangle arrays, not only sets) for any thread count.
+  const TriangleMesh one = [&] {
+    setDefaultThreads(1);
+    return surfaceFromSdf(g, 7);
+  }();
+  for (int threads : {2, 3, 5}) {
+    setDefaultThreads(threads);
+    const TriangleMesh m = surfaceFromSdf(g, 7);
+    EXPECT_TRUE(m.vertices == one.vertices) << threads;
+    EXPECT_TRUE(m.triangles == one.triangles) << threads;
+    EXPECT_TRUE(m.normals == one.normals) << threads;
+  }
+  setDefaultThreads(0);
 }
 
 // Shared values (the anatomy cache's read-only mapping): read in place, a
