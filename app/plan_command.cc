@@ -1,8 +1,14 @@
 // endoguide plan: the TBNA protocol of a scenario (Section 3.2): protocol.json,
 // scans.csv, protocol.pdf and views/*.png in --out.
+#include <unistd.h>
+
+#include <ctime>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 #include <memory>
 #include <optional>
+#include <sstream>
 
 #include "app/commands.h"
 #include "model/base/error.h"
@@ -12,6 +18,25 @@
 
 namespace endoguide::app {
 
+// Wall time since the process started, ms (/proc/self/stat's start time, in
+// clock ticks since boot, against CLOCK_BOOTTIME); -1 if unknown.
+double msSinceProcessStart() {
+  std::ifstream in("/proc/self/stat");
+  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t close = stat.rfind(')');  // the command name may hold spaces
+  if (close == std::string::npos) return -1;
+  std::istringstream fields(stat.substr(close + 2));
+  std::string field;
+  for (int i = 3; i < 22 && fields >> field; ++i) {
+  }
+  unsigned long long startTicks = 0;
+  if (!(fields >> startTicks)) return -1;
+  timespec now{};
+  if (clock_gettime(CLOCK_BOOTTIME, &now) != 0) return -1;
+  const double nowMs = now.tv_sec * 1e3 + now.tv_nsec / 1e6;
+  return nowMs - 1e3 * double(startTicks) / double(sysconf(_SC_CLK_TCK));
+}
+
 // Plans, writes and reports; shared with `demo`. The process draws nothing
 // else, so the pictures go to the render worker.
 std::vector<std::filesystem::path> runPlan(const std::string& scenario, const std::string& out,
@@ -20,13 +45,17 @@ std::vector<std::filesystem::path> runPlan(const std::string& scenario, const st
   std::string stageName;
   PlanOptions withWorker = options;
   withWorker.renderWorker = true;
-  const std::vector<Protocol> plans =
+  const double startupMs = msSinceProcessStart();
+  std::vector<Protocol> plans =
       planProtocols(scenario, withWorker, [&](int i, int n, const std::string& what) {
         if (!bar) bar = std::make_unique<ProgressBar>("plan", n);
         bar->update(i);
         stageName = what;
       });
   if (bar) bar->finish();
+  // From exec to the plan: the dynamic loader and the libraries' initializers (10 ms ticks).
+  if (startupMs >= 0)
+    plans.front().timingsMs.insert(plans.front().timingsMs.begin(), {"startup", startupMs});
   const auto written = writeProtocolOutputs(plans, out);
   std::cout << protocolSummaryText(plans);
   return written;

@@ -630,6 +630,7 @@ std::vector<ProtocolSheet> protocolSheets(const std::vector<Protocol>& plans) {
 
 std::vector<std::filesystem::path> writeProtocolOutputs(const std::vector<Protocol>& plans,
                                                         const std::filesystem::path& dir) {
+  const auto t0 = std::chrono::steady_clock::now();
   makeOutputDirectories(dir / "views");  // taken back if the run fails
   // The sheet (cairo's deflate of every picture: the longest file) on a second thread while
   // this one writes the PNGs, scans.csv and protocol.json; inline with one thread. Each file
@@ -659,7 +660,13 @@ std::vector<std::filesystem::path> writeProtocolOutputs(const std::vector<Protoc
   }
   sheet.get();
   written.push_back(pdf);
-  writeTextAtomically(dir / "protocol.json", protocolJson(plans).dump(1) + "\n");
+  // The time to write everything before protocol.json goes into it, beside the stages.
+  nlohmann::json json = protocolJson(plans);
+  const double writeMs =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  json["timings_ms"]["write_outputs"] = writeMs;
+  json["targets"][0]["timings_ms"]["write_outputs"] = writeMs;
+  writeTextAtomically(dir / "protocol.json", json.dump(1) + "\n");
   written.push_back(dir / "protocol.json");
   return written;
 }
