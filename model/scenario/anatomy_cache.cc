@@ -720,9 +720,18 @@ Airway decode(std::string_view bytes, const std::string& fullKey,
       failed = e.what();
     }
   };
+  const bool mapped = keeper != nullptr;  // (parse moves it into the grid)
   const std::uint64_t summed = sectionsSum(z, lit, 2, parse);
   if (!failed.empty()) bad(failed);
   if (summed != sum) bad("checksum mismatch");
+  // The header and the payload are read: their pages (the bricks start on a
+  // page of their own) leave this process's RSS (real tree: 13.5 MB).
+  if (mapped) {
+    const auto page = std::uintptr_t(sysconf(_SC_PAGESIZE));
+    const auto from = std::uintptr_t(bytes.data()), to = std::uintptr_t(lit.data()) & ~(page - 1);
+    if (from % page == 0 && to > from)
+      ::madvise(reinterpret_cast<void*>(from), to - from, MADV_DONTNEED);
+  }
   return a;
 }
 
