@@ -2,7 +2,13 @@
 // 2.5): 283 candidate positions x 5000 target points, cells 5 x 5 x 2.
 // The dissertation's Matlab Algorithm 2.1 took about two minutes.
 #include <benchmark/benchmark.h>
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -204,6 +210,108 @@ void BM_DemoPlanBreathing(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(planProtocols(path, o).front().needles.size());
 }
 BENCHMARK(BM_DemoPlanBreathing)->Arg(0)->Arg(3)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+// The whole command as the operator runs it (issue 17's goals: `demo` <= 1.0 s warm, <= 2.5 s
+// cold; `plan` on the real tree, thin scope, p = 150, <= 2 s warm): the endoguide binary of this
+// build (ENDOGUIDE_BIN overrides), wall time per run (real time: process start, planning, the
+// pictures, writing every file, exit), the run's CPU and peak RSS as counters (wait4). Arg 0
+// cold: a fresh anatomy cache directory per run (the anatomy built and stored, the first plan);
+// 1 warm: the cache filled before the timed runs. Note the load beside the figures.
+struct Run {
+  double cpuS = 0, maxRssMb = 0;
+  int status = -1;
+};
+
+Run runEndoguide(const std::vector<std::string>& args) {
+  const char* bin = std::getenv("ENDOGUIDE_BIN");
+  const std::string exe =
+      bin ? bin
+          : (std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() /
+             "endoguide")
+                .string();
+  std::vector<std::string> all = {exe};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t io;
+  posix_spawn_file_actions_init(&io);
+  posix_spawn_file_actions_addopen(&io, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&io, 2, "/dev/null", O_WRONLY, 0);
+  pid_t pid = 0;
+  Run r;
+  if (posix_spawn(&pid, exe.c_str(), &io, nullptr, argv.data(), environ) == 0) {
+    rusage use{};
+    int status = 0;
+    if (wait4(pid, &status, 0, &use) == pid && WIFEXITED(status)) r.status = WEXITSTATUS(status);
+    r.cpuS = use.ru_utime.tv_sec + use.ru_utime.tv_usec * 1e-6 + use.ru_stime.tv_sec +
+             use.ru_stime.tv_usec * 1e-6;
+    r.maxRssMb = use.ru_maxrss / 1024.0;
+  }
+  posix_spawn_file_actions_destroy(&io);
+  return r;
+}
+
+void endToEnd(benchmark::State& state, const std::string& name, std::vector<std::string> command) {
+  const bool warm = state.range(0) == 1;
+  const std::filesystem::path root =
+      std::filesystem::temp_directory_path() /
+      ("endoguide-bench-e2e-" + name + "-" + std::to_string(getpid()));
+  const std::filesystem::path cache = root / "cache", out = root / "out";
+  std::filesystem::remove_all(root);
+  command.insert(command.end(), {"--out", out.string()});
+  auto args = [&] {
+    std::vector<std::string> a = {"--cache", cache.string()};
+    a.insert(a.end(), command.begin(), command.end());
+    return a;
+  };
+  if (warm && runEndoguide(args()).status != 0) {
+    state.SkipWithError("the untimed first run failed (is endoguide built?)");
+    return;
+  }
+  double cpu = 0, rss = 0;
+  for (auto _ : state) {
+    if (!warm) {
+      state.PauseTiming();
+      std::filesystem::remove_all(cache);
+      state.ResumeTiming();
+    }
+    const Run r = runEndoguide(args());
+    if (r.status != 0) {
+      state.SkipWithError(("endoguide exited " + std::to_string(r.status)).c_str());
+      break;
+    }
+    cpu += r.cpuS, rss = std::max(rss, r.maxRssMb);
+  }
+  state.counters["cpu_s"] = benchmark::Counter(cpu, benchmark::Counter::kAvgIterations);
+  state.counters["peak_rss_mb"] = rss;
+  std::filesystem::remove_all(root);
+}
+
+void BM_DemoEndToEnd(benchmark::State& state) {
+  endToEnd(state, "demo", {"demo"});
+}
+BENCHMARK(BM_DemoEndToEnd)
+    ->ArgName("warm")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(5);
+
+// tests/bench/scenarios/plan-thin-real-tree.json: the real tree at 0.6 mm, the thin scope, p = 150.
+void BM_PlanThinRealTreeEndToEnd(benchmark::State& state) {
+  endToEnd(state, "real-tree",
+           {"plan",
+            std::string(ENDOGUIDE_SOURCE_DIR) + "/tests/bench/scenarios/plan-thin-real-tree.json"});
+}
+BENCHMARK(BM_PlanThinRealTreeEndToEnd)
+    ->ArgName("warm")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(3);
 
 }  // namespace
 }  // namespace endoguide
