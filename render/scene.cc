@@ -5,6 +5,7 @@
 
 #include "model/geometry/surface_from_sdf.h"
 #include "render/airway_lod.h"
+#include "render/airway_normals.h"
 #include "render/cartilage_rings.h"
 #include "render/gl_context.h"
 #include "render/gl_resources.h"
@@ -48,10 +49,10 @@ namespace {
 // Meshes above this many triangles get a coarse level of detail.
 constexpr std::size_t kLodMinTriangles = 300000;
 
-// Positions, normals and ring coordinates interleaved into `vao`'s buffers, indices as `cells` has
-// them.
+// Positions, normals (the SDF's where it has them: render/airway_normals) and ring coordinates
+// interleaved into `vao`'s buffers, indices as `cells` has them.
 void uploadSurface(GLuint vao, GLuint vbo, GLuint ibo, const TriangleMesh& mesh,
-                   const AirwayCells& cells, const CenterlineGraph& graph) {
+                   const AirwayCells& cells, const CenterlineGraph& graph, const SdfGrid& sdf) {
   TriangleMesh withNormals;
   const TriangleMesh* m = &mesh;
   if (mesh.normals.size() != mesh.vertices.size()) {
@@ -60,11 +61,12 @@ void uploadSurface(GLuint vao, GLuint vbo, GLuint ibo, const TriangleMesh& mesh,
     m = &withNormals;
   }
   const std::vector<Eigen::Vector4f> rings = cartilageRingCoordinates(*m, cells, graph);
+  const std::vector<Eigen::Vector3f> normals = sdfVertexNormals(*m, sdf, m->normals);
   constexpr int kFloats = 10;  // position, normal, ring coordinates
   std::vector<float> interleaved(kFloats * m->vertices.size());
   for (std::size_t i = 0; i < m->vertices.size(); ++i) {
     float* v = &interleaved[kFloats * i];
-    for (int j = 0; j < 3; ++j) v[j] = m->vertices[i][j], v[3 + j] = m->normals[i][j];
+    for (int j = 0; j < 3; ++j) v[j] = m->vertices[i][j], v[3 + j] = normals[i][j];
     for (int j = 0; j < 4; ++j) v[6 + j] = rings[i][j];
   }
   glBindVertexArray(vao);
@@ -99,9 +101,9 @@ RenderAirway::Gpu& RenderAirway::gpu() const {
   if (gpu_) return *gpu_;
   GlContext::shared();
   gpu_ = std::make_unique<Gpu>();
-  uploadSurface(gpu_->vao.id, gpu_->vertices.id, gpu_->indices.id, airway_.surface, cells_,
-                airway_.centerline);
   const SdfGrid& sdf = airway_.sdf;
+  uploadSurface(gpu_->vao.id, gpu_->vertices.id, gpu_->indices.id, airway_.surface, cells_,
+                airway_.centerline, sdf);
   if (airway_.surface.triangles.size() >= kLodMinTriangles && !sdf.empty() &&
       (sdf.dims.array() >= 8).all()) {
     const TriangleMesh coarse = surfaceFromSdf(everySecondVoxel(sdf));
@@ -109,7 +111,7 @@ RenderAirway::Gpu& RenderAirway::gpu() const {
       gpu_->coarseCells = partitionLike(cells_, airway_.surface, coarse, airway_.centerline);
       gpu_->touching = touchingChunks(cells_, 0.5f);
       uploadSurface(gpu_->coarseVao.id, gpu_->coarseVertices.id, gpu_->coarseIndices.id, coarse,
-                    gpu_->coarseCells, airway_.centerline);
+                    gpu_->coarseCells, airway_.centerline, sdf);
       gpu_->lod = true;
       gpu_->lodSpacingMm = float(2 * sdf.spacing);
     }

@@ -1,0 +1,34 @@
+#include "render/airway_normals.h"
+
+#include <cmath>
+
+#include "model/base/check.h"
+
+namespace endoguide {
+
+std::vector<Eigen::Vector3f> sdfVertexNormals(const TriangleMesh& mesh, const SdfGrid& sdf,
+                                              const std::vector<Eigen::Vector3f>& fallback) {
+  CHECK(fallback.size() == mesh.vertices.size());
+  std::vector<Eigen::Vector3f> out = fallback;
+  if (sdf.empty()) return out;
+  const double h = 0.5 * sdf.spacing;
+  const float cos60 = 0.5f;
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+    const Eigen::Vector3d p = mesh.vertices[i].cast<double>();
+    if (!sdf.contains(p - Eigen::Vector3d::Constant(h)) ||
+        !sdf.contains(p + Eigen::Vector3d::Constant(h)))
+      continue;
+    Eigen::Vector3f g;
+    for (int a = 0; a < 3; ++a) {
+      const Eigen::Vector3d e = h * Eigen::Vector3d::Unit(a);
+      g[a] = sdf.value(p + e) - sdf.value(p - e);
+    }
+    const float len = g.norm();
+    if (!(len > 1e-3f * float(h))) continue;  // flat: outside the band, or no wall here
+    g /= len;
+    if (g.dot(fallback[i]) >= cos60 * fallback[i].norm()) out[i] = g;
+  }
+  return out;
+}
+
+}  // namespace endoguide
