@@ -152,7 +152,8 @@ struct In {
 enum BrickKind : std::uint8_t { kPlus = 0, kMinus = 1, kValues = 2 };
 constexpr std::size_t kBrickFloats = SdfGrid::kBrickVoxels;
 
-void writeSdf(Out& out, std::vector<float>& literals, const SdfGrid& g) {
+// `bricks`: the value bricks' values in file order (the grid's own memory).
+void writeSdf(Out& out, std::vector<const float*>& bricks, const SdfGrid& g) {
   out.v3(g.origin);
   out.pod(g.spacing);
   for (int i = 0; i < 3; ++i) out.pod(std::int32_t(g.dims[i]));
@@ -165,10 +166,9 @@ void writeSdf(Out& out, std::vector<float>& literals, const SdfGrid& g) {
                                                   : kValues);
     valueBricks += k == SdfGrid::Brick::kValues;
   }
-  literals.reserve(literals.size() + valueBricks * kBrickFloats);
+  bricks.reserve(valueBricks);
   for (std::size_t b = 0; b < g.bricks(); ++b)
-    if (kinds[b] == char(kValues))
-      literals.insert(literals.end(), g.brickValues(b), g.brickValues(b) + kBrickFloats);
+    if (kinds[b] == char(kValues)) bricks.push_back(g.brickValues(b));
   out.pod(std::uint64_t(kinds.size()));
   out.s.append(kinds);
 }
@@ -397,7 +397,7 @@ void evict(const fs::path& dir, std::int64_t maxBytes, const fs::path& keep) {
 
 // Writes bytes to path through a temp file beside it (removed on failure);
 // false if anything fails. Not a run output: a failed run keeps its cache.
-bool storeFile(const fs::path& path, std::initializer_list<std::string_view> parts) {
+bool storeFile(const fs::path& path, const std::function<void(std::ostream&)>& write) {
   std::error_code ec;
   fs::create_directories(path.parent_path(), ec);
   if (ec) return false;
@@ -409,8 +409,7 @@ bool storeFile(const fs::path& path, std::initializer_list<std::string_view> par
       path.parent_path() / (path.stem().string() + "-" + std::to_string(counter++) + ".airway"));
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    for (const std::string_view bytes : parts)
-      out.write(bytes.data(), std::streamsize(bytes.size()));
+    write(out);
     out.close();
     if (!out) {
       fs::remove(tmp, ec);
@@ -570,15 +569,19 @@ std::uint64_t paddingBytes(std::uint64_t offset) {
 }
 
 // The sections' checksum on `threads` threads (the calling one and the
-// rest); `alsoRun` runs on the calling thread first, beside the others.
-std::uint64_t sectionsSum(std::string_view head, std::string_view lit, int threads,
-                          const std::function<void()>& alsoRun = {}) {
-  const std::size_t chunks = (lit.size() + kChunkBytes - 1) / kChunkBytes;
+// rest): `head`, then `litBytes` bytes of value bricks, chunk c of which
+// `chunk(c, scratch)` gives (a view, maybe into the thread's scratch);
+// `alsoRun` runs on the calling thread first, beside the others.
+using ChunkSource = std::function<std::string_view(std::size_t chunk, std::string& scratch)>;
+std::uint64_t sectionsSum(std::string_view head, std::uint64_t litBytes, const ChunkSource& chunk,
+                          int threads, const std::function<void()>& alsoRun = {}) {
+  const std::size_t chunks = std::size_t((litBytes + kChunkBytes - 1) / kChunkBytes);
   std::vector<std::uint64_t> sums(chunks + 1);
   std::atomic<std::size_t> next{0};
   const auto work = [&] {
+    std::string scratch;
     for (std::size_t c; (c = next.fetch_add(1)) <= chunks;)
-      sums[c] = c == 0 ? xxh64(head) : xxh64(lit.substr((c - 1) * kChunkBytes, kChunkBytes));
+      sums[c] = c == 0 ? xxh64(head) : xxh64(chunk(c - 1, scratch));
   };
   std::vector<std::thread> helpers;
   for (int t = 1; t < threads && std::size_t(t) <= chunks; ++t) helpers.emplace_back(work);
@@ -596,18 +599,33 @@ std::uint64_t sectionsSum(std::string_view head, std::string_view lit, int threa
 }
 
 // The file in two parts, written one after the other: header + payload +
-// zeros, and the literals (so no third copy of them is made).
+// zeros, and the value bricks, read from the grid itself (no copy of them).
 struct EncodedAirway {
   std::string head;
-  std::vector<float> literals;
-  std::uint64_t size() const { return head.size() + literals.size() * 4; }
+  std::vector<const float*> bricks;
+  static constexpr std::size_t kBrickBytes = kBrickFloats * 4;
+  std::uint64_t size() const { return head.size() + bricks.size() * kBrickBytes; }
+  void writeBricks(std::ostream& out) const {
+    for (const float* b : bricks)
+      out.write(reinterpret_cast<const char*>(b), std::streamsize(kBrickBytes));
+  }
+  // Chunk c of the bricks' bytes (kChunkBytes is a whole number of bricks).
+  std::string_view chunk(std::size_t c, std::string& scratch) const {
+    constexpr std::size_t per = kChunkBytes / kBrickBytes;
+    const std::size_t first = c * per, last = std::min(bricks.size(), first + per);
+    scratch.resize((last - first) * kBrickBytes);
+    for (std::size_t b = first; b < last; ++b)
+      std::memcpy(scratch.data() + (b - first) * kBrickBytes, bricks[b], kBrickBytes);
+    return scratch;
+  }
 };
+static_assert(kChunkBytes % EncodedAirway::kBrickBytes == 0);
 
 EncodedAirway encodeParts(const Airway& a, const std::string& fullKey) {
   Out payload;
   EncodedAirway e;
   payload.str(a.source);
-  writeSdf(payload, e.literals, a.sdf);
+  writeSdf(payload, e.bricks, a.sdf);
   writeGraph(payload, a.centerline);
   writeLandmarks(payload, a.landmarks);
   writeMesh(payload, a.surface);
@@ -622,8 +640,6 @@ EncodedAirway encodeParts(const Airway& a, const std::string& fullKey) {
   ZSTD_freeCCtx(cctx);
   if (ZSTD_isError(zn)) throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(zn));
   z.resize(zn);
-  const std::string_view lit(reinterpret_cast<const char*>(e.literals.data()),
-                             e.literals.size() * 4);
 
   Out file;
   file.s.append(kMagic, 8);
@@ -634,10 +650,13 @@ EncodedAirway encodeParts(const Airway& a, const std::string& fullKey) {
   file.pod(a.sdfBudgetBytes);
   file.pod(std::uint64_t(payload.s.size()));
   file.pod(std::uint64_t(z.size()));
-  file.pod(std::uint64_t(e.literals.size()));
+  file.pod(std::uint64_t(e.bricks.size() * kBrickFloats));
   file.pod(xxh64(file.s));  // the header
   z.append(paddingBytes(file.s.size() + 8 + z.size()), '\0');
-  file.pod(sectionsSum(z, lit, 2));  // the sections
+  file.pod(sectionsSum(
+      z, e.bricks.size() * EncodedAirway::kBrickBytes,
+      [&](std::size_t c, std::string& scratch) { return e.chunk(c, scratch); },
+      2));  // the sections
   file.s.append(z);
   e.head = std::move(file.s);
   return e;
@@ -648,7 +667,9 @@ EncodedAirway encodeParts(const Airway& a, const std::string& fullKey) {
 std::string encodeAirwayFile(const Airway& a, const std::string& fullKey) {
   const EncodedAirway e = encodeParts(a, fullKey);
   std::string file = e.head;
-  file.append(reinterpret_cast<const char*>(e.literals.data()), e.literals.size() * 4);
+  file.reserve(std::size_t(e.size()));
+  for (const float* b : e.bricks)
+    file.append(reinterpret_cast<const char*>(b), EncodedAirway::kBrickBytes);
   return file;
 }
 
@@ -721,7 +742,10 @@ Airway decode(std::string_view bytes, const std::string& fullKey,
     }
   };
   const bool mapped = keeper != nullptr;  // (parse moves it into the grid)
-  const std::uint64_t summed = sectionsSum(z, lit, 2, parse);
+  const std::uint64_t summed = sectionsSum(
+      z, lit.size(),
+      [&](std::size_t c, std::string&) { return lit.substr(c * kChunkBytes, kChunkBytes); }, 2,
+      parse);
   if (!failed.empty()) bad(failed);
   if (summed != sum) bad("checksum mismatch");
   // The header and the payload are read: their pages (the bricks start on a
@@ -772,9 +796,11 @@ Airway cachedAirway(const std::string& key, const std::function<Airway()>& build
   Airway a = build();
   try {
     const EncodedAirway out = encodeParts(a, fullKey);
-    const std::string_view literals(reinterpret_cast<const char*>(out.literals.data()),
-                                    out.literals.size() * 4);
-    if (std::int64_t(out.size()) <= s.maxBytes && storeFile(file, {out.head, literals})) {
+    const auto write = [&](std::ostream& o) {
+      o.write(out.head.data(), std::streamsize(out.head.size()));
+      out.writeBricks(o);
+    };
+    if (std::int64_t(out.size()) <= s.maxBytes && storeFile(file, write)) {
       event.stored = true;
       evict(s.dir, s.maxBytes, file);
     }
