@@ -1,5 +1,6 @@
 #include "model/geometry/surface_from_sdf.h"
 
+#include <sys/mman.h>
 #include <vtkCellArray.h>
 #include <vtkFloatArray.h>
 #include <vtkFlyingEdges3D.h>
@@ -10,6 +11,8 @@
 
 #include <algorithm>
 #include <cstring>
+#include <memory>
+#include <new>
 #include <unordered_map>
 
 #include "model/base/parallel_tasks.h"
@@ -44,17 +47,37 @@ struct Slab {
   std::vector<Eigen::Vector3i> triangles;
 };
 
-Slab contourSlab(const SdfGrid& sdf, int k0, int k1) {
+// Memory mapped for the slabs' dense copies and unmapped after: a freed
+// malloc block of this size would raise glibc's mmap threshold, and the next
+// ones would stay in the threads' heaps (tens of MB of RSS after the surface).
+class PageBuffer {
+ public:
+  explicit PageBuffer(std::size_t floats) : bytes_(std::max<std::size_t>(1, floats) * 4) {
+    void* p = ::mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) throw std::bad_alloc();
+    data_ = static_cast<float*>(p);
+  }
+  ~PageBuffer() { ::munmap(data_, bytes_); }
+  PageBuffer(const PageBuffer&) = delete;
+  PageBuffer& operator=(const PageBuffer&) = delete;
+  float* data() const { return data_; }
+
+ private:
+  std::size_t bytes_;
+  float* data_ = nullptr;
+};
+
+Slab contourSlab(const SdfGrid& sdf, int k0, int k1, float* buffer) {
   const Eigen::Vector3i size(sdf.dims.x(), sdf.dims.y(), k1 - k0 + 1);
-  std::vector<float> buffer(std::size_t(size.cast<std::int64_t>().prod()));
-  sdf.readBox(Eigen::Vector3i(0, 0, k0), size, buffer.data());
+  const auto floats = std::size_t(size.cast<std::int64_t>().prod());
+  sdf.readBox(Eigen::Vector3i(0, 0, k0), size, buffer);
   vtkNew<vtkImageData> image;
   image->SetExtent(0, size.x() - 1, 0, size.y() - 1, k0, k1);
   image->SetOrigin(sdf.origin.data());
   image->SetSpacing(sdf.spacing, sdf.spacing, sdf.spacing);
   vtkNew<vtkFloatArray> scalars;
   // Zero-copy view of the slab (save = 1: VTK must not free it).
-  scalars->SetArray(buffer.data(), vtkIdType(buffer.size()), 1);
+  scalars->SetArray(buffer, vtkIdType(floats), 1);
   image->GetPointData()->SetScalars(scalars);
 
   vtkNew<vtkFlyingEdges3D> contour;
@@ -126,12 +149,18 @@ TriangleMesh surfaceFromSdf(const SdfGrid& sdf, int slabCells) {
   // the thread count.
   const int wave = std::max(1, workerCount(0));
   std::vector<Slab> done(static_cast<std::size_t>(wave));
+  std::vector<std::unique_ptr<PageBuffer>> buffers(static_cast<std::size_t>(wave));
+  const std::size_t slabFloats =
+      std::size_t(sdf.dims.x()) * std::size_t(sdf.dims.y()) * std::size_t(slabCells + 1);
   std::unordered_multimap<PlaneKey, int, PlaneKeyHash> below, above;
   for (int first = 0; first < slabs; first += wave) {
     const int count = std::min(wave, slabs - first);
     parallelTasks(count, 0, [&](int t, int) {
       const int k0 = (first + t) * slabCells;
-      done[std::size_t(t)] = contourSlab(sdf, k0, std::min(sdf.dims.z() - 1, k0 + slabCells));
+      auto& buffer = buffers[std::size_t(t)];  // slot t: one task at a time
+      if (!buffer) buffer = std::make_unique<PageBuffer>(slabFloats);
+      done[std::size_t(t)] =
+          contourSlab(sdf, k0, std::min(sdf.dims.z() - 1, k0 + slabCells), buffer->data());
     });
     for (int t = 0; t < count; ++t) {
       const int k0 = (first + t) * slabCells;
