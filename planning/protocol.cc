@@ -245,7 +245,20 @@ struct Inputs {
 };
 
 // Stage 0: the scenario, the anatomy, the scope; what every target's block shares.
-Inputs readInputs(const std::string& path, const PlanOptions& options, Protocol& p) {
+// The model's threads as the scenario gives them (checked with the rest of "model" later; 0 if
+// absent or not an integer), known before the anatomy is loaded.
+int scenarioThreads(const Scenario& scenario) {
+  const nlohmann::json& j = scenario.json;
+  if (j.is_object() && j.contains("model") && j["model"].is_object() &&
+      j["model"].contains("threads") && j["model"]["threads"].is_number_integer())
+    return j["model"]["threads"].get<int>();
+  return 0;
+}
+
+// `beforeAnatomy` is called once the scenario and its render settings are read.
+template <class Hook>
+Inputs readInputs(const std::string& path, const PlanOptions& options, Protocol& p,
+                  const Hook& beforeAnatomy) {
   Inputs in{readScenario(path), {}, {}, {}, std::nullopt, std::nullopt};
   p.scenarioPath = path;
   p.name = in.scenario.fields().string("name", std::filesystem::path(path).stem().string());
@@ -253,6 +266,7 @@ Inputs readInputs(const std::string& path, const PlanOptions& options, Protocol&
   p.settings = readNeedleSettings(in.scenario.fields());  // the targets' default
   in.render = readRenderSettings(in.scenario);
   in.breathing = readBreathing(in.scenario);  // before the anatomy: its errors are quick
+  beforeAnatomy(in.scenario, in.render);
   in.airway = loadScenarioAnatomy(in.scenario);
   p.anatomySource = in.airway.source;
   p.proximalExtensionMm = in.airway.proximal.lengthMm;
@@ -498,7 +512,42 @@ std::vector<Protocol> planProtocols(const std::string& path, const PlanOptions& 
   Stopwatch watch(shared);
   const auto start = Clock::now();
   stage(0, "anatomy");
-  const Inputs in = readInputs(path, options, shared);
+  // Every picture is drawn on the render worker, beside the planner (with one thread, inline in
+  // the same order): the renderer while the anatomy loads, the airway's drawing copy while the
+  // touch is searched, the registration's views while the planner inserts to the site, then the
+  // protocol's views. Declared in this order so that the inputs outlive every job.
+  std::optional<Inputs> inputs;
+  Drawing drawing;
+  const auto lapOnWorker = [&drawing](const char* name, Clock::time_point t0) {
+    drawing.timingsMs.emplace_back(
+        name, std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+  };
+  std::optional<RenderWorker> worker;
+  struct Release {  // GL objects go on the thread they were made on, before `drawing` goes
+    Drawing& d;
+    std::optional<RenderWorker>& w;
+    ~Release() {
+      if (!w) return;
+      try {
+        w->post([this] {
+           d.renderer.reset();
+           d.airway.reset();
+         }).wait();
+      } catch (...) {
+      }
+    }
+  } release{drawing, worker};
+  std::shared_future<void> renderer;  // jobs take the futures they wait for by value
+  inputs.emplace(readInputs(
+      path, options, shared, [&](const Scenario& scenario, const RenderSettings& render) {
+        worker.emplace(options.renderWorker && workerCount(scenarioThreads(scenario)) > 1);
+        renderer = worker->post([&drawing, &lapOnWorker, render] {
+          const auto t0 = Clock::now();
+          drawing.renderer.emplace(render.width, render.height);
+          lapOnWorker("renderer", t0);
+        });
+      }));
+  const Inputs& in = *inputs;
   const std::vector<TargetEntry> entries = targetEntries(in.scenario);
   if (entries.size() > 1 && in.instrument.tube)
     in.scenario.fields().fail("route",
@@ -521,31 +570,9 @@ std::vector<Protocol> planProtocols(const std::string& path, const PlanOptions& 
   }
 
   stage(1, "carina registration");  // once for all targets
-  // Every picture is drawn on the render worker, beside the planner (with one thread, inline in
-  // the same order): the renderer and the airway's drawing copy while the touch is searched, the
-  // registration's views while the planner inserts to the site, then the protocol's views.
-  Drawing drawing;
-  RenderWorker worker(options.renderWorker && workerCount(in.instrument.params.threads) > 1);
-  struct Release {  // GL objects go on the thread they were made on, before `drawing` goes
-    Drawing& d;
-    RenderWorker& w;
-    ~Release() {
-      try {
-        w.post([this] {
-           d.renderer.reset();
-           d.airway.reset();
-         }).wait();
-      } catch (...) {
-      }
-    }
-  } release{drawing, worker};
-  auto lapOnWorker = [&drawing](const char* name, Clock::time_point t0) {
-    drawing.timingsMs.emplace_back(
-        name, std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-  };
-  const std::shared_future<void> setup = worker.post([&] {
+  const std::shared_future<void> setup = worker->post([&, renderer] {
+    renderer.get();  // its error, if the renderer could not be made
     const auto t0 = Clock::now();
-    drawing.renderer.emplace(in.render.width, in.render.height);
     drawing.airway.emplace(in.airway);
     drawing.airway->gpu();
     lapOnWorker("render_setup", t0);
@@ -554,7 +581,7 @@ std::vector<Protocol> planProtocols(const std::string& path, const PlanOptions& 
                                                   in.render.width, in.render.height, path);
   watch.lap("registration");
   drawing.registration = reg;
-  const std::shared_future<void> carina = worker.post([&] {
+  const std::shared_future<void> carina = worker->post([&, setup] {
     setup.get();  // its error, if the renderer could not be made
     const auto t0 = Clock::now();
     drawCarinaRegistration(in.airway, *drawing.airway, in.render, *drawing.renderer,
@@ -575,7 +602,7 @@ std::vector<Protocol> planProtocols(const std::string& path, const PlanOptions& 
     if (i > 0) p.previousMoveMm = plans.back().biopsyDepthMm - plans.back().rotationSiteDepthMm;
     takeRegistration(reg, p);
     try {
-      planTarget(in, anatomies ? &*anatomies : nullptr, reg, tip, drawing, worker, options, stage,
+      planTarget(in, anatomies ? &*anatomies : nullptr, reg, tip, drawing, *worker, options, stage,
                  p);
     } catch (const InfeasibleError& e) {
       if (order.size() == 1) throw;
@@ -587,7 +614,7 @@ std::vector<Protocol> planProtocols(const std::string& path, const PlanOptions& 
   // the planner's stages and its waits add up to "total", which covers all).
   plans.front().timingsMs.insert(plans.front().timingsMs.begin(), shared.timingsMs.begin(),
                                  shared.timingsMs.end());
-  worker.wait();
+  worker->wait();
   plans.front().timingsMs.insert(plans.front().timingsMs.end(), drawing.timingsMs.begin(),
                                  drawing.timingsMs.end());
   plans.front().timingsMs.emplace_back(
