@@ -237,7 +237,8 @@ struct Renderer::Impl {
     // Two passes: the flat pixels copied (and marked in the stencil), then the filter over
     // the others only. llvmpipe runs both sides of a shader's branch on every pixel, but
     // skips pixels the stencil test rejects before the shader: the filter's cost only where
-    // there are edges (the same picture as one pass, tests/unit/render_tissue_test.cc).
+    // there are edges (bench_render's 30 frames byte for byte as with one pass; the tissue
+    // test's FXAA case: flat walls unchanged, edges smoothed).
     glEnable(GL_STENCIL_TEST);
     glStencilMask(0xff);
     glStencilFunc(GL_ALWAYS, 1, 0xff);
