@@ -8,6 +8,7 @@
 
 #include "model/anatomy/airway.h"
 #include "model/anatomy/phantoms.h"
+#include "model/base/parallel_tasks.h"
 #include "render/airway_cells.h"
 #include "render/airway_normals.h"
 #include "tests/unit/render_fixtures.h"
@@ -100,6 +101,16 @@ TEST(RenderNormals, RealTreeSmallBronchiFollowTheirCapsules) {
               meshSum / count, sdfSum / count);
   EXPECT_LT(sdfSum / count, 5.0);
   EXPECT_GT(meshSum / count, 10.0);  // the old normals fail the bound above
+}
+
+TEST(RenderNormals, TheSameForAnyThreadCount) {
+  const Airway a = obliqueTube(1.5, Eigen::Vector3d(1, -1, -2));
+  setDefaultThreads(1);
+  const std::vector<Eigen::Vector3f> one = sdfVertexNormals(a.surface, a.sdf, a.surface.normals);
+  setDefaultThreads(3);
+  const std::vector<Eigen::Vector3f> three = sdfVertexNormals(a.surface, a.sdf, a.surface.normals);
+  setDefaultThreads(0);
+  EXPECT_EQ(one, three);
 }
 
 TEST(RenderNormals, WithoutAnSdfOrOutsideItTheMeshsOwn) {
