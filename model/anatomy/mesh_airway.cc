@@ -99,8 +99,9 @@ Airway airwayFromMesh(const TriangleMesh& mesh, const std::string& source,
   // its volume: roughly the trachea's radius for a tree (0.5-0.6 mm for an adult's).
   const double tubeRadius = std::sqrt(closed.volume / (M_PI * box.sizes().maxCoeff()));
   const double preferred = std::clamp(tubeRadius / 15.5, 0.1, 2.0);
-  const double spacing =
-      chooseSpacing(box.sizes(), options.sdfSpacing, preferred, options.maxVoxels, source);
+  double budgetBytes = 0;  // every brick (the mesh SDF's interior runs are bricks until pruned)
+  const double spacing = chooseSpacing(box.sizes(), options.sdfSpacing, preferred,
+                                       options.maxVoxels, source, {}, &budgetBytes);
   SdfGrid sdf = makeGrid(box.min(), box.max(), spacing, options.band);
   rasterizeMesh(closed.mesh, sdf);
 
@@ -114,6 +115,7 @@ Airway airwayFromMesh(const TriangleMesh& mesh, const std::string& source,
   Airway airway =
       finishAirway(std::move(sdf), std::move(graph),
                    options.buildSurface ? surfaceOf(closed) : TriangleMesh{}, source, options);
+  airway.sdfBudgetBytes = budgetBytes;  // what a cache hit checks too
   airway.buildMs =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return airway;

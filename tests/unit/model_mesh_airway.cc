@@ -151,6 +151,10 @@ TEST(MeshAirway, OpenEndsAreClosedAndTheEntryIsTheCutTrachea) {
   EXPECT_GT(airway.surface.triangles.size(), open.triangles.size() * 99 / 100);
   const Eigen::Vector3d p = airway.surface.vertices[0].cast<double>();
   EXPECT_GT(airway.sdf.gradient(p).dot(airway.surface.normals[0].cast<double>()), 0.5);
+  // The memory the build checked (every brick: a mesh gives no estimate),
+  // kept for a cache hit to check the same: at least the grid's bricks.
+  EXPECT_GE(airway.sdfBudgetBytes, double(airway.sdf.valueBricks()) * SdfGrid::kBrickVoxels * 4);
+  EXPECT_GT(airway.sdfBudgetBytes, 0.5 * sdfBytesBound(airway.sdf.dims.cast<double>()));
 }
 
 TEST(MeshAirway, FilesRoundTripThroughEveryFormat) {
