@@ -142,7 +142,10 @@ bool CollisionTip::swingFree(const Eigen::Vector3d& to) const {
     axis = from.unitOrthogonal();  // parallel (or opposite): any great circle
   axis.normalize();
   const int n = std::max(1, int(std::ceil(angle / (step_ * kDeg))));
-  for (int i = 0; i <= n; ++i)
+  // Every swing starts at the passive direction (a turn by 0 leaves it as it is): checked once.
+  if (passiveInside_ < 0) passiveInside_ = insideAlong(from) ? 1 : 0;
+  if (!passiveInside_) return false;
+  for (int i = 1; i <= n; ++i)
     if (!insideAlong(Eigen::AngleAxisd(angle * i / n, axis) * from)) return false;
   return true;
 }

@@ -97,6 +97,7 @@ class CollisionTip {
   double margin_, step_;
   Eigen::Vector3d passive_;
   std::unordered_map<std::int64_t, bool> swings_;  // (alpha, beta) bin -> swing free
+  mutable int passiveInside_ = -1;                 // insideAlong(passive): -1 not yet, 0, 1
 };
 
 // Tip angle -> bending-wheel angle by the spec's calibration table (Section 1.4.2).

@@ -222,5 +222,41 @@ TEST(ModelTipAlignment, CollisionSwingStartsAtThePassiveTip) {
   EXPECT_FALSE(stuck.align(needleTip(g, f, {0, 0, 10})));
 }
 
+// swingFree checks the passive direction once per CollisionTip (issue 17): one
+// tip asked for many swings answers as a fresh tip asked for each alone, with
+// the passive direction inside or through the wall.
+TEST(ModelTipAlignment, SwingsOfOneTipEqualFreshTipsSwings) {
+  AirwayOptions options;
+  options.buildSurface = false;
+  options.sdfSpacing = 0.5;
+  TubeParameters tube;
+  tube.radius = 10;
+  const Airway airway = straightTube(tube, options);
+  const TipGeometry g = tipGeometry(readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) +
+                                                      "/assets/endoscopes/olympus-gif-100.json"));
+  Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
+  f.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  f.translation() = Eigen::Vector3d(0, 0, -100);
+  const double kDeg = M_PI / 180;
+  auto dir = [&](double a, double b) {
+    return Eigen::Vector3d(std::sin(b * kDeg) * std::cos(a * kDeg),
+                           std::sin(b * kDeg) * std::sin(a * kDeg), std::cos(b * kDeg));
+  };
+  std::mt19937_64 rng(17);
+  int free = 0, blocked = 0;
+  for (double passiveBeta : {0.0, 8.0, 20.0}) {  // 20 deg: the passive tip is through the wall
+    CollisionTip shared(g, airway.sdf, f, 0, dir(30, passiveBeta));
+    for (int i = 0; i < 300; ++i) {
+      const Eigen::Vector3d d = dir(uniform(rng, -180, 180), uniform(rng, 0, 25));
+      const bool fresh = CollisionTip(g, airway.sdf, f, 0, dir(30, passiveBeta)).swingFree(d);
+      EXPECT_EQ(shared.swingFree(d), fresh) << "passive " << passiveBeta << ", swing " << i;
+      (fresh ? free : blocked) += 1;
+      if (passiveBeta == 20.0) EXPECT_FALSE(fresh);
+    }
+  }
+  EXPECT_GT(free, 0);
+  EXPECT_GT(blocked, 0);
+}
+
 }  // namespace
 }  // namespace endoguide
