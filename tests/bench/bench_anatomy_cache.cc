@@ -64,21 +64,31 @@ void BM_RealTreeWarm(benchmark::State& state) {
   Cache cache;
   loadAnatomyFile(builtinTreePath(), realTreeOptions(spacing));
   const fs::path file = lastAnatomyCacheEvent().file;
-  std::size_t values = 0;
+  std::size_t values = 0, shared = 0;
   for (auto _ : state) {
     Airway a = loadAnatomyFile(builtinTreePath(), realTreeOptions(spacing));
     if (lastAnatomyCacheEvent().outcome != AnatomyCacheEvent::Hit) state.SkipWithError("no hit");
     values = std::size_t(a.sdf.voxels());
+    shared = a.sdf.sharedBricks() * SdfGrid::kBrickVoxels * 4;
     benchmark::DoNotOptimize(a.sdf.at(0, 0, 0));
   }
   state.counters["file_MB"] = double(fs::file_size(file)) / 1e6;
   state.counters["dense_MB"] = double(values) * 4 / 1e6;
+  state.counters["in_place_MB"] = double(shared) / 1e6;  // value bricks read from the mapping
 }
 BENCHMARK(BM_RealTreeWarm)
     ->Arg(50)
     ->ArgName("spacing_cmm")
     ->Unit(benchmark::kMillisecond)
     ->Iterations(10);
+// The same, CPU of the whole process (the checksum's second thread too).
+BENCHMARK(BM_RealTreeWarm)
+    ->Arg(50)
+    ->ArgName("spacing_cmm")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(10)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
 
 // The decode alone, from bytes in memory.
 void BM_DecodeRealTree(benchmark::State& state) {
