@@ -410,7 +410,7 @@ std::string plural(int n, const char* what) {
   return std::to_string(n) + " " + what + (n == 1 ? "" : "s");
 }
 
-// "skipped 3 files (localizer), 1 file (small stack)".
+// "skipped 3 files (localizer), 1 file (fewer than 8 slices of one geometry)".
 std::string skippedText(const std::map<std::string, int>& skipped) {
   if (skipped.empty()) return "";
   std::string text = "skipped";
@@ -505,7 +505,7 @@ ChosenStack chooseStack(const std::string& directory) {
     if (planes >= kMinSlices)
       volumes.push_back(&images);
     else
-      skipped["small stack"] += int(images.size());
+      skipped["fewer than 8 slices of one geometry"] += int(images.size());
   }
   if (volumes.empty()) {
     if (stacks.size() == 1 && stacks.begin()->second.size() == 1)
