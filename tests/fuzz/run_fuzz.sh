@@ -2,7 +2,8 @@
 # run_fuzz.sh replay|run HARNESS CORPUS_DIR [SECONDS]
 #  replay: every input of the corpus once (a crash, leak, timeout or
 #          uncaught exception fails);
-#  run:    fuzz for SECONDS (at most FUZZ_RUNS inputs, seed FUZZ_SEED) from
+#  run:    fuzz for SECONDS (at most FUZZ_RUNS inputs, seed FUZZ_SEED; the
+#          ctests set FUZZ_RUNS_DEFAULT per harness, tests/fuzz/CMakeLists.txt) from
 #          the corpus (new inputs go to a scratch folder, never into the
 #          source tree); prints executions and edges.
 # Limits: 30 s per input (a hang), 2 GB of memory, 512 MB per allocation.
@@ -27,7 +28,7 @@ run)
   status=0
   # A fixed seed and at most FUZZ_RUNS inputs: CI repeats the run that was
   # seen clean here (a time limit alone lets a faster machine go further).
-  "$bin" "${limits[@]}" -max_total_time="$seconds" -seed="${FUZZ_SEED:-1}" -runs="${FUZZ_RUNS:-1500}" \
+  "$bin" "${limits[@]}" -max_total_time="$seconds" -seed="${FUZZ_SEED:-1}" -runs="${FUZZ_RUNS:-${FUZZ_RUNS_DEFAULT:-1500}}" \
     -print_final_stats=1 "$scratch/new" "$corpus" \
     2>"$scratch/log" || status=$?
   grep -E "^#[0-9]+.*(DONE|INITED)|stat::number_of_executed_units|cov:" "$scratch/log" | tail -3
