@@ -342,8 +342,25 @@ struct Renderer::Impl {
     constexpr float kCoarseRadiusMm = 3;  // wide branches: coarse at any distance
     splitByDetail(cells, gpu.touching, chunks, cam.position().cast<float>(), fineMm,
                   kCoarseRadiusMm, fineChunks, coarseChunks);
-    return drawChunks(cells, fineChunks, gpu.vao.id) +
-           drawChunks(gpu.coarseCells, coarseChunks, gpu.coarseVao.id);
+    // The coarse level's depth pushed back by a quarter of its voxel (the same pixels: along
+    // the eye ray), behind the fine surface wherever both are drawn (the seams): the fine one
+    // shows there, and llvmpipe skips shading the coarse fragments the depth test rejects.
+    const int fine = drawChunks(cells, fineChunks, gpu.vao.id);
+    setPush(0.25f * gpu.lodSpacingMm);
+    const int coarse = drawChunks(gpu.coarseCells, coarseChunks, gpu.coarseVao.id);
+    setPush(0);
+    return fine + coarse;
+  }
+
+  // Sets pushMm in the airway's programs for this frame (and leaves the one drawChunks expects).
+  void setPush(float mm) {
+    GLint current = 0;
+    glGetIntegerv(GL_CURRENT_PROGRAM, &current);
+    for (const GLuint p : {wet.id(), wetRingless.id(), airway.id()}) {
+      glUseProgram(p);
+      glUniform1f(glGetUniformLocation(p, "pushMm"), mm);
+    }
+    glUseProgram(GLuint(current));
   }
 
   // `list`'s chunks of `cells` from `vao` (in two programs: ringed, ringless).

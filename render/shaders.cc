@@ -17,9 +17,10 @@ uniform int ortho;
 uniform int mode;
 uniform int headlight;
 uniform float lightDistance;
+uniform float pushMm;  // depth only: pushed back along the eye ray (the coarse level's seams)
 out vec3 vcolor;
 void main() {
-  gl_Position = viewProj * vec4(pos, 1);
+  gl_Position = viewProj * vec4(pushMm > 0.0 ? pos + pushMm * normalize(pos - eye) : pos, 1);
   vec3 l = ortho == 1 ? -viewDir : eye - pos;
   float d = length(l);
   float ndl = abs(dot(nrm, l)) / max(d, 1e-6);
@@ -85,11 +86,13 @@ layout(location = 2) in vec4 ring;
 out vec4 vring;
 #endif
 uniform mat4 viewProj;
+uniform vec3 eye;
+uniform float pushMm;  // depth only: pushed back along the eye ray (the coarse level's seams)
 out vec3 wpos;
 out vec3 wnrm;
 out float vblotch;
 void main() {
-  gl_Position = viewProj * vec4(pos, 1);
+  gl_Position = viewProj * vec4(pushMm > 0.0 ? pos + pushMm * normalize(pos - eye) : pos, 1);
   wpos = pos;
   wnrm = nrm;
 #if RINGS
