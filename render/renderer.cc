@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <opencv2/imgproc.hpp>
 #include <optional>
@@ -140,7 +141,8 @@ struct Renderer::Impl {
   // there: aaFbo), filtered back into fbo.
   GLuint aaFbo = 0, aaSceneFbo = 0, aaTexture = 0;
   GlVertexArray emptyVao;  // the full-screen triangle has no attributes
-  std::vector<int> chunks, fineChunks, coarseChunks, ringChunks, ringlessChunks;
+  std::vector<int> chunks, fineChunks, coarseChunks, seamChunks, coarseOnly, ringChunks,
+      ringlessChunks;
   // The wet look: chunks of the trachea and main bronchi drawn with `ringed`, the others with
   // `ringless` (0: one program for all).
   GLuint ringed = 0, ringless = 0;
@@ -342,14 +344,21 @@ struct Renderer::Impl {
     constexpr float kCoarseRadiusMm = 3;  // wide branches: coarse at any distance
     splitByDetail(cells, gpu.touching, chunks, cam.position().cast<float>(), fineMm,
                   kCoarseRadiusMm, fineChunks, coarseChunks);
-    // The coarse level's depth pushed back by a quarter of its voxel (the same pixels: along
-    // the eye ray), behind the fine surface wherever both are drawn (the seams): the fine one
-    // shows there, and llvmpipe skips shading the coarse fragments the depth test rejects.
-    const int fine = drawChunks(cells, fineChunks, gpu.vao.id);
+    // The seams, chunks drawn at both levels: their coarse depth pushed back by a quarter of a
+    // coarse voxel (the same pixels: along the eye ray), so the fine surface shows there, the
+    // coarse one only through the cracks it covers, and llvmpipe skips shading the coarse
+    // fragments the depth test rejects. The coarse-only chunks keep their depth.
+    seamChunks.clear(), coarseOnly.clear();
+    std::set_intersection(coarseChunks.begin(), coarseChunks.end(), fineChunks.begin(),
+                          fineChunks.end(), std::back_inserter(seamChunks));
+    std::set_difference(coarseChunks.begin(), coarseChunks.end(), fineChunks.begin(),
+                        fineChunks.end(), std::back_inserter(coarseOnly));
+    int triangles = drawChunks(cells, fineChunks, gpu.vao.id) +
+                    drawChunks(gpu.coarseCells, coarseOnly, gpu.coarseVao.id);
     setPush(0.25f * gpu.lodSpacingMm);
-    const int coarse = drawChunks(gpu.coarseCells, coarseChunks, gpu.coarseVao.id);
+    triangles += drawChunks(gpu.coarseCells, seamChunks, gpu.coarseVao.id);
     setPush(0);
-    return fine + coarse;
+    return triangles;
   }
 
   // Sets pushMm in the airway's programs for this frame (and leaves the one drawChunks expects).
