@@ -16,6 +16,7 @@
 #include "planning/protocol_views.h"
 #include "planning/registration.h"
 #include "planning/render_worker.h"
+#include "planning/scans.h"
 #include "planning/vessel_clearance.h"
 #include "render/instrument_view.h"
 #include "render/renderer.h"
@@ -486,15 +487,17 @@ void planTarget(const Inputs& in, const BreathingAnatomies* anatomies,
   stage(6, "views");
   worker.wait();  // the renderer and the registration's pictures (or their errors)
   if (options.render) {
-    worker
-        .post([&] {
-          const auto t0 = Clock::now();
-          renderProtocolViews(in.airway, *drawing.airway, tip, in.render, *drawing.renderer,
-                              drawing.registration, p);
-          drawing.timingsMs.emplace_back(
-              "render", std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-        })
-        .get();
+    const std::shared_future<void> views = worker.post([&] {
+      const auto t0 = Clock::now();
+      renderProtocolViews(in.airway, *drawing.airway, tip, in.render, *drawing.renderer,
+                          drawing.registration, p);
+      drawing.timingsMs.emplace_back(
+          "render", std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    });
+    // Meanwhile scans.csv's text (the job touches p's views only, this p's scansCsvText).
+    p.scansCsvText = scansCsv(p.scans);
+    watch.lap("scans_csv");
+    views.get();
   }
   if (drawing.registration.image) p.rollImageDeg = drawing.registration.image->rollDeg;
   watch.lap("views_wait");

@@ -124,8 +124,9 @@ struct Protocol {
   std::vector<ProtocolPhase> phases;
   std::vector<Eigen::Vector3d> ctOnlyNeedles;  // those needles (alpha, beta, d), for comparison
   Scans scans;
-  int cells = 0;      // non-empty cells of N^Delta
-  int coverable = 0;  // viewpoints any cell covers
+  std::string scansCsvText;  // scansCsv(scans), made while the views are drawn ("": not yet)
+  int cells = 0;             // non-empty cells of N^Delta
+  int coverable = 0;         // viewpoints any cell covers
   std::vector<ProtocolNeedle> needles;
   int errorSamples = 0;  // Monte Carlo samples behind the *WithError figures
   // needles.objective "expected": the plain greedy's needles for comparison (cells' centres

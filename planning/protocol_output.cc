@@ -652,7 +652,10 @@ std::vector<std::filesystem::path> writeProtocolOutputs(const std::vector<Protoc
         writePng(written.back(), v.image);
       }
       written.push_back(dir / outputName(p, "scans.csv"));
-      writeScansCsv(p.scans, written.back());
+      if (p.scansCsvText.empty())
+        writeScansCsv(p.scans, written.back());
+      else
+        writeTextAtomically(written.back(), p.scansCsvText);
     }
   } catch (...) {
     if (beside) sheet.wait();  // its own error, if any, is dropped: this one is reported
