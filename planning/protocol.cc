@@ -483,9 +483,11 @@ void planTarget(const Inputs& in, const BreathingAnatomies* anatomies,
   chooseNeedles(problem, tip, p, watch);
   describeNeedleSites(in, tip, p);
   writeInstructions(p);
+  watch.lap("needle_sites");
 
   stage(6, "views");
   worker.wait();  // the renderer and the registration's pictures (or their errors)
+  watch.lap("registration_wait");
   if (options.render) {
     const std::shared_future<void> views = worker.post([&] {
       const auto t0 = Clock::now();
@@ -494,6 +496,7 @@ void planTarget(const Inputs& in, const BreathingAnatomies* anatomies,
       drawing.timingsMs.emplace_back(
           "render", std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
     });
+    watch.lap("views_post");  // inline: drawing them
     // Meanwhile scans.csv's text (the job touches p's views only, this p's scansCsvText).
     p.scansCsvText = scansCsv(p.scans);
     watch.lap("scans_csv");
@@ -594,8 +597,8 @@ std::vector<Protocol> planProtocols(const std::string& path, const PlanOptions& 
   if (!reg.geometric) {  // rotation zero from the picture
     carina.get();
     reg = drawing.registration;
-    watch.lap("carina_view_wait");
   }
+  watch.lap("carina_view_wait");  // inline: drawing them
 
   std::vector<Protocol> plans;
   for (std::size_t i = 0; i < order.size(); ++i) {
