@@ -14,10 +14,19 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "model/geometry/sdf_grid.h"
 
 namespace endoguide {
+
+// cos and sin of phi = 2 pi a / n for a = 0 .. n - 1: the same doubles as
+// computing them in place (the end zone's rims and rings ask for the same few
+// n in every call), tabled once per n (thread-safe).
+struct CosSin {
+  double c, s;
+};
+const std::vector<CosSin>& unitCircle(int n);
 
 struct GeometryFilter {
   static constexpr double kLipschitz = 2.0;  // > sqrt(3), the trilinear bound for a 1-Lipschitz SDF
@@ -74,12 +83,11 @@ struct GeometryFilter {
     const Eigen::Vector3d x = R.col(0), y = R.col(1), z = R.col(2);
     const int rims = faceOnly ? 0 : std::max(1, int(std::ceil((length - z0) / kPointMm)));
     const int around = std::max(8, int(std::ceil(2 * M_PI * radius / kPointMm)));
+    const std::vector<CosSin>& side = unitCircle(around);
     for (int i = 0; i < rims; ++i) {  // side rims, z0 .. l (exclusive; the face rim is below)
       const Eigen::Vector3d c = base + (z0 + (length - z0) * i / rims) * z;
-      for (int a = 0; a < around; ++a) {
-        const double phi = 2 * M_PI * a / around;
-        if (!visit(c + radius * (std::cos(phi) * x + std::sin(phi) * y))) return best;
-      }
+      for (int a = 0; a < around; ++a)
+        if (!visit(c + radius * (side[a].c * x + side[a].s * y))) return best;
     }
     const Eigen::Vector3d face = base + length * z;
     if (!visit(face)) return best;
@@ -87,10 +95,9 @@ struct GeometryFilter {
     for (int k = rings; k >= 1; --k) {  // the rim first: it meets the wall first
       const double rho = radius * k / rings;
       const int n = std::max(6, int(std::ceil(2 * M_PI * rho / kPointMm)));
-      for (int a = 0; a < n; ++a) {
-        const double phi = 2 * M_PI * a / n;
-        if (!visit(face + rho * (std::cos(phi) * x + std::sin(phi) * y))) return best;
-      }
+      const std::vector<CosSin>& ring = unitCircle(n);
+      for (int a = 0; a < n; ++a)
+        if (!visit(face + rho * (ring[a].c * x + ring[a].s * y))) return best;
     }
     return best;
   }
