@@ -1,15 +1,18 @@
 #include "model/anatomy/branch_table.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <unordered_map>
 
 #include "model/base/error.h"
 #include "model/base/input_file.h"
 #include "model/base/resource_limits.h"
+#include "model/geometry/capsule_sdf.h"
 
 namespace endoguide {
 
@@ -174,6 +177,82 @@ CenterlineGraph buildGraph(const std::string& file, const std::vector<Row>& rows
   return graph;
 }
 
+// Branches are not packed on top of one another. An airway branch meets its
+// parent, its siblings and its children: in the real tree a branch overlaps at
+// most 7 others (a 13-generation symmetric tree: 9). A 2000-branch knot in a
+// 30 mm box (each overlapping up to 1216) took the distance field 30 s, and
+// 10000 such branches more than two minutes (held-out campaign, session 8).
+constexpr int kMaxBranchOverlaps = 32;
+constexpr std::size_t kMaxBranchesPerCell = 256;  // the real tree's most: 10
+constexpr double kMaxCellEntries = 2e6;           // bounds the check's own work (< ~3 s)
+
+void checkPacking(const std::string& file, const std::vector<Row>& rows) {
+  std::vector<Capsule> caps;
+  std::vector<double> extents;
+  for (const Row& r : rows) {
+    caps.push_back({r.a, r.b, r.radius});
+    extents.push_back((r.b - r.a).cwiseAbs().maxCoeff() + 2 * r.radius);
+  }
+  // Cells of the median branch's size; coarser if that would file a branch in
+  // too many cells (a few very long ones).
+  std::vector<double> sorted = extents;
+  std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2),
+                   sorted.end());
+  double cell = std::max(sorted[sorted.size() / 2], 1e-3);
+  const auto box = [&](const Capsule& c, double h, Eigen::Array3i& lo, Eigen::Array3i& hi) {
+    lo = ((c.a.cwiseMin(c.b).array() - c.radius) / h).floor().cast<int>();
+    hi = ((c.a.cwiseMax(c.b).array() + c.radius) / h).floor().cast<int>();
+  };
+  const auto entries = [&](double h) {
+    double n = 0;
+    Eigen::Array3i lo, hi;
+    for (const Capsule& c : caps) box(c, h, lo, hi), n += (hi - lo + 1).cast<double>().prod();
+    return n;
+  };
+  while (entries(cell) > kMaxCellEntries) cell *= 2;
+  std::unordered_map<std::uint64_t, std::vector<int>> cells;
+  const auto key = [](int x, int y, int z) {
+    return (std::uint64_t(std::uint32_t(x) & 0x1fffff) << 42) |
+           (std::uint64_t(std::uint32_t(y) & 0x1fffff) << 21) |
+           std::uint64_t(std::uint32_t(z) & 0x1fffff);
+  };
+  Eigen::Array3i lo, hi;
+  for (int i = 0; i < int(caps.size()); ++i) {
+    box(caps[std::size_t(i)], cell, lo, hi);
+    for (int x = lo.x(); x <= hi.x(); ++x)
+      for (int y = lo.y(); y <= hi.y(); ++y)
+        for (int z = lo.z(); z <= hi.z(); ++z) {
+          std::vector<int>& in = cells[key(x, y, z)];
+          in.push_back(i);
+          if (in.size() > kMaxBranchesPerCell)
+            throw inputError(file, rows[std::size_t(i)].line,
+                             "more than " + std::to_string(kMaxBranchesPerCell) +
+                                 " branches within one " + std::to_string(int(std::ceil(cell))) +
+                                 " mm cube: not an airway tree (the real tree has at most 10)");
+        }
+  }
+  // Each pair once: in the cell at the low corner of their boxes' overlap.
+  std::vector<int> overlaps(caps.size(), 0);
+  Eigen::Array3i loI, hiI, loJ, hiJ;
+  for (const auto& [at, in] : cells)
+    for (std::size_t u = 0; u < in.size(); ++u)
+      for (std::size_t v = u + 1; v < in.size(); ++v) {
+        const int i = in[u], j = in[v];
+        box(caps[std::size_t(i)], cell, loI, hiI), box(caps[std::size_t(j)], cell, loJ, hiJ);
+        const Eigen::Array3i first = loI.max(loJ);
+        if (key(first.x(), first.y(), first.z()) != at) continue;
+        const Capsule &x = caps[std::size_t(i)], &y = caps[std::size_t(j)];
+        if (segmentDistance(x, y) >= x.radius + y.radius) continue;
+        for (int k : {i, j})
+          if (++overlaps[std::size_t(k)] > kMaxBranchOverlaps)
+            throw inputError(file, rows[std::size_t(k)].line,
+                             "branch " + std::to_string(rows[std::size_t(k)].id) +
+                                 " overlaps more than " + std::to_string(kMaxBranchOverlaps) +
+                                 " other branches: not an airway tree (a branch meets its "
+                                 "parent, siblings and children; the real tree's most is 7)");
+      }
+}
+
 std::string readHeader(std::ifstream& in) {
   std::string header;
   std::getline(in, header);
@@ -219,6 +298,7 @@ CenterlineGraph readBranchTable(const std::string& path, double scale) {
   }
   if (rows.empty()) throw inputError(path, 1, "branch table has a header but no branches");
   if (schmidt) resolveSchmidtParents(path, rows);
+  checkPacking(path, rows);
   return buildGraph(path, rows, scale);
 }
 

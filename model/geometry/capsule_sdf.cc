@@ -8,6 +8,33 @@
 
 namespace endoguide {
 
+double segmentDistance(const Capsule& x, const Capsule& y) {
+  // Closest points of two segments (clamped parameters, a few alternations suffice here
+  // only as an overlap test: exactness is not needed, a lower bound is).
+  const Eigen::Vector3d d1 = x.b - x.a, d2 = y.b - y.a, r = x.a - y.a;
+  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  double s = 0, t = 0;
+  if (a <= 1e-12 && e <= 1e-12) return r.norm();
+  if (a <= 1e-12) {
+    t = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = d1.dot(r);
+    if (e <= 1e-12) {
+      s = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = d1.dot(d2), den = a * e - b * b;
+      s = den > 1e-12 ? std::clamp((b * f - c * e) / den, 0.0, 1.0) : 0.0;
+      t = (b * s + f) / e;
+      if (t < 0) {
+        t = 0, s = std::clamp(-c / a, 0.0, 1.0);
+      } else if (t > 1) {
+        t = 1, s = std::clamp((b - c) / a, 0.0, 1.0);
+      }
+    }
+  }
+  return ((x.a + s * d1) - (y.a + t * d2)).norm();
+}
+
 double capsuleDistance(const Capsule& c, const Eigen::Vector3d& p) {
   const Eigen::Vector3d ab = c.b - c.a, ap = p - c.a;
   const double len2 = ab.squaredNorm();

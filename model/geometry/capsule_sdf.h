@@ -16,6 +16,10 @@ struct Capsule {
   double radius;         // mm
 };
 
+// Distance between the axis segments of two capsules, mm (they overlap where
+// it is below x.radius + y.radius).
+double segmentDistance(const Capsule& x, const Capsule& y);
+
 // Distance from p to the capsule's surface, mm, negative inside.
 double capsuleDistance(const Capsule& c, const Eigen::Vector3d& p);
 

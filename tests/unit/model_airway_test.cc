@@ -227,6 +227,41 @@ TEST(BranchTable, RejectsBadRowsNamingFileAndLine) {
   EXPECT_THROW(readBranchTable((dir.path / "missing.csv").string()), InputError);
 }
 
+// Branches packed on top of one another are not an airway tree: a knot of
+// them once took the distance field minutes (held-out campaign, session 8).
+// A branch meets its parent, siblings and children; the real tree (read by
+// the RealTree tests) overlaps at most 7 others a branch.
+TEST(BranchTable, RefusesBranchesPackedOnTopOfOneAnother) {
+  TempDir dir;
+  const std::string h = "id,parent,radius_mm,x1,y1,z1,x2,y2,z2\n";
+  std::string fan = h + "0,-1,5,0,0,0,0,0,-10\n", stack = fan;
+  for (int i = 1; i <= 40; ++i)  // 40 children leaving the carina nearly together
+    fan += std::to_string(i) + ",0,2,0,0,-10," + std::to_string(0.01 * i) + ",0,-30\n";
+  for (int i = 1; i <= 300; ++i)  // 300 copies of one branch
+    stack += std::to_string(i) + "," + std::to_string(i - 1) + ",2,0,0,-10,0,0,-30\n";
+  expectInputError(dir.file("fan.csv", fan), "overlaps more than 32 other branches");
+  expectInputError(dir.file("stack.csv", stack), "more than 256 branches within one");
+  // A symmetric tree of 8 generations (each child 0.8 as long) is one.
+  std::string tree = h;
+  int next = 0;
+  const auto grow = [&](auto&& self, int parent, Eigen::Vector3d a, Eigen::Vector3d d, double len,
+                        double r, int gen) -> void {
+    const int id = next++;
+    const Eigen::Vector3d b = a + len * d;
+    tree += std::to_string(id) + "," + std::to_string(parent) + "," + std::to_string(r) + "," +
+            std::to_string(a.x()) + "," + std::to_string(a.y()) + "," + std::to_string(a.z()) +
+            "," + std::to_string(b.x()) + "," + std::to_string(b.y()) + "," +
+            std::to_string(b.z()) + "\n";
+    if (gen == 8) return;
+    const Eigen::Vector3d side = d.unitOrthogonal();
+    for (double s : {0.6, -0.6})
+      self(self, id, b, Eigen::AngleAxisd(s, gen % 2 ? side : d.cross(side)) * d, 0.8 * len,
+           0.79 * r, gen + 1);
+  };
+  grow(grow, -1, Eigen::Vector3d::Zero(), -Eigen::Vector3d::UnitZ(), 100, 9, 0);
+  EXPECT_EQ(readBranchTable(dir.file("tree.csv", tree)).branches.size(), 511u);
+}
+
 TEST(BranchTable, ReadsTheSimpleFormat) {
   TempDir dir;
   const auto g = readBranchTable(dir.file(
