@@ -74,6 +74,8 @@ expect_input_error "a FIFO CT" "fifo.nii: not a regular file" "$TMP/o11" -- segm
 sed 's/"sdf_spacing_mm": 1.5/"sdf_spacing_mm": 0.01/' "$TMP/ok.json" >"$TMP/fine.json"
 expect_input_error "sdf_spacing_mm 0.01" "sdf_spacing_mm 0.01 mm: distance grid voxels" "$TMP/o12" -- \
   plan "$TMP/fine.json" --out "$TMP/o12"
-expect_input_error "--max-memory 50M" "more than the memory budget of 50 MB" "$TMP/o12" -- \
-  --max-memory 50M plan "$TMP/ok.json" --out "$TMP/o12"
+expect_input_error "a phantom's limit names the scenario" "fine.json: field 'anatomy.phantom'" \
+  "$TMP/o12" -- plan "$TMP/fine.json" --out "$TMP/o12"
+expect_input_error "--max-memory 20M" "more than the memory budget of 20 MB" "$TMP/o12" -- \
+  --max-memory 20M plan "$TMP/ok.json" --out "$TMP/o12"
 echo "ok"
