@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 #include <utility>
@@ -176,9 +177,60 @@ SdfGrid deformSdf(const SdfGrid& sdf, const CenterlineGraph& graph, double scale
                 : Eigen::Vector3f::Zero();
       }
   });
+  // An output brick whose samples all land where the source is +band (its
+  // +band tiles, or outside it) is +band exactly (the trilinear value of
+  // eight equal corners is that value), as `out` already is: skipped. The
+  // samples of a brick lie in its box moved by the range of the
+  // displacement over the lattice cells it meets (trilinear: within its
+  // corners' range), widened by a voxel for the interpolation's corners.
+  constexpr int kB = SdfGrid::kBrick;
+  const Eigen::Vector3i nb = out.brickDims();
+  std::vector<std::uint8_t> plus(std::size_t(nb.cast<std::int64_t>().prod()), 0);
+  parallelTasks(nb.z(), threads, [&](int bk, int) {
+    for (int bj = 0; bj < nb.y(); ++bj)
+      for (int bi = 0; bi < nb.x(); ++bi) {
+        const Eigen::Vector3i v0 = kB * Eigen::Vector3i(bi, bj, bk);
+        const Eigen::Vector3i v1 = (v0.array() + kB - 1).min(out.dims.array() - 1);
+        const Eigen::Vector3d x0 = out.voxelCenter(v0.x(), v0.y(), v0.z());
+        const Eigen::Vector3d x1 = out.voxelCenter(v1.x(), v1.y(), v1.z());
+        Eigen::Vector3i c0, c1;
+        for (int a = 0; a < 3; ++a) {
+          c0[a] = std::clamp(int((x0[a] - o[a]) / nodeMm), 0, n[a] - 2);
+          c1[a] = std::clamp(int((x1[a] - o[a]) / nodeMm), 0, n[a] - 2) + 1;
+        }
+        Eigen::Vector3f umin = Eigen::Vector3f::Constant(INFINITY), umax = -umin;
+        for (int c = c0.z(); c <= c1.z(); ++c)
+          for (int b = c0.y(); b <= c1.y(); ++b)
+            for (int a = c0.x(); a <= c1.x(); ++a)
+              umin = umin.cwiseMin(node(a, b, c)), umax = umax.cwiseMax(node(a, b, c));
+        if (!umin.allFinite() || !umax.allFinite()) continue;
+        const double slack = 1e-3 * sdf.spacing;  // >> the rounding of x + u
+        const Eigen::Vector3d lo = x0 + umin.cast<double>() - Eigen::Vector3d::Constant(slack);
+        const Eigen::Vector3d hi = x1 + umax.cast<double>() + Eigen::Vector3d::Constant(slack);
+        // The source voxels those samples may read (value(): floor and floor + 1).
+        Eigen::Vector3i s0, s1;
+        bool outside = false;
+        for (int a = 0; a < 3; ++a) {
+          s0[a] = std::max(0, int(std::floor((lo[a] - sdf.origin[a]) / sdf.spacing)));
+          s1[a] =
+              std::min(sdf.dims[a] - 1, int(std::floor((hi[a] - sdf.origin[a]) / sdf.spacing)) + 1);
+          outside = outside || s0[a] > s1[a];
+        }
+        bool allPlus = true;
+        for (int sk = s0.z() / kB; !outside && allPlus && sk <= s1.z() / kB; ++sk)
+          for (int sj = s0.y() / kB; allPlus && sj <= s1.y() / kB; ++sj)
+            for (int si = s0.x() / kB; allPlus && si <= s1.x() / kB; ++si)
+              allPlus = sdf.brickKind(sdf.brickNumber(si, sj, sk)) == SdfGrid::Brick::kPlus;
+        plus[out.brickNumber(bi, bj, bk)] = allPlus;
+      }
+  });
   parallelTasks(out.dims.z(), threads, [&](int k, int) {
     for (int j = 0; j < out.dims.y(); ++j)
       for (int i = 0; i < out.dims.x(); ++i) {
+        if (plus[out.brickNumber(i / kB, j / kB, k / kB)]) {
+          i |= kB - 1;  // the rest of the brick's row
+          continue;
+        }
         const Eigen::Vector3d x = out.voxelCenter(i, j, k);
         const Eigen::Vector3d g = (x - o) / nodeMm;
         const int a = std::clamp(int(g.x()), 0, n.x() - 2),

@@ -126,9 +126,10 @@ CtAirway airwayFromCt(const CtVolume& ct, const CtAirwayOptions& o) {
   seg.mask = {};
   const double spacing = o.airway.sdfSpacing > 0 ? o.airway.sdfSpacing : ct.spacing.minCoeff();
   const Eigen::Vector3d extent = (voxelSdf.dims.cast<double>().cwiseProduct(ct.spacing));
-  SdfGrid sdf = resampleToWorld(
-      voxelSdf, ct,
-      chooseSpacing(extent, o.airway.sdfSpacing, spacing, o.airway.maxVoxels, ct.source));
+  double budgetBytes = 0;  // every brick (no estimate for a CT's lumen)
+  SdfGrid sdf = resampleToWorld(voxelSdf, ct,
+                                chooseSpacing(extent, o.airway.sdfSpacing, spacing,
+                                              o.airway.maxVoxels, ct.source, {}, &budgetBytes));
   out.sdfMs = msSince(t);
 
   t = std::chrono::steady_clock::now();
@@ -164,6 +165,7 @@ CtAirway airwayFromCt(const CtVolume& ct, const CtAirwayOptions& o) {
       finishAirway(std::move(sdf), std::move(graph), std::move(surface), ct.source, airwayOptions);
   out.airway.proximal = proximal;
   out.airway.proximalNote = proximalExtensionNote(proximal, "CT");
+  out.airway.sdfBudgetBytes = budgetBytes;  // a cache hit checks the same bytes
   out.airway.buildMs = msSince(start);
   return out;
 }
