@@ -74,6 +74,11 @@ int main(int argc, char** argv) {
     if (!maxMemory.empty()) setMemoryBudget(parseByteSize("--max-memory", maxMemory));
     AnatomyCacheSettings cache;
     cache.dir = cacheDir.empty() ? defaultAnatomyCacheDir() : std::filesystem::path(cacheDir);
+    // A folder the user named must be one (an unusable default is only skipped).
+    std::error_code ec;
+    if (!cacheDir.empty() && !noCache && std::filesystem::exists(cacheDir, ec) &&
+        !std::filesystem::is_directory(cacheDir, ec))
+      throw InputError("--cache: '" + cacheDir + "' is a file, not a folder");
     cache.enabled = !noCache && !cache.dir.empty();
     if (!cacheMax.empty())
       cache.maxBytes = parseByteSize("--cache-max", cacheMax);

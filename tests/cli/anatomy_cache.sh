@@ -101,4 +101,8 @@ expect_input_error "bad --cache-max" "--cache-max" "$TMP/none2" -- --cache-max l
   expect_input_error "bad ENDOGUIDE_CACHE_MAX" "ENDOGUIDE_CACHE_MAX" "$TMP/none3" -- \
     plan "$TMP/case.json" --out "$TMP/none3"
 ) || exit 1
+# A --cache that names a file is bad input, not a silent run without the cache.
+: >"$TMP/a-file"
+expect_input_error "--cache a file" "--cache: '$TMP/a-file' is a file, not a folder" "$TMP/none4" -- \
+  --cache "$TMP/a-file" plan "$TMP/case.json" --out "$TMP/none4"
 echo "anatomy cache: ok"
