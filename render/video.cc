@@ -1,15 +1,17 @@
 #include "render/video.h"
 
+#include <png.h>
 #include <unistd.h>
 
 #include <cstdio>
-#include <opencv2/imgcodecs.hpp>
+#include <fstream>
 #include <opencv2/imgproc.hpp>
 #include <string_view>
 #include <system_error>
 #include <vector>
 
 #include "model/base/atomic_file.h"
+#include "model/base/check.h"
 #include "model/base/error.h"
 #include "model/base/resource_limits.h"
 
@@ -17,11 +19,47 @@ namespace endoguide {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+// An 8-bit grey, BGR or BGRA image as PNG bytes, through libpng: OpenCV's
+// imgcodecs linked 139 more shared libraries (GDAL, libheif, ...) into every
+// run, ~0.1 s of dynamic loading before main (issue 17). Deterministic: no
+// time chunk, fixed filter and zlib level.
+std::string encodePng(const cv::Mat& image, const fs::path& path) {
+  CHECK(image.depth() == CV_8U &&
+        (image.channels() == 1 || image.channels() == 3 || image.channels() == 4));
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  std::string bytes;
+  if (!info || setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    throw inputError(path.string(), 0, "cannot encode PNG");
+  }
+  png_set_write_fn(
+      png, &bytes,
+      [](png_structp p, png_bytep data, png_size_t n) {
+        static_cast<std::string*>(png_get_io_ptr(p))->append(reinterpret_cast<char*>(data), n);
+      },
+      nullptr);
+  const int type = image.channels() == 1   ? PNG_COLOR_TYPE_GRAY
+                   : image.channels() == 3 ? PNG_COLOR_TYPE_RGB
+                                           : PNG_COLOR_TYPE_RGB_ALPHA;
+  png_set_IHDR(png, info, png_uint_32(image.cols), png_uint_32(image.rows), 8, type,
+               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_SUB);  // cheap, good on renders
+  png_set_compression_level(png, 3);
+  png_write_info(png, info);
+  if (image.channels() > 1) png_set_bgr(png);  // OpenCV's channel order
+  for (int r = 0; r < image.rows; ++r) png_write_row(png, image.ptr<png_byte>(r));
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  return bytes;
+}
+
+}  // namespace
+
 void writePng(const fs::path& path, const cv::Mat& image) {
-  std::vector<uchar> bytes;
-  if (!cv::imencode(".png", image, bytes)) throw inputError(path.string(), 0, "cannot encode PNG");
-  writeBytesAtomically(path,
-                       std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  writeBytesAtomically(path, encodePng(image, path));
 }
 
 FrameSequence::FrameSequence(const fs::path& dir) : final_(dir / "frames") {
@@ -42,7 +80,9 @@ void FrameSequence::write(const cv::Mat& bgr) {
   checkLimit(final_.string(), "frames", frames_ + 1, kMaxMovieFrames);
   char name[32];
   std::snprintf(name, sizeof name, "%05d.png", ++frames_);
-  if (!cv::imwrite((tmp_ / name).string(), bgr))
+  const std::string bytes = encodePng(bgr, tmp_ / name);
+  std::ofstream out(tmp_ / name, std::ios::binary);
+  if (!out.write(bytes.data(), std::streamsize(bytes.size())) || !out.flush())
     throw inputError((tmp_ / name).string(), 0, "cannot write PNG");
 }
 

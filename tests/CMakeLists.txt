@@ -15,6 +15,12 @@ foreach(layer model render planning)
     gtest_discover_tests(test_${layer} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
   endif()
 endforeach()
+# The render tests and bench read and write PNGs with OpenCV (the product does
+# not link imgcodecs: render/video.cc uses libpng).
+find_package(OpenCV REQUIRED COMPONENTS imgcodecs)
+if(TARGET test_render)
+  target_link_libraries(test_render PRIVATE opencv_imgcodecs)
+endif()
 
 # CI's TSan stage runs only the threaded model tests (*Thread*, *Parallel*,
 # *Approx*): test_model_threads holds just the files that define one, so the
@@ -65,6 +71,9 @@ if(ENDOGUIDE_BENCHMARKS)
     target_compile_definitions(${name} PRIVATE ENDOGUIDE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
   endforeach()
+  if(TARGET bench_render)
+    target_link_libraries(bench_render PRIVATE opencv_imgcodecs)
+  endif()
   if(TARGET bench_sdf_vdb)
     target_include_directories(bench_sdf_vdb PRIVATE ${OPENVDB_INCLUDE_DIR})
     target_link_libraries(bench_sdf_vdb PRIVATE ${OPENVDB_LIBRARY} ${TBB_LIBRARY} ${IMATH_LIBRARY})
