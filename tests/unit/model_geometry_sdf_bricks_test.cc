@@ -192,22 +192,32 @@ TEST(SdfBricks, TilesCostNoMemoryAndPruneFindsThem) {
   EXPECT_EQ(g.valueBricks(), 1u);
 }
 
+// Four threads set the n^3 grid's voxels at once, each its own rows j (so
+// they share bricks), to (i + n j + n^2 k) / n^3; returns the voxels that do not
+// hold their value afterwards (a lost write).
+std::size_t writeRowsInFourThreads(SdfGrid& g, int n) {
+  const auto value = [n](int i, int j, int k) {
+    return float(i + n * (j + n * k)) / float(n * n * n);
+  };
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t)
+    threads.emplace_back([&g, &value, n, t] {
+      for (int k = 0; k < n; ++k)
+        for (int j = t; j < n; j += 4)
+          for (int i = 0; i < n; ++i) g.set(i, j, k, value(i, j, k));
+    });
+  for (auto& t : threads) t.join();
+  std::size_t bad = 0;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) bad += g.at(i, j, k) != value(i, j, k);
+  return bad;
+}
+
 TEST(SdfBricks, ThreadsSettingOneBrickAtOnceLoseNothing) {
   for (int round = 0; round < 20; ++round) {
     SdfGrid g = makeGridAt(Eigen::Vector3d::Zero(), 1.0, Eigen::Vector3i(16, 16, 16), 3.0f);
-    std::vector<std::thread> threads;
-    for (int t = 0; t < 4; ++t)
-      threads.emplace_back([&g, t] {
-        for (int k = 0; k < 16; ++k)
-          for (int j = t; j < 16; j += 4)
-            for (int i = 0; i < 16; ++i) g.set(i, j, k, float(i + 16 * j + 256 * k) / 4096);
-      });
-    for (auto& t : threads) t.join();
-    std::size_t bad = 0;
-    for (int k = 0; k < 16; ++k)
-      for (int j = 0; j < 16; ++j)
-        for (int i = 0; i < 16; ++i) bad += g.at(i, j, k) != float(i + 16 * j + 256 * k) / 4096;
-    ASSERT_EQ(bad, 0u) << round;
+    ASSERT_EQ(writeRowsInFourThreads(g, 16), 0u) << round;
     EXPECT_EQ(g.valueBricks(), 8u);
   }
 }
@@ -338,19 +348,7 @@ TEST(SdfBricks, ThreadsWritingOneSharedBrickLoseNothing) {
     SdfGrid g = makeGridAt(Eigen::Vector3d::Zero(), 1.0, Eigen::Vector3i(8, 8, 8), 3.0f);
     g.shareValues(memory, memory->data(), memory->data() + memory->size());
     g.setShared(0, memory->data());
-    std::vector<std::thread> threads;
-    for (int t = 0; t < 4; ++t)
-      threads.emplace_back([&g, t] {
-        for (int k = 0; k < 8; ++k)
-          for (int j = t; j < 8; j += 4)
-            for (int i = 0; i < 8; ++i) g.set(i, j, k, float(i + 8 * j + 64 * k) / 512);
-      });
-    for (auto& t : threads) t.join();
-    std::size_t bad = 0;
-    for (int k = 0; k < 8; ++k)
-      for (int j = 0; j < 8; ++j)
-        for (int i = 0; i < 8; ++i) bad += g.at(i, j, k) != float(i + 8 * j + 64 * k) / 512;
-    ASSERT_EQ(bad, 0u) << round;
+    ASSERT_EQ(writeRowsInFourThreads(g, 8), 0u) << round;
     EXPECT_EQ(g.sharedBricks(), 0u);
     EXPECT_TRUE(*memory == before);
   }

@@ -135,20 +135,40 @@ TEST(ModelTipAlignment, WheelAngleFollowsTheCalibrationTable) {
   EXPECT_DOUBLE_EQ(wheelAngleForTip(s, 70), 75);
 }
 
-// In a straight tube of radius R, with the scope on the axis, the tip's
-// axis touches the wall when C + 49 mm at beta reaches the wall: 49 sin(beta) = R.
-TEST(ModelTipAlignment, CollisionModelStopsTheTipAtTheWall) {
+// A straight tube of radius 10 mm and the GIF-100's tip on its axis 100 mm
+// down it, looking down the tube (the tip frame's z is the world's -z).
+struct TubeTip {
+  Airway airway;
+  TipGeometry g;
+  Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
+};
+
+TubeTip tubeTip(double lengthMm) {
   AirwayOptions options;
   options.buildSurface = false;
   options.sdfSpacing = 0.5;
   TubeParameters tube;
   tube.radius = 10;
-  tube.length = 250;
-  const Airway airway = straightTube(tube, options);
-  const TipGeometry g = tipGeometry(gif100());
-  Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
-  f.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();  // z -> -z
-  f.translation() = Eigen::Vector3d(0, 0, -100);
+  tube.length = lengthMm;
+  TubeTip t{straightTube(tube, options), tipGeometry(gif100())};
+  t.f.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  t.f.translation() = Eigen::Vector3d(0, 0, -100);
+  return t;
+}
+
+// The unit direction at azimuth a and polar angle b (deg) in the tip's frame.
+Eigen::Vector3d dir(double a, double b) {
+  return Eigen::Vector3d(std::sin(b * kDeg) * std::cos(a * kDeg),
+                         std::sin(b * kDeg) * std::sin(a * kDeg), std::cos(b * kDeg));
+}
+
+// In a straight tube of radius R, with the scope on the axis, the tip's
+// axis touches the wall when C + 49 mm at beta reaches the wall: 49 sin(beta) = R.
+TEST(ModelTipAlignment, CollisionModelStopsTheTipAtTheWall) {
+  const TubeTip t = tubeTip(250);
+  const Airway& airway = t.airway;
+  const TipGeometry& g = t.g;
+  const Eigen::Isometry3d& f = t.f;
   const double expected = std::asin(10.0 / 49) / kDeg;  // 11.77 deg
   for (double margin : {0.0, 2.0}) {
     CollisionTip tip(g, airway.sdf, f, margin);
@@ -190,24 +210,12 @@ namespace {
 // there: targets near its own direction need no swing; the swing to the
 // far side passes through the straight tip; beyond the wall nothing goes.
 TEST(ModelTipAlignment, CollisionSwingStartsAtThePassiveTip) {
-  AirwayOptions options;
-  options.buildSurface = false;
-  options.sdfSpacing = 0.5;
-  TubeParameters tube;
-  tube.radius = 10;
-  const Airway airway = straightTube(tube, options);
-  const TipGeometry g = tipGeometry(readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) +
-                                                      "/assets/endoscopes/olympus-gif-100.json"));
-  Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
-  f.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
-  f.translation() = Eigen::Vector3d(0, 0, -100);
-  const double kDeg = M_PI / 180;
+  const TubeTip t = tubeTip(TubeParameters{}.length);
+  const Airway& airway = t.airway;
+  const TipGeometry& g = t.g;
+  const Eigen::Isometry3d& f = t.f;
   const Eigen::Vector3d bent(std::sin(8 * kDeg), 0, std::cos(8 * kDeg));
   CollisionTip tip(g, airway.sdf, f, 0, bent);
-  auto dir = [&](double a, double b) {
-    return Eigen::Vector3d(std::sin(b * kDeg) * std::cos(a * kDeg),
-                           std::sin(b * kDeg) * std::sin(a * kDeg), std::cos(b * kDeg));
-  };
   EXPECT_TRUE(tip.swingFree(dir(0, 8)));    // no swing at all
   EXPECT_TRUE(tip.swingFree(dir(180, 6)));  // across the straight tip to the other side
   EXPECT_TRUE(tip.swingFree(dir(90, 9)));   // sideways
@@ -226,22 +234,10 @@ TEST(ModelTipAlignment, CollisionSwingStartsAtThePassiveTip) {
 // tip asked for many swings answers as a fresh tip asked for each alone, with
 // the passive direction inside or through the wall.
 TEST(ModelTipAlignment, SwingsOfOneTipEqualFreshTipsSwings) {
-  AirwayOptions options;
-  options.buildSurface = false;
-  options.sdfSpacing = 0.5;
-  TubeParameters tube;
-  tube.radius = 10;
-  const Airway airway = straightTube(tube, options);
-  const TipGeometry g = tipGeometry(readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) +
-                                                      "/assets/endoscopes/olympus-gif-100.json"));
-  Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
-  f.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
-  f.translation() = Eigen::Vector3d(0, 0, -100);
-  const double kDeg = M_PI / 180;
-  auto dir = [&](double a, double b) {
-    return Eigen::Vector3d(std::sin(b * kDeg) * std::cos(a * kDeg),
-                           std::sin(b * kDeg) * std::sin(a * kDeg), std::cos(b * kDeg));
-  };
+  const TubeTip t = tubeTip(TubeParameters{}.length);
+  const Airway& airway = t.airway;
+  const TipGeometry& g = t.g;
+  const Eigen::Isometry3d& f = t.f;
   std::mt19937_64 rng(17);
   int free = 0, blocked = 0;
   for (double passiveBeta : {0.0, 8.0, 20.0}) {  // 20 deg: the passive tip is through the wall
