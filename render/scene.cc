@@ -9,6 +9,7 @@
 #include "render/cartilage_rings.h"
 #include "render/gl_context.h"
 #include "render/gl_resources.h"
+#include "render/render_cache.h"
 
 namespace endoguide {
 
@@ -34,9 +35,18 @@ bool windsOutward(const TriangleMesh& mesh, const SdfGrid& sdf) {
 }  // namespace
 
 RenderAirway::RenderAirway(const Airway& airway, double contourStep)
-    : airway_(airway),
-      cells_(partitionAirway(airway.surface, airway.centerline)),
-      contours_(sliceContours(airway.surface, contourStep)) {
+    : airway_(airway), contourStep_(contourStep) {
+  if (std::unique_ptr<RenderSetup> setup = loadRenderSetup(airway, contourStep)) {
+    cells_ = std::move(setup->cells);
+    cells_.graph = &airway.centerline;
+    contours_ = std::move(setup->contours);
+    levels_ = std::move(setup->levels);
+    levels_->coarseCells.graph = &airway.centerline;
+    fromCache_ = true;
+    return;
+  }
+  cells_ = partitionAirway(airway.surface, airway.centerline);
+  contours_ = sliceContours(airway.surface, contourStep);
   if (!airway.sdf.empty() && !windsOutward(airway.surface, airway.sdf))
     for (std::size_t i = 0; i + 2 < cells_.indices.size(); i += 3)
       std::swap(cells_.indices[i + 1], cells_.indices[i + 2]);
@@ -50,9 +60,9 @@ namespace {
 constexpr std::size_t kLodMinTriangles = 300000;
 
 // Positions, normals (the SDF's where it has them: render/airway_normals) and ring coordinates
-// interleaved into `vao`'s buffers, indices as `cells` has them.
-void uploadSurface(GLuint vao, GLuint vbo, GLuint ibo, const TriangleMesh& mesh,
-                   const AirwayCells& cells, const CenterlineGraph& graph, const SdfGrid& sdf) {
+// interleaved, kVertexFloats a vertex.
+std::vector<float> interleavedVertices(const TriangleMesh& mesh, const AirwayCells& cells,
+                                       const CenterlineGraph& graph, const SdfGrid& sdf) {
   TriangleMesh withNormals;
   const TriangleMesh* m = &mesh;
   if (mesh.normals.size() != mesh.vertices.size()) {
@@ -62,24 +72,29 @@ void uploadSurface(GLuint vao, GLuint vbo, GLuint ibo, const TriangleMesh& mesh,
   }
   const std::vector<Eigen::Vector4f> rings = cartilageRingCoordinates(*m, cells, graph);
   const std::vector<Eigen::Vector3f> normals = sdfVertexNormals(*m, sdf, m->normals);
-  constexpr int kFloats = 10;  // position, normal, ring coordinates
-  std::vector<float> interleaved(kFloats * m->vertices.size());
+  std::vector<float> interleaved(kVertexFloats * m->vertices.size());
   for (std::size_t i = 0; i < m->vertices.size(); ++i) {
-    float* v = &interleaved[kFloats * i];
+    float* v = &interleaved[kVertexFloats * i];
     for (int j = 0; j < 3; ++j) v[j] = m->vertices[i][j], v[3 + j] = normals[i][j];
     for (int j = 0; j < 4; ++j) v[6 + j] = rings[i][j];
   }
+  return interleaved;
+}
+
+// The vertices into `vao`'s buffers, indices as `cells` has them.
+void uploadSurface(GLuint vao, GLuint vbo, GLuint ibo, const VertexFloats& vertices,
+                   const AirwayCells& cells) {
   glBindVertexArray(vao);
   glBindBuffer(GL_ARRAY_BUFFER, vbo);
-  glBufferData(GL_ARRAY_BUFFER, interleaved.size() * sizeof(float), interleaved.data(),
+  glBufferData(GL_ARRAY_BUFFER, vertices.vertices * kVertexFloats * sizeof(float), vertices.data,
                GL_STATIC_DRAW);
   glEnableVertexAttribArray(0);
-  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, kFloats * sizeof(float), nullptr);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, kVertexFloats * sizeof(float), nullptr);
   glEnableVertexAttribArray(1);
-  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, kFloats * sizeof(float),
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, kVertexFloats * sizeof(float),
                         reinterpret_cast<void*>(3 * sizeof(float)));
   glEnableVertexAttribArray(2);
-  glVertexAttribPointer(2, 4, GL_FLOAT, GL_FALSE, kFloats * sizeof(float),
+  glVertexAttribPointer(2, 4, GL_FLOAT, GL_FALSE, kVertexFloats * sizeof(float),
                         reinterpret_cast<void*>(6 * sizeof(float)));
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo);
   glBufferData(GL_ELEMENT_ARRAY_BUFFER, cells.indices.size() * sizeof(std::uint32_t),
@@ -95,36 +110,55 @@ SdfGrid everySecondVoxel(const SdfGrid& sdf) {
   return c;
 }
 
+// What gpu() uploads: both levels' vertex arrays, the coarse level's cells.
+std::unique_ptr<RenderAirway::Levels> buildLevels(const Airway& airway, const AirwayCells& cells) {
+  auto levels = std::make_unique<RenderAirway::Levels>();
+  const SdfGrid& sdf = airway.sdf;
+  levels->fine.own(interleavedVertices(airway.surface, cells, airway.centerline, sdf));
+  if (airway.surface.triangles.size() >= kLodMinTriangles && !sdf.empty() &&
+      (sdf.dims.array() >= 8).all()) {
+    const TriangleMesh coarse = surfaceFromSdf(everySecondVoxel(sdf));
+    if (!coarse.triangles.empty()) {
+      levels->coarseCells = partitionLike(cells, airway.surface, coarse, airway.centerline);
+      levels->touching = touchingChunks(cells, 0.5f);
+      levels->coarse.own(interleavedVertices(coarse, levels->coarseCells, airway.centerline, sdf));
+      levels->lod = true;
+      levels->lodSpacingMm = float(2 * sdf.spacing);
+    }
+  }
+  return levels;
+}
+
 }  // namespace
 
 RenderAirway::Gpu& RenderAirway::gpu() const {
   if (gpu_) return *gpu_;
   GlContext::shared();
-  gpu_ = std::make_unique<Gpu>();
-  const SdfGrid& sdf = airway_.sdf;
-  uploadSurface(gpu_->vao.id, gpu_->vertices.id, gpu_->indices.id, airway_.surface, cells_,
-                airway_.centerline, sdf);
-  if (airway_.surface.triangles.size() >= kLodMinTriangles && !sdf.empty() &&
-      (sdf.dims.array() >= 8).all()) {
-    const TriangleMesh coarse = surfaceFromSdf(everySecondVoxel(sdf));
-    if (!coarse.triangles.empty()) {
-      gpu_->coarseCells = partitionLike(cells_, airway_.surface, coarse, airway_.centerline);
-      gpu_->touching = touchingChunks(cells_, 0.5f);
-      uploadSurface(gpu_->coarseVao.id, gpu_->coarseVertices.id, gpu_->coarseIndices.id, coarse,
-                    gpu_->coarseCells, airway_.centerline, sdf);
-      gpu_->lod = true;
-      gpu_->lodSpacingMm = float(2 * sdf.spacing);
-    }
+  std::unique_ptr<Levels> levels = std::move(levels_);
+  const bool built = levels == nullptr;
+  if (built) levels = buildLevels(airway_, cells_);
+  auto gpu = std::make_unique<Gpu>();
+  uploadSurface(gpu->vao.id, gpu->vertices.id, gpu->indices.id, levels->fine, cells_);
+  if (levels->lod) {
+    uploadSurface(gpu->coarseVao.id, gpu->coarseVertices.id, gpu->coarseIndices.id, levels->coarse,
+                  levels->coarseCells);
+    gpu->lod = true;
+    gpu->lodSpacingMm = levels->lodSpacingMm;
   }
-  glBindVertexArray(gpu_->contourVao.id);
-  glBindBuffer(GL_ARRAY_BUFFER, gpu_->contourVertices.id);
+  glBindVertexArray(gpu->contourVao.id);
+  glBindBuffer(GL_ARRAY_BUFFER, gpu->contourVertices.id);
   glBufferData(GL_ARRAY_BUFFER, contours_.size() * sizeof(Eigen::Vector3f), contours_.data(),
                GL_STATIC_DRAW);
   glEnableVertexAttribArray(0);
   glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(Eigen::Vector3f), nullptr);
-  gpu_->contourCount = int(contours_.size());
+  gpu->contourCount = int(contours_.size());
   glBindVertexArray(0);
   checkGl("uploading the airway");
+  // Built here: kept for the next run (the anatomy cache on and the Airway from it).
+  if (built) storeRenderSetup(airway_, contourStep_, cells_, contours_, *levels);
+  gpu->coarseCells = std::move(levels->coarseCells);
+  gpu->touching = std::move(levels->touching);
+  gpu_ = std::move(gpu);
   return *gpu_;
 }
 

@@ -17,6 +17,10 @@ namespace endoguide {
 
 // The airway prepared for drawing: culling cells, slice contours, and (on
 // first draw) its GPU buffers. Build once per airway; the Airway must outlive it.
+// With the anatomy cache on and an Airway that came through it (Airway::cacheKey),
+// the whole setup (cells, contours, both levels' vertex arrays) is read from the
+// cache folder (render/render_cache.h) and uploaded from there, or stored there
+// after its first build.
 class RenderAirway {
  public:
   explicit RenderAirway(const Airway& airway, double contourStep = 3.0);
@@ -34,10 +38,18 @@ class RenderAirway {
   struct Gpu;  // GL objects, created lazily in the shared context
   Gpu& gpu() const;
 
+  // True if the setup was read from the render cache (not built here).
+  bool fromCache() const { return fromCache_; }
+
+  struct Levels;  // the vertex arrays and the coarse level, until gpu() uploads them
+
  private:
   const Airway& airway_;
+  double contourStep_;
   AirwayCells cells_;
   std::vector<Eigen::Vector3f> contours_;
+  bool fromCache_ = false;
+  mutable std::unique_ptr<Levels> levels_;  // from the cache (else made by gpu())
   mutable std::unique_ptr<Gpu> gpu_;
 };
 

@@ -25,6 +25,10 @@ struct Airway {
   // The SDF's bytes the build checked against the memory budget (chooseSpacing's
   // estimate); 0: not estimated (sdfBytesBound of its dims applies).
   double sdfBudgetBytes = 0;
+  // The anatomy cache's whole key of this Airway (model/scenario/anatomy_cache.h; cachedAirway
+  // sets it on a hit and a build), "" if it did not come through the cache: what is derived
+  // from the Airway can be cached under it too (render/render_cache.h).
+  std::string cacheKey;
 };
 
 struct AirwayOptions {

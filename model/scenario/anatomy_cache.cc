@@ -338,33 +338,6 @@ double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// A file mapped read-only (MAP_POPULATE: one call maps it all), or empty if
-// it cannot be opened or mapped. Cache files are replaced by rename and
-// removed by unlink, never truncated or written in place, so the mapping
-// stays whole and unchanged (the old inode lives on) for as long as an
-// Airway's SDF reads its value bricks from it.
-struct MappedFile {
-  void* data = MAP_FAILED;
-  std::size_t size = 0;
-  explicit MappedFile(const fs::path& path) {
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) return;
-    struct stat st {};
-    if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
-      size = std::size_t(st.st_size);
-      data = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
-    }
-    ::close(fd);
-  }
-  ~MappedFile() {
-    if (data != MAP_FAILED) ::munmap(data, size);
-  }
-  MappedFile(const MappedFile&) = delete;
-  MappedFile& operator=(const MappedFile&) = delete;
-  bool ok() const { return data != MAP_FAILED; }
-  std::string_view bytes() const { return {static_cast<const char*>(data), size}; }
-};
-
 // The folder's cache files beyond maxBytes go, least recently used first;
 // `keep` (the file just written) last of all.
 void evict(const fs::path& dir, std::int64_t maxBytes, const fs::path& keep) {
@@ -377,7 +350,7 @@ void evict(const fs::path& dir, std::int64_t maxBytes, const fs::path& keep) {
   std::int64_t total = 0;
   std::error_code ec;
   for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
-    if (it->path().extension() != ".airway") continue;
+    if (it->path().extension() != ".airway" && it->path().extension() != ".render") continue;
     std::error_code e1, e2;
     const auto size = std::int64_t(it->file_size(e1));
     const auto time = it->last_write_time(e2);
@@ -403,10 +376,11 @@ bool storeFile(const fs::path& path, const std::function<void(std::ostream&)>& w
   if (ec) return false;
   removeStaleTemps(path.parent_path());
   // A name of its own per write (threads of one process share the pid):
-  // .<hash>-<n>.tmp<pid>.airway, which removeStaleTemps knows.
+  // .<hash>-<n>.tmp<pid>.airway (or .render), which removeStaleTemps knows.
   static std::atomic<unsigned> counter{0};
-  const fs::path tmp = atomicTempPath(
-      path.parent_path() / (path.stem().string() + "-" + std::to_string(counter++) + ".airway"));
+  const fs::path tmp =
+      atomicTempPath(path.parent_path() / (path.stem().string() + "-" + std::to_string(counter++) +
+                                           path.extension().string()));
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     write(out);
@@ -443,6 +417,49 @@ std::string programIdentity() {
 }
 
 }  // namespace
+
+// Mapped with MAP_POPULATE (one call maps it all). Cache files are replaced
+// by rename and removed by unlink, never truncated or written in place, so
+// the mapping stays whole and unchanged (the old inode lives on) for as long
+// as it lives (an Airway's SDF reads its value bricks from it).
+MappedCacheFile::MappedCacheFile(const fs::path& path) : data_(MAP_FAILED) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return;
+  struct stat st {};
+  if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+    size_ = std::size_t(st.st_size);
+    data_ = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+  }
+  ::close(fd);
+}
+
+MappedCacheFile::~MappedCacheFile() {
+  if (data_ != MAP_FAILED) ::munmap(data_, size_);
+}
+
+bool MappedCacheFile::ok() const {
+  return data_ != MAP_FAILED;
+}
+
+std::string_view MappedCacheFile::bytes() const {
+  return ok() ? std::string_view(static_cast<const char*>(data_), size_) : std::string_view();
+}
+
+fs::path cacheFileOf(const fs::path& dir, const std::string& key, const std::string& extension) {
+  return dir / (hex16(xxh64(key)) + extension);
+}
+
+bool storeCacheFile(const AnatomyCacheSettings& s, const fs::path& file, std::uint64_t bytes,
+                    const std::function<void(std::ostream&)>& write) {
+  if (std::int64_t(bytes) > s.maxBytes || !storeFile(file, write)) return false;
+  evict(s.dir, s.maxBytes, file);
+  return true;
+}
+
+void touchCacheFile(const fs::path& file) {
+  std::error_code ignored;
+  fs::last_write_time(file, fs::file_time_type::clock::now(), ignored);
+}
 
 std::uint64_t xxh64(std::string_view bytes, std::uint64_t seed) {
   const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
@@ -774,13 +791,13 @@ Airway cachedAirway(const std::string& key, const std::function<Airway()>& build
   const fs::path file = anatomyCacheFile(s.dir, key);
   AnatomyCacheEvent event;
   event.file = file;
-  if (auto mapped = std::make_shared<const MappedFile>(file); mapped->ok()) {
+  if (auto mapped = std::make_shared<const MappedCacheFile>(file); mapped->ok()) {
     try {
       const std::string_view bytes = mapped->bytes();
       Airway a = decode(bytes, fullKey, std::move(mapped));
       a.buildMs = msSince(t0);
-      std::error_code ignored;
-      fs::last_write_time(file, fs::file_time_type::clock::now(), ignored);  // recently used
+      a.cacheKey = fullKey;
+      touchCacheFile(file);  // recently used
       event.outcome = AnatomyCacheEvent::Hit;
       lastEvent = event;
       return a;
@@ -794,16 +811,14 @@ Airway cachedAirway(const std::string& key, const std::function<Airway()>& build
     if (event.outcome == AnatomyCacheEvent::Rebuilt) event.reason = "cannot be read (or empty)";
   }
   Airway a = build();
+  a.cacheKey = fullKey;
   try {
     const EncodedAirway out = encodeParts(a, fullKey);
     const auto write = [&](std::ostream& o) {
       o.write(out.head.data(), std::streamsize(out.head.size()));
       out.writeBricks(o);
     };
-    if (std::int64_t(out.size()) <= s.maxBytes && storeFile(file, write)) {
-      event.stored = true;
-      evict(s.dir, s.maxBytes, file);
-    }
+    event.stored = storeCacheFile(s, file, out.size(), write);
   } catch (const std::exception&) {
     // A cache that cannot be written costs the next run a build, not this run.
   }

@@ -40,6 +40,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <iosfwd>
 #include <string>
 #include <string_view>
 
@@ -92,6 +93,37 @@ std::string fullAnatomyCacheKey(const std::string& key);
 // complete, intact Airway file of exactly this key.
 std::string encodeAirwayFile(const Airway& airway, const std::string& fullKey);
 Airway decodeAirwayFile(std::string_view bytes, const std::string& fullKey);
+
+// --- Files derived from an Airway, kept in the same folder (render/render_cache.h) ------
+// The same guarantees as the Airway's files: written atomically, bounded together with
+// them (the folder's .airway and .render files, least recently used first), mapped
+// read-only (never written in place: replaced by rename, removed by unlink).
+
+// `dir`/<the XXH64 of `key` in 16 hex digits><`extension`> (e.g. ".render").
+std::filesystem::path cacheFileOf(const std::filesystem::path& dir, const std::string& key,
+                                  const std::string& extension);
+
+// A cache file mapped read-only (ok() false if it cannot be opened or mapped).
+class MappedCacheFile {
+ public:
+  explicit MappedCacheFile(const std::filesystem::path& path);
+  ~MappedCacheFile();
+  MappedCacheFile(const MappedCacheFile&) = delete;
+  MappedCacheFile& operator=(const MappedCacheFile&) = delete;
+  bool ok() const;
+  std::string_view bytes() const;
+
+ private:
+  void* data_;
+  std::size_t size_ = 0;
+};
+
+// Writes `bytes` bytes by `write` to `file` (in settings.dir) through a temp file renamed into
+// place, if they fit settings.maxBytes, then bounds the folder to it: false if not written.
+bool storeCacheFile(const AnatomyCacheSettings& settings, const std::filesystem::path& file,
+                    std::uint64_t bytes, const std::function<void(std::ostream&)>& write);
+// Marks `file` recently used (a hit), for the bound.
+void touchCacheFile(const std::filesystem::path& file);
 
 // XXH64 (the reference algorithm; seed 0 of "" is ef46db3751d8e999).
 std::uint64_t xxh64(std::string_view bytes, std::uint64_t seed = 0);
