@@ -12,6 +12,7 @@
 #include "render/airway_lod.h"
 #include "render/depth_buffer.h"
 #include "render/distortion.h"
+#include "render/fxaa.h"
 #include "render/gl_context.h"
 #include "render/gl_resources.h"
 #include "render/lumen_camera.h"
@@ -128,8 +129,6 @@ struct Renderer::Impl {
   GlProgram wetRingless{kWetRinglessVs, kWetRinglessFs};
   GlProgram instance{kInstanceVs, kInstanceFs};
   GlProgram line{kLineVs, kLineFs};
-  GlProgram fxaa{kFxaaVs, kFxaaFs};
-  GlProgram fxaaFlat{kFxaaVs, kFxaaFlatFs};
   GlBuffer instances;
   UnitMesh cylinder, sphere;
   GlVertexArray lineVao;
@@ -137,10 +136,6 @@ struct Renderer::Impl {
   GLuint fbo = 0, colorRb = 0, depthRb = 0;        // single-sampled, read back
   GLuint msFbo = 0, msColorRb = 0, msDepthRb = 0;  // multisampled, resolved into fbo
   int msSamples = 0;
-  // FXAA: the picture in a texture (drawn there: aaSceneFbo, with fbo's depth; or copied
-  // there: aaFbo), filtered back into fbo.
-  GLuint aaFbo = 0, aaSceneFbo = 0, aaTexture = 0;
-  GlVertexArray emptyVao;  // the full-screen triangle has no attributes
   std::vector<int> chunks, fineChunks, coarseChunks, seamChunks, coarseOnly, ringChunks,
       ringlessChunks;
   // The wet look: chunks of the trachea and main bronchi drawn with `ringed`, the others with
@@ -189,73 +184,6 @@ struct Renderer::Impl {
       glDeleteRenderbuffers(1, &msColorRb);
       glDeleteRenderbuffers(1, &msDepthRb);
     }
-    if (aaFbo) {
-      glDeleteFramebuffers(1, &aaFbo);
-      glDeleteFramebuffers(1, &aaSceneFbo);
-      glDeleteTextures(1, &aaTexture);
-    }
-  }
-
-  // The FXAA texture and its two framebuffers, made on first use.
-  void makeAaTarget() {
-    if (aaFbo) return;
-    glGenTextures(1, &aaTexture);
-    glBindTexture(GL_TEXTURE_2D, aaTexture);
-    glTexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA8, width, height);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-    glGenFramebuffers(1, &aaFbo);
-    glBindFramebuffer(GL_FRAMEBUFFER, aaFbo);
-    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, aaTexture, 0);
-    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-      throw std::runtime_error("OpenGL framebuffer incomplete (FXAA)");
-    glGenFramebuffers(1, &aaSceneFbo);
-    glBindFramebuffer(GL_FRAMEBUFFER, aaSceneFbo);
-    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, aaTexture, 0);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
-                              depthRb);
-    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-      throw std::runtime_error("OpenGL framebuffer incomplete (FXAA scene)");
-  }
-
-  // FXAA into fbo's colour (the scissor window, if any) from the picture in
-  // aaTexture (`copy`: copied there from fbo first; else drawn there). Depth stays as drawn.
-  void antiAlias(bool copy) {
-    const int w = width, h = height;
-    makeAaTarget();
-    if (copy) {
-      glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
-      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, aaFbo);
-      glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
-    }
-    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
-    glDisable(GL_DEPTH_TEST);
-    glDepthMask(GL_FALSE);
-    glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, aaTexture);
-    glBindVertexArray(emptyVao.id);
-    // Two passes: the flat pixels copied (and marked in the stencil), then the filter over
-    // the others only. llvmpipe runs both sides of a shader's branch on every pixel, but
-    // skips pixels the stencil test rejects before the shader: the filter's cost only where
-    // there are edges (bench_render's 30 frames byte for byte as with one pass; the tissue
-    // test's FXAA case: flat walls unchanged, edges smoothed).
-    glEnable(GL_STENCIL_TEST);
-    glStencilMask(0xff);
-    glStencilFunc(GL_ALWAYS, 1, 0xff);
-    glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
-    glUseProgram(fxaaFlat.id());
-    glUniform1i(fxaaFlat.uniform("picture"), 0);
-    glDrawArrays(GL_TRIANGLES, 0, 3);
-    glStencilFunc(GL_NOTEQUAL, 1, 0xff);
-    glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
-    glUseProgram(fxaa.id());
-    glUniform1i(fxaa.uniform("picture"), 0);
-    glDrawArrays(GL_TRIANGLES, 0, 3);
-    glDisable(GL_STENCIL_TEST);
-    glDepthMask(GL_TRUE);
-    glEnable(GL_DEPTH_TEST);
   }
 
   static void makeFramebuffer(GLuint& f, GLuint& c, GLuint& d, int w, int h, int samples) {
@@ -267,8 +195,8 @@ struct Renderer::Impl {
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, c);
     glGenRenderbuffers(1, &d);
     glBindRenderbuffer(GL_RENDERBUFFER, d);
-    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH32F_STENCIL8, w, h);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, d);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT32F, w, h);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, d);
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
       throw std::runtime_error("OpenGL framebuffer incomplete");
   }
@@ -424,10 +352,7 @@ struct Renderer::Impl {
       makeFramebuffer(msFbo, msColorRb, msDepthRb, w, h, style.samples);
       msSamples = style.samples;
     }
-    // FXAA without multisampling: drawn straight into the texture it filters.
-    const bool intoTexture = style.fxaa && style.samples <= 0;
-    if (intoTexture) makeAaTarget();
-    glBindFramebuffer(GL_FRAMEBUFFER, style.samples > 0 ? msFbo : intoTexture ? aaSceneFbo : fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, style.samples > 0 ? msFbo : fbo);
     glViewport(0, 0, w, h);
     if (window) {
       glEnable(GL_SCISSOR_TEST);
@@ -435,8 +360,7 @@ struct Renderer::Impl {
     }
     glClearColor(style.background.x(), style.background.y(), style.background.z(), 1);
     glClearDepth(1.0);
-    glClearStencil(0);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glDepthMask(GL_TRUE);
@@ -546,8 +470,8 @@ struct Renderer::Impl {
     glDisable(GL_BLEND);
   }
 
-  // Resolves the multisampled picture (or filters it: FXAA), reads colour (the window, if any) and
-  // depth back, and applies the lens distortion.
+  // Resolves the multisampled picture, reads colour (the window, if any) and depth back, filters
+  // the colour (FXAA, on the CPU: render/fxaa.h) and applies the lens distortion.
   void readBack(const Camera& camera, const ViewStyle& style, bool withDepth, RenderedImage& out) {
     const int w = width, h = height;
     if (style.samples > 0) {
@@ -556,14 +480,16 @@ struct Renderer::Impl {
       glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT,
                         GL_NEAREST);
     }
-    if (style.fxaa) antiAlias(style.samples > 0);
     glBindFramebuffer(GL_FRAMEBUFFER, fbo);
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     const cv::Rect rect = window ? *window : cv::Rect(0, 0, w, h);
     CHECK(rect.x >= 0 && rect.y >= 0 && rect.x + rect.width <= w && rect.y + rect.height <= h);
     bgra.create(rect.height, rect.width, CV_8UC4);
     glReadPixels(rect.x, rect.y, rect.width, rect.height, GL_BGRA, GL_UNSIGNED_BYTE, bgra.data);
-    cv::cvtColor(bgra, out.color, cv::COLOR_BGRA2BGR);
+    if (style.fxaa)
+      fxaaBgraToBgr(bgra, out.color);  // the window's pixels only, its edges clamped
+    else
+      cv::cvtColor(bgra, out.color, cv::COLOR_BGRA2BGR);
     glDisable(GL_SCISSOR_TEST);
     if (withDepth && !window) {
       out.depth.create(h, w, CV_32F);

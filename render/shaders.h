@@ -1,7 +1,7 @@
 #pragma once
 // The renderer's GLSL 4.50 sources: airway (plain: lit per vertex, opaque
 // tissue under the headlight, or translucent; wet: lit per fragment),
-// instanced links and spheres, lines, the FXAA post pass.
+// instanced links and spheres, lines (FXAA runs on the CPU: render/fxaa.h).
 namespace endoguide {
 
 extern const char* const kAirwayVs;
@@ -14,8 +14,5 @@ extern const char* const kInstanceVs;
 extern const char* const kInstanceFs;
 extern const char* const kLineVs;
 extern const char* const kLineFs;
-extern const char* const kFxaaVs;
-extern const char* const kFxaaFs;
-extern const char* const kFxaaFlatFs;  // FXAA's first pass: flat pixels only
 
 }  // namespace endoguide

@@ -17,6 +17,7 @@
 #include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string>
 
 #include "model/anatomy/branch_table.h"
@@ -25,6 +26,7 @@
 #include "model/instrument/instrument_model.h"
 #include "model/scenario/instrument_scenario.h"
 #include "model/scenario/scenario.h"
+#include "render/fxaa.h"
 #include "render/insertion_movie.h"
 #include "render/renderer.h"
 
@@ -197,6 +199,51 @@ BENCHMARK(BM_TipViewLookRealTree)
     ->ArgNames({"w", "h", "wet", "samples"})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2)
+    ->UseRealTime();
+
+// The CPU FXAA alone (render/fxaa.h) over the wet look's 30 frames drawn without
+// anti-aliasing, at 512 x 512 and 1280 x 720: minstr a frame, edge_pct the pixels it filtered.
+void BM_FxaaRealTree(benchmark::State& state) {
+  RealTree& t = tree();
+  const int w = int(state.range(0)), h = int(state.range(1));
+  ViewStyle style = tipViewStyle();
+  style.fxaa = false;
+  Renderer r(w, h);
+  Scene s;
+  s.airway = &t.render;
+  std::vector<cv::Mat> frames;
+  for (std::size_t k = 0; k < t.path.size(); k += 8) {
+    cv::Mat bgra;
+    cv::cvtColor(r.render(s, t.path[k], style).color, bgra, cv::COLOR_BGR2BGRA);
+    frames.push_back(bgra);
+  }
+  double changed = 0;
+  for (const cv::Mat& f : frames) {
+    cv::Mat out, plain, d;
+    fxaaBgraToBgr(f, out);
+    cv::cvtColor(f, plain, cv::COLOR_BGRA2BGR);
+    cv::absdiff(out, plain, d);
+    cv::transform(d, d, cv::Matx13f(1, 1, 1));
+    changed += cv::countNonZero(d);
+  }
+  cv::Mat out;
+  const InstructionCounter instructions;
+  const long long instr0 = instructions.read();
+  for (auto _ : state)
+    for (const cv::Mat& f : frames) {
+      fxaaBgraToBgr(f, out);
+      benchmark::DoNotOptimize(out.data);
+    }
+  const double n = double(state.iterations() * frames.size());
+  if (instr0 >= 0) state.counters["minstr"] = double(instructions.read() - instr0) / n / 1e6;
+  state.counters["changed_pct"] = 100 * changed / (double(frames.size()) * w * h);
+  state.counters["fps"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_FxaaRealTree)
+    ->Args({512, 512})
+    ->Args({1280, 720})
+    ->ArgNames({"w", "h"})
+    ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
 // Both renderers on the same mesh, path and size, one after the other in this

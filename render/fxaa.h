@@ -1,0 +1,20 @@
+#pragma once
+
+#include <opencv2/core.hpp>
+
+namespace endoguide {
+
+// FXAA (after Lottes' FXAA 3.11 "console" variant) on the CPU, over a picture
+// as read back (BGRA, gamma-encoded; row 0 the bottom one, as OpenGL's), into
+// BGR of the same size. A pixel whose luma and its four diagonal neighbours'
+// span less than the local contrast threshold (max(0.05, 0.125 x the
+// brightest)) is copied bit for bit; the others are blended along the edge
+// direction found from the diagonals (two or four bilinear taps, edges
+// clamped). Each output pixel depends on the input only: the same bytes
+// however it is run. A pass on the CPU instead of two GL passes: in llvmpipe a
+// full-screen pass costs ~40 instructions a pixel before its shader runs
+// (rasterizing, the stencil); here the flat test is a few per pixel and only
+// the few edge pixels are filtered.
+void fxaaBgraToBgr(const cv::Mat& bgra, cv::Mat& bgr);
+
+}  // namespace endoguide
