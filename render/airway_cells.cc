@@ -6,6 +6,7 @@
 #include <limits>
 #include <tuple>
 
+#include "model/base/parallel_tasks.h"
 #include "render/airway_lod.h"
 
 namespace endoguide {
@@ -192,19 +193,24 @@ std::vector<int> triangleSlots(const TriangleMesh& mesh, const CenterlineGraph& 
   const SegmentGrid grid = buildGrid(segs);
   const int m = int(mesh.triangles.size());
   std::vector<int> chunkOf(m);
-  for (int t = 0; t < m; ++t) {
-    const Eigen::Vector3i& tri = mesh.triangles[t];
-    const Eigen::Vector3d c =
-        ((mesh.vertices[tri[0]] + mesh.vertices[tri[1]] + mesh.vertices[tri[2]]) / 3)
-            .cast<double>();
-    const int bin = grid.binOf(c);
-    double arc = 0;
-    int s =
-        bin >= 0 && !grid.bins[bin].empty() ? nearestSegment(segs, grid.bins[bin], c, &arc) : -1;
-    if (s < 0) s = nearestSegment(segs, all, c, &arc);
-    const int b = segs[s].branch;
-    chunkOf[t] = std::min(offset[b] + int(arc / chunkLength), offset[b + 1] - 1);
-  }
+  // Blocks of triangles on the model's worker pool: each slot depends on its triangle only,
+  // so the slots do not depend on the thread count.
+  constexpr int kBlock = 8192;
+  parallelTasks((m + kBlock - 1) / kBlock, 0, [&](int block, int) {
+    for (int t = block * kBlock; t < std::min(m, (block + 1) * kBlock); ++t) {
+      const Eigen::Vector3i& tri = mesh.triangles[t];
+      const Eigen::Vector3d c =
+          ((mesh.vertices[tri[0]] + mesh.vertices[tri[1]] + mesh.vertices[tri[2]]) / 3)
+              .cast<double>();
+      const int bin = grid.binOf(c);
+      double arc = 0;
+      int s =
+          bin >= 0 && !grid.bins[bin].empty() ? nearestSegment(segs, grid.bins[bin], c, &arc) : -1;
+      if (s < 0) s = nearestSegment(segs, all, c, &arc);
+      const int b = segs[s].branch;
+      chunkOf[t] = std::min(offset[b] + int(arc / chunkLength), offset[b + 1] - 1);
+    }
+  });
   return chunkOf;
 }
 

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
+#include "model/base/parallel_tasks.h"
 #include "model/geometry/surface_from_sdf.h"
 #include "render/airway_lod.h"
 #include "render/airway_normals.h"
@@ -102,11 +104,49 @@ void uploadSurface(GLuint vao, GLuint vbo, GLuint ibo, const VertexFloats& verti
 }
 
 // Every second voxel of the SDF (the values are distances: exact at the coarse voxels too).
+// The same grid as setting each voxel in turn (a brick gets its own values once one of them
+// is not +band), made brick by brick on the model's worker pool (a brick's values depend on
+// the SDF only): the bricks whose voxels all come from +band tiles are left +band tiles.
 SdfGrid everySecondVoxel(const SdfGrid& sdf) {
   SdfGrid c = makeGridAt(sdf.origin, 2 * sdf.spacing, (sdf.dims.array() + 1) / 2, sdf.band);
-  for (int k = 0; k < c.dims.z(); ++k)
-    for (int j = 0; j < c.dims.y(); ++j)
-      for (int i = 0; i < c.dims.x(); ++i) c.set(i, j, k, sdf.at(2 * i, 2 * j, 2 * k));
+  constexpr int B = SdfGrid::kBrick;
+  const Eigen::Vector3i n = c.brickDims(), sn = sdf.brickDims();
+  std::uint32_t plus;
+  std::memcpy(&plus, &c.band, 4);
+  parallelTasks(n.z(), 0, [&](int bk, int) {
+    float v[SdfGrid::kBrickVoxels];
+    for (int bj = 0; bj < n.y(); ++bj)
+      for (int bi = 0; bi < n.x(); ++bi) {
+        bool tiles = true;  // every source brick it reads a +band tile
+        for (int q = 0; q < 8 && tiles; ++q) {
+          const int si = 2 * bi + (q & 1), sj = 2 * bj + (q >> 1 & 1), sk = 2 * bk + (q >> 2);
+          if (si < sn.x() && sj < sn.y() && sk < sn.z())
+            tiles = sdf.brickKind(sdf.brickNumber(si, sj, sk)) == SdfGrid::Brick::kPlus;
+        }
+        if (tiles) continue;
+        const int i0 = B * bi, j0 = B * bj, k0 = B * bk;
+        const int i1 = std::min(i0 + B, c.dims.x()), j1 = std::min(j0 + B, c.dims.y()),
+                  k1 = std::min(k0 + B, c.dims.z());
+        bool values = false;  // a voxel not +band
+        for (int k = k0; k < k1; ++k)
+          for (int j = j0; j < j1; ++j)
+            for (int i = i0; i < i1; ++i) {
+              const float x = sdf.at(2 * i, 2 * j, 2 * k);
+              std::uint32_t bits;
+              std::memcpy(&bits, &x, 4);
+              values = values || bits != plus;
+              v[(i - i0) + B * ((j - j0) + B * (k - k0))] = x;
+            }
+        if (!values) continue;
+        float* out = c.brickForWrite(c.brickNumber(bi, bj, bk));  // +band everywhere
+        for (int k = k0; k < k1; ++k)
+          for (int j = j0; j < j1; ++j)
+            for (int i = i0; i < i1; ++i) {
+              const int l = (i - i0) + B * ((j - j0) + B * (k - k0));
+              out[l] = v[l];
+            }
+      }
+  });
   return c;
 }
 

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <random>
 
+#include "model/base/parallel_tasks.h"
 #include "model/geometry/surface_from_sdf.h"
 #include "render/airway_lod.h"
 #include "render/gl_resources.h"
@@ -131,6 +132,28 @@ TEST(RenderSetupCache, TheSamePicturesWithAndWithoutTheCache) {
   ASSERT_EQ(got.size(), want.size());
   for (std::size_t i = 0; i < got.size(); ++i)
     EXPECT_EQ(cv::norm(got[i], want[i], cv::NORM_INF), 0) << "picture " << i;
+}
+
+// The setup built on 1 and 3 threads (triangleSlots, the coarse grid, the normals on the
+// model's pool): the same file, byte for byte (cells, contours, both levels' vertex arrays).
+TEST(RenderSetupCache, TheSetupIsTheSameForAnyThreadCount) {
+  const Airway a = keyed(test::fullSizeRealTree(), "full-size real tree");
+  const CacheOn cache("threads");
+  std::vector<std::string> files;
+  for (int threads : {1, 3}) {
+    setDefaultThreads(threads);
+    std::error_code ignored;
+    fs::remove_all(cache.dir, ignored);
+    const RenderAirway ra(a);
+    ASSERT_FALSE(ra.fromCache());
+    ASSERT_TRUE(ra.gpu().lod);
+    ASSERT_TRUE(lastRenderCacheEvent().stored);
+    std::ifstream in(lastRenderCacheEvent().file, std::ios::binary);
+    files.emplace_back(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  setDefaultThreads(0);
+  ASSERT_GT(files[0].size(), 1000000u);
+  EXPECT_TRUE(files[0] == files[1]) << "the setup depends on the thread count";
 }
 
 // The small tree's setup with a coarse level made up from its every second voxel (it is
