@@ -5,9 +5,11 @@
 #include <cstdint>
 #include <cstring>
 #include <opencv2/imgproc.hpp>
+#include <thread>
 #include <vector>
 
 #include "model/base/check.h"
+#include "model/base/parallel_tasks.h"
 
 namespace endoguide {
 
@@ -36,19 +38,11 @@ void addTap(const cv::Mat& bgra, float x, float y, int* sum) {
   }
 }
 
-}  // namespace
-
-void fxaaBgraToBgr(const cv::Mat& bgra, cv::Mat& bgr) {
-  CHECK(bgra.type() == CV_8UC4);
-  cv::cvtColor(bgra, bgr, cv::COLOR_BGRA2BGR);
-  const int w = bgra.cols, h = bgra.rows;
-  if (w == 0 || h == 0) return;
-  // 8-bit luma (0.299 R + 0.587 G + 0.114 B), one pixel of clamped border round it.
-  cv::Mat gray, padded;
-  cv::cvtColor(bgra, gray, cv::COLOR_BGRA2GRAY);
-  cv::copyMakeBorder(gray, padded, 1, 1, 1, 1, cv::BORDER_REPLICATE);
+// Rows [y0, y1) of `bgr` (a copy of `bgra`'s colour) filtered, `padded` the luma with its border.
+void filterRows(const cv::Mat& bgra, const cv::Mat& padded, cv::Mat& bgr, int y0, int y1) {
+  const int w = bgra.cols;
   std::vector<std::uint8_t> edge(w);
-  for (int y = 0; y < h; ++y) {
+  for (int y = y0; y < y1; ++y) {
     // Row y + 1 is "north" (OpenGL's y up); the padded rows are one further down.
     const std::uint8_t *n = padded.ptr<std::uint8_t>(y + 2) + 1,
                        *m = padded.ptr<std::uint8_t>(y + 1) + 1,
@@ -100,6 +94,31 @@ void fxaaBgraToBgr(const cv::Mat& bgra, cv::Mat& bgr) {
       for (int c = 0; c < 3; ++c)
         out[3 * x + c] = std::uint8_t(std::clamp(pick[c], 0.0f, 255.0f) + 0.5f);
     }
+  }
+}
+
+}  // namespace
+
+void fxaaBgraToBgr(const cv::Mat& bgra, cv::Mat& bgr) {
+  CHECK(bgra.type() == CV_8UC4);
+  cv::cvtColor(bgra, bgr, cv::COLOR_BGRA2BGR);
+  const int w = bgra.cols, h = bgra.rows;
+  if (w == 0 || h == 0) return;
+  // 8-bit luma (0.299 R + 0.587 G + 0.114 B), one pixel of clamped border round it.
+  cv::Mat gray, padded;
+  cv::cvtColor(bgra, gray, cv::COLOR_BGRA2GRAY);
+  cv::copyMakeBorder(gray, padded, 1, 1, 1, 1, cv::BORDER_REPLICATE);
+  // The top half on a second thread where the process may use two (--threads), for pictures
+  // of 256 x 256 and more (the thread costs ~0.05 ms). The filter runs while llvmpipe's threads
+  // idle: half its time off the frame. Each output pixel depends on the input only: the same
+  // bytes either way.
+  const int half = h / 2;
+  if (workerCount(0) >= 2 && std::int64_t(w) * h >= 256 * 256) {
+    std::thread top([&] { filterRows(bgra, padded, bgr, half, h); });
+    filterRows(bgra, padded, bgr, 0, half);
+    top.join();
+  } else {
+    filterRows(bgra, padded, bgr, 0, h);
   }
 }
 

@@ -11,7 +11,8 @@ namespace endoguide {
 // brightest)) is copied bit for bit; the others are blended along the edge
 // direction found from the diagonals (two or four bilinear taps, edges
 // clamped). Each output pixel depends on the input only: the same bytes
-// however it is run. A pass on the CPU instead of two GL passes: in llvmpipe a
+// however it is run (pictures from 256 x 256 up in two halves on two threads
+// where --threads allows). A pass on the CPU instead of two GL passes: in llvmpipe a
 // full-screen pass costs ~40 instructions a pixel before its shader runs
 // (rasterizing, the stencil); here the flat test is a few per pixel and only
 // the few edge pixels are filtered.

@@ -99,8 +99,9 @@ BENCHMARK(BM_TipView512RealTree)
 // minstr, its instructions per frame in millions (where perf events are
 // allowed), is the same under any load.
 // This thread's user-space instruction count (perf_event_open), -1 where the
-// kernel does not allow it: with LP_NUM_THREADS=0 the whole render work, and
-// unlike time the same under any load.
+// kernel does not allow it, with the threads it starts after the counter
+// (inherit: the FXAA's second half, render/fxaa.h): with LP_NUM_THREADS=0 the
+// whole render work, and unlike time the same under any load.
 class InstructionCounter {
  public:
   InstructionCounter() {
@@ -110,6 +111,7 @@ class InstructionCounter {
     a.config = PERF_COUNT_HW_INSTRUCTIONS;
     a.exclude_kernel = 1;
     a.exclude_hv = 1;
+    a.inherit = 1;
     fd_ = int(syscall(SYS_perf_event_open, &a, 0, -1, -1, 0));
   }
   ~InstructionCounter() {
@@ -182,7 +184,7 @@ void BM_TipViewLookRealTree(benchmark::State& state) {
     }
   const double n = double(state.iterations() * frames.size());
   state.counters["cpu_ms"] = 1000.0 * double(std::clock() - cpu0) / CLOCKS_PER_SEC / n;
-  if (instr0 >= 0)  // this thread's: the render work only with LP_NUM_THREADS=0
+  if (instr0 >= 0)  // the render work only with LP_NUM_THREADS=0
     state.counters["minstr"] = double(instructions.read() - instr0) / n / 1e6;
   state.counters["fps"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
   state.counters["triangles_drawn"] = double(tris) / n;

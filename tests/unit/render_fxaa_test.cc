@@ -1,6 +1,6 @@
 // The CPU FXAA (render/fxaa.h): against a plain float transcription of the
 // shader it replaced, flat pixels bit for bit, the same under flips and
-// transposition, and what the renderer's tip views apply.
+// transposition and on one thread or two, and what the renderer's tip views apply.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "model/base/parallel_tasks.h"
 #include "render/fxaa.h"
 #include "render/renderer.h"
 #include "tests/unit/render_fixtures.h"
@@ -150,6 +151,22 @@ TEST(RenderFxaa, SameUnderFlipsAndTransposition) {
     // luma on the neighbourhood's bounds may take the other blend).
     EXPECT_LT(fractionApart(back, out, 2), 0.0005) << "flip " << flip;
   }
+}
+
+TEST(RenderFxaa, SameBytesOnOneThreadAndTwo) {
+  const cv::Mat in = testPicture(320, 300, 11);  // large enough for the second thread
+  cv::Mat one, two;
+  setDefaultThreads(1);
+  fxaaBgraToBgr(in, one);
+  setDefaultThreads(2);
+  fxaaBgraToBgr(in, two);
+  setDefaultThreads(0);
+  EXPECT_EQ(cv::norm(one, two, cv::NORM_INF), 0);
+  cv::Mat plain;
+  cv::cvtColor(in, plain, cv::COLOR_BGRA2BGR);
+  // Both halves filtered: edges changed above and below the middle row.
+  EXPECT_GT(cv::norm(two.rowRange(0, 150), plain.rowRange(0, 150), cv::NORM_L1), 0);
+  EXPECT_GT(cv::norm(two.rowRange(150, 300), plain.rowRange(150, 300), cv::NORM_L1), 0);
 }
 
 TEST(RenderFxaa, ConstantAndLowContrastPicturesAreCopied) {
