@@ -54,11 +54,15 @@ void main() { color = vec4(vcolor, 1.0); })";
 namespace {
 
 // Value noise on a hashed integer lattice, shared by the wet look's two
-// stages (the vertex shader's blotches, the fragment shader's vessels).
+// stages (the vertex shader's blotches, the fragment shader's vessels). The
+// hash is the fraction of the product of the three scrambled coordinates (no
+// extra factor of their sum: 3 instructions fewer a lattice corner, 16 a
+// noise, 4.4 M instructions a 512 x 512 real-tree frame; the same kind of
+// pattern, other lines).
 const char* const kValueNoise = R"(
 float hash(vec3 p) {
   p = fract(p * 0.3183099 + 0.1) * 17.0;
-  return fract(p.x * p.y * p.z * (p.x + p.y + p.z));
+  return fract(p.x * p.y * p.z);
 }
 float vnoise(vec3 x) {
   vec3 i = floor(x), f = fract(x);
