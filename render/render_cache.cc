@@ -292,7 +292,28 @@ std::string encodeRenderSetup(const Airway& airway, const std::string& key,
                               const AirwayCells& cells,
                               const std::vector<Eigen::Vector3f>& contours,
                               const RenderAirway::Levels& levels) {
-  Out body;
+  // One buffer, sized up front (the arrays are most of it): the header with its sizes and
+  // checksums patched in once the body is written.
+  Out file;
+  file.s.reserve(key.size() + 1024 +
+                 4 * (cells.indices.size() + levels.coarseCells.indices.size() +
+                      3 * contours.size() +
+                      kVertexFloats * (levels.fine.vertices + levels.coarse.vertices)) +
+                 (sizeof(ChunkRecord) + 16) * 2 * cells.chunks.size() +
+                 sizeof(PortalRecord) * cells.portals.size() + 64 * cells.cellPortals.size() +
+                 64 * levels.touching.size());
+  file.s.append(kMagic, 8);
+  file.pod(kRenderCacheFormat);
+  file.pod(std::uint64_t(key.size()));
+  file.s.append(key);
+  file.pod(fingerprint(airway));
+  const std::size_t sizeAt = file.s.size();
+  file.pod(std::uint64_t(0));  // the body's size
+  file.pod(std::uint64_t(0));  // the header's checksum
+  file.pod(std::uint64_t(0));  // the body's
+  file.align();
+  const std::size_t bodyAt = file.s.size();  // 8-aligned: the body's alignment is the file's
+  Out& body = file;
   writeCells(body, cells);
   body.array(contours.data(), contours.size());
   body.array(levels.fine.data, levels.fine.vertices * kVertexFloats);
@@ -305,17 +326,10 @@ std::string encodeRenderSetup(const Airway& airway, const std::string& key,
     body.array(levels.coarse.data, levels.coarse.vertices * kVertexFloats);
   }
   body.align();
-  Out file;
-  file.s.append(kMagic, 8);
-  file.pod(kRenderCacheFormat);
-  file.pod(std::uint64_t(key.size()));
-  file.s.append(key);
-  file.pod(fingerprint(airway));
-  file.pod(std::uint64_t(body.s.size()));
-  file.pod(xxh64(file.s));  // the header
-  file.pod(xxh64(body.s));  // the body
-  file.align();
-  file.s.append(body.s);
+  const auto patch = [&file](std::size_t at, std::uint64_t v) { std::memcpy(&file.s[at], &v, 8); };
+  patch(sizeAt, file.s.size() - bodyAt);
+  patch(sizeAt + 8, xxh64(std::string_view(file.s).substr(0, sizeAt + 8)));
+  patch(sizeAt + 16, xxh64(std::string_view(file.s).substr(bodyAt)));
   return std::move(file.s);
 }
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The anatomy cache (issue 17): plan's outputs are the same without the
 # cache, cold and warm; a changed source byte is a new entry; a damaged file
-# is rebuilt; two processes at once; --no-cache, XDG_CACHE_HOME, the bound.
+# (of the Airway or of its render setup) is rebuilt; two processes at once;
+# --no-cache, XDG_CACHE_HOME, the bound.
 EG=$1 SRC=$2
 source "$SRC/tests/cli/lib.sh"
 export XDG_CACHE_HOME="$TMP/xdg"  # never the user's cache
@@ -10,6 +11,7 @@ C=$TMP/cache
 lung_case "$TMP/case.json" 300 "96, 80"
 
 entries() { find "$1" -maxdepth 1 -name '*.airway' 2>/dev/null | wc -l; }
+renders() { find "$1" -maxdepth 1 -name '*.render' 2>/dev/null | wc -l; }
 
 # Without the cache, cold, warm: the same protocol.
 "$EG" --no-cache plan "$TMP/case.json" --out "$TMP/none" >/dev/null || fail "plan --no-cache"
@@ -18,9 +20,15 @@ entries() { find "$1" -maxdepth 1 -name '*.airway' 2>/dev/null | wc -l; }
 [ "$(entries "$C")" -eq 1 ] || fail "cold run stored $(entries "$C") entries, expected 1"
 FILE=$(find "$C" -name '*.airway')
 SUM=$(sha256sum <"$FILE")
+# The render setup (render/render_cache.h) is kept beside it.
+[ "$(renders "$C")" -eq 1 ] || fail "cold run stored $(renders "$C") render setups, expected 1"
+RFILE=$(find "$C" -name '*.render')
+RSUM=$(sha256sum <"$RFILE")
 "$EG" plan "$TMP/case.json" --out "$TMP/warm" --cache "$C" >/dev/null || fail "plan warm (option after the command)"
 [ "$(entries "$C")" -eq 1 ] || fail "warm run added an entry"
 [ "$(sha256sum <"$FILE")" = "$SUM" ] || fail "warm run rewrote the entry"
+[ "$(sha256sum <"$RFILE")" = "$RSUM" ] || fail "warm run rewrote the render setup"
+[ "$(renders "$C")" -eq 1 ] || fail "warm run added a render setup"
 same "$TMP/none" "$TMP/cold"
 same "$TMP/none" "$TMP/warm"
 for f in protocol.json protocol.pdf scans.csv; do [ -s "$TMP/warm/$f" ] || fail "warm plan wrote no $f"; done
@@ -41,6 +49,23 @@ PY
 "$EG" --cache "$C" plan "$TMP/case.json" --out "$TMP/flip" >/dev/null || fail "plan on a flipped entry"
 same "$TMP/none" "$TMP/flip"
 cmp -s "$FILE" "$TMP/good.airway" || fail "flipped entry not replaced"
+
+# A damaged render setup (one byte changed, truncated) is rebuilt, never trusted.
+cp "$RFILE" "$TMP/good.render"
+python3 - "$RFILE" <<'PY'
+import sys
+p = sys.argv[1]
+b = bytearray(open(p, "rb").read())
+b[len(b) // 3] ^= 0x01
+open(p, "wb").write(b)
+PY
+"$EG" --cache "$C" plan "$TMP/case.json" --out "$TMP/rflip" >/dev/null || fail "plan on a flipped render setup"
+same "$TMP/none" "$TMP/rflip"
+cmp -s "$RFILE" "$TMP/good.render" || fail "flipped render setup not replaced"
+truncate -s 4096 "$RFILE"
+"$EG" --cache "$C" plan "$TMP/case.json" --out "$TMP/rtrunc" >/dev/null || fail "plan on a truncated render setup"
+same "$TMP/none" "$TMP/rtrunc"
+cmp -s "$RFILE" "$TMP/good.render" || fail "truncated render setup not replaced"
 
 # inspect: a source byte changes the key; the same bytes elsewhere too (the path is the source).
 TREE=$TMP/tree.csv
