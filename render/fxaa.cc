@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstring>
 #include <opencv2/imgproc.hpp>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -38,10 +39,11 @@ void addTap(const cv::Mat& bgra, float x, float y, int* sum) {
   }
 }
 
-// Rows [y0, y1) of `bgr` (a copy of `bgra`'s colour) filtered, `padded` the luma with its border.
-void filterRows(const cv::Mat& bgra, const cv::Mat& padded, cv::Mat& bgr, int y0, int y1) {
+// Rows [y0, y1) of `bgr` (a copy of `bgra`'s colour) filtered, `padded` the luma with its border,
+// `edge` room for a row's flags. Allocates nothing (cannot throw on the second thread).
+void filterRows(const cv::Mat& bgra, const cv::Mat& padded, cv::Mat& bgr, int y0, int y1,
+                std::uint8_t* edge) {
   const int w = bgra.cols;
-  std::vector<std::uint8_t> edge(w);
   for (int y = y0; y < y1; ++y) {
     // Row y + 1 is "north" (OpenGL's y up); the padded rows are one further down.
     const std::uint8_t *n = padded.ptr<std::uint8_t>(y + 2) + 1,
@@ -113,13 +115,20 @@ void fxaaBgraToBgr(const cv::Mat& bgra, cv::Mat& bgr) {
   // idle: half its time off the frame. Each output pixel depends on the input only: the same
   // bytes either way.
   const int half = h / 2;
+  struct Joined {  // joined however this function is left
+    std::thread thread;
+    ~Joined() {
+      if (thread.joinable()) thread.join();
+    }
+  } top;
+  std::vector<std::uint8_t> edges(2 * std::size_t(w));
   if (workerCount(0) >= 2 && std::int64_t(w) * h >= 256 * 256) {
-    std::thread top([&] { filterRows(bgra, padded, bgr, half, h); });
-    filterRows(bgra, padded, bgr, 0, half);
-    top.join();
-  } else {
-    filterRows(bgra, padded, bgr, 0, h);
+    try {
+      top.thread = std::thread([&] { filterRows(bgra, padded, bgr, half, h, &edges[w]); });
+    } catch (const std::system_error&) {  // no thread to be had: all rows here
+    }
   }
+  filterRows(bgra, padded, bgr, 0, top.thread.joinable() ? half : h, edges.data());
 }
 
 }  // namespace endoguide
