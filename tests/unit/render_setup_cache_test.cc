@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -313,6 +314,44 @@ TEST(RenderSetupCache, ADamagedFileIsRebuiltAndTheCacheOffTouchesNothing) {
   }
   const RenderAirway hit(a);
   EXPECT_TRUE(hit.fromCache()) << lastRenderCacheEvent().reason;
+}
+
+// The folder's bound counts the render setups with the Airways' files: storing one evicts the
+// least recently used file beyond it (an older .airway here); one above the bound is not stored.
+TEST(RenderSetupCache, BoundedWithTheAirwayFiles) {
+  const Airway a = keyed(test::realTree(), "small tree");
+  const CacheOn cache("bound");
+  std::uint64_t size = 0;
+  {
+    const RenderAirway ra(a);
+    ra.gpu();
+    ASSERT_TRUE(lastRenderCacheEvent().stored);
+    size = fs::file_size(lastRenderCacheEvent().file);
+    fs::remove(lastRenderCacheEvent().file);
+  }
+  const fs::path old = cache.dir / "0123456789abcdef.airway";
+  {
+    std::ofstream out(old, std::ios::binary);
+    out << std::string(100000, 'x');
+  }
+  fs::last_write_time(old, fs::file_time_type::clock::now() - std::chrono::hours(1));
+  AnatomyCacheSettings s = anatomyCache();
+  s.maxBytes = std::int64_t(size) + 99999;  // not both
+  setAnatomyCache(s);
+  {
+    const RenderAirway ra(a);
+    ra.gpu();
+    EXPECT_TRUE(lastRenderCacheEvent().stored);
+    EXPECT_TRUE(fs::exists(lastRenderCacheEvent().file));
+    EXPECT_FALSE(fs::exists(old)) << "the older .airway file should have gone";
+    fs::remove(lastRenderCacheEvent().file);
+  }
+  s.maxBytes = std::int64_t(size) - 1;
+  setAnatomyCache(s);
+  const RenderAirway ra(a);
+  ra.gpu();
+  EXPECT_FALSE(lastRenderCacheEvent().stored);
+  EXPECT_FALSE(fs::exists(lastRenderCacheEvent().file));
 }
 
 }  // namespace
