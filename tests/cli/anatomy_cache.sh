@@ -98,6 +98,20 @@ for p in p1 p2; do
     fail "$p differs from the uncached anatomy"
 done
 
+# Two plans at once on an empty cache: both as without it, one Airway and one render setup.
+C3=$TMP/cache3
+"$EG" --cache "$C3" plan "$TMP/case.json" --out "$TMP/two1" >/dev/null &
+P1=$!
+"$EG" --cache "$C3" plan "$TMP/case.json" --out "$TMP/two2" >/dev/null &
+P2=$!
+wait $P1 || fail "first of two plans"
+wait $P2 || fail "second of two plans"
+same "$TMP/none" "$TMP/two1"
+same "$TMP/none" "$TMP/two2"
+[ "$(entries "$C3")" -eq 1 ] && [ "$(renders "$C3")" -eq 1 ] ||
+  fail "two plans left $(entries "$C3") Airways and $(renders "$C3") render setups"
+[ "$(find "$C3" -type f | wc -l)" -eq 2 ] || fail "two plans left temp files"
+
 # The default folder: $XDG_CACHE_HOME/endoguide.
 "$EG" inspect "$TREE" --json "$TMP/x.json" >/dev/null || fail "inspect (default cache)"
 [ "$(entries "$TMP/xdg/endoguide")" -eq 1 ] || fail "no entry in \$XDG_CACHE_HOME/endoguide"
