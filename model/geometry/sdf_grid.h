@@ -72,23 +72,41 @@ struct SdfGrid {
     const double inv = 1.0 / spacing;
     const double gx = (p.x() - origin.x()) * inv, gy = (p.y() - origin.y()) * inv,
                  gz = (p.z() - origin.z()) * inv;
-    const int i = int(std::floor(gx)), j = int(std::floor(gy)), k = int(std::floor(gz));
-    if (i < 0 || j < 0 || k < 0 || i + 1 >= dims.x() || j + 1 >= dims.y() || k + 1 >= dims.z())
+    // The cell (i, j, k) = floor(g) must have its far corner in the grid:
+    // 0 <= floor(g) <= dims - 2, i.e. 0 <= g < dims - 1 (false for NaN).
+    // Then int(g) is floor(g).
+    if (!(gx >= 0 && gy >= 0 && gz >= 0 && gx < dims.x() - 1 && gy < dims.y() - 1 &&
+          gz < dims.z() - 1))
       return band;
+    const int i = int(gx), j = int(gy), k = int(gz);
     const float fx = float(gx - i), fy = float(gy - j), fz = float(gz - k);
+    const int li = i & kBrickMask, lj = j & kBrickMask, lk = k & kBrickMask;
+    const std::size_t nx = std::size_t((dims.x() + kBrickMask) >> kBrickBits),
+                      ny = std::size_t((dims.y() + kBrickMask) >> kBrickBits);
+    const std::size_t b = std::size_t(i >> kBrickBits) +
+                          nx * (std::size_t(j >> kBrickBits) + ny * std::size_t(k >> kBrickBits));
+    constexpr int sy = kBrick, sz = kBrick * kBrick;
     float c[8];  // corner (a, b, c) at c[a + 2 b + 4 c]
-    if ((i & kBrickMask) != kBrickMask && (j & kBrickMask) != kBrickMask &&
-        (k & kBrickMask) != kBrickMask) {
+    if (li != kBrickMask && lj != kBrickMask && lk != kBrickMask) {
       // The eight corners share a brick: one lookup.
-      const float* q = brickData(brickOf(i, j, k)) + local(i, j, k);
-      constexpr int sy = kBrick, sz = kBrick * kBrick;
+      const float* q = brickData(b) + (li | lj << kBrickBits | lk << (2 * kBrickBits));
       c[0] = q[0], c[1] = q[1], c[2] = q[sy], c[3] = q[sy + 1];
       c[4] = q[sz], c[5] = q[sz + 1], c[6] = q[sz + sy], c[7] = q[sz + sy + 1];
     } else {
-      for (int n = 0; n < 8; ++n) {
-        const int a = i + (n & 1), b = j + (n >> 1 & 1), e = k + (n >> 2);
-        c[n] = brickData(brickOf(a, b, e))[local(a, b, e)];
-      }
+      // Per axis: the far corner in the same brick or (at its last voxel) in
+      // the next one, at local 0.
+      const std::size_t bx = li == kBrickMask, by = lj == kBrickMask ? nx : 0,
+                        bz = lk == kBrickMask ? nx * ny : 0;
+      const int x0 = li, x1 = (li + 1) & kBrickMask, y0 = lj * sy,
+                y1 = ((lj + 1) & kBrickMask) * sy, z0 = lk * sz, z1 = ((lk + 1) & kBrickMask) * sz;
+      c[0] = brickData(b)[x0 + y0 + z0];
+      c[1] = brickData(b + bx)[x1 + y0 + z0];
+      c[2] = brickData(b + by)[x0 + y1 + z0];
+      c[3] = brickData(b + bx + by)[x1 + y1 + z0];
+      c[4] = brickData(b + bz)[x0 + y0 + z1];
+      c[5] = brickData(b + bx + bz)[x1 + y0 + z1];
+      c[6] = brickData(b + by + bz)[x0 + y1 + z1];
+      c[7] = brickData(b + bx + by + bz)[x1 + y1 + z1];
     }
     const float c00 = c[0] + fx * (c[1] - c[0]);
     const float c10 = c[2] + fx * (c[3] - c[2]);

@@ -61,7 +61,53 @@ struct GeometryFilter {
     // Quick accept: the end zone lies in the ball around its middle that reaches its rim.
     const double half = (length - z0) / 2;
     if (-double(sdf->value(base + (z0 + half) * z)) >= std::hypot(radius, half)) return true;
-    return endZoneClearance(base, R, z0, length, radius, nullptr, true) >= 0;
+    return endZoneInside(base, R, z0, length, radius);
+  }
+
+  // endZoneClearance(..., nullptr, true) >= 0, i.e. no point of the end zone
+  // lies outside, visiting the same points in another order: the face rim
+  // first (a tip pushed against a wall leaves the lumen there first: the
+  // farthest point of the cylinder along any direction not parallel to z
+  // lies on its face rim or base rim, and inside() has tested the base),
+  // coarse to fine around it (every 8th point, then the 4th, ...), then the
+  // side rims from the face down, the face's centre and its inner rings. The
+  // answer does not depend on the order; only how soon a failing point is found.
+  bool endZoneInside(const Eigen::Vector3d& base, const Eigen::Matrix3d& R, double z0,
+                     double length, double radius) const {
+    const Eigen::Vector3d x = R.col(0), y = R.col(1), z = R.col(2);
+    auto out = [&](const Eigen::Vector3d& p) { return -double(sdf->value(p)) < 0; };
+    const Eigen::Vector3d face = base + length * z;
+    const int rings = std::max(1, int(std::ceil(radius / kPointMm)));
+    // Ring k's points (k = rings: the face rim), a = 0 .. n - 1, in the given order of a.
+    auto ringPoint = [&](int k, const std::vector<CosSin>& ring, int a) {
+      const double rho = radius * k / rings;
+      return Eigen::Vector3d(face + rho * (ring[a].c * x + ring[a].s * y));
+    };
+    {
+      const double rho = radius * rings / rings;  // as the ring loop computes it
+      const int n = std::max(6, int(std::ceil(2 * M_PI * rho / kPointMm)));
+      const std::vector<CosSin>& ring = unitCircle(n);
+      for (int s = 8; s >= 1; s /= 2)
+        for (int a = 0; a < n; a += s)
+          if ((s == 8 || a % (2 * s) != 0) && out(ringPoint(rings, ring, a))) return false;
+    }
+    const int rims = std::max(1, int(std::ceil((length - z0) / kPointMm)));
+    const int around = std::max(8, int(std::ceil(2 * M_PI * radius / kPointMm)));
+    const std::vector<CosSin>& side = unitCircle(around);
+    for (int i = rims - 1; i >= 0; --i) {
+      const Eigen::Vector3d c = base + (z0 + (length - z0) * i / rims) * z;
+      for (int a = 0; a < around; ++a)
+        if (out(c + radius * (side[a].c * x + side[a].s * y))) return false;
+    }
+    if (out(face)) return false;
+    for (int k = rings - 1; k >= 1; --k) {
+      const double rho = radius * k / rings;
+      const int n = std::max(6, int(std::ceil(2 * M_PI * rho / kPointMm)));
+      const std::vector<CosSin>& ring = unitCircle(n);
+      for (int a = 0; a < n; ++a)
+        if (out(ringPoint(k, ring, a))) return false;
+    }
+    return true;
   }
 
   // Smallest -sdf over points of the end zone [z0, l]: rims every <= kPointMm

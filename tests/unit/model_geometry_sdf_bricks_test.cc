@@ -66,7 +66,19 @@ void expectSame(const Dense& d, const SdfGrid& g, std::mt19937& rng, const char*
         g.origin + g.spacing * (f.array() * (d.dims.cast<double>().array() - 1)).matrix();
     if (q % 5 == 0)  // on the lattice of a brick's last voxel
       p = g.voxelCenter(8 * (q % 3) + 7, (q / 3) % std::max(1, d.dims.y()), q % 4);
+    if (q % 7 == 0)  // on the far faces, where the last cell ends
+      p[q % 3] = g.origin[q % 3] + g.spacing * (d.dims[q % 3] - 1);
+    if (q % 11 == 0)  // just inside the far faces
+      p[q % 3] = std::nextafter(g.origin[q % 3] + g.spacing * (d.dims[q % 3] - 1), -1e300);
     ASSERT_TRUE(sameBits(g.value(p), denseValue(d, g, p))) << what << " at " << p.transpose();
+  }
+  // Far away, NaN: +band (the dense grid's int(floor) of those is out of range too).
+  for (const double far : {1e300, -1e300, double(NAN), 3e9, -3e9}) {
+    for (int axis = 0; axis < 3; ++axis) {
+      Eigen::Vector3d p = g.origin;
+      p[axis] = far;
+      EXPECT_TRUE(sameBits(g.value(p), g.band)) << what << " at " << p.transpose();
+    }
   }
 }
 

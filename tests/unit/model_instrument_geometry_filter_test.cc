@@ -1,13 +1,17 @@
 // The end zone's circle table (model/instrument/geometry_filter.h): the
 // same doubles as cos and sin computed in place, for every n, from any
-// number of threads at once.
+// number of threads at once. The end zone's inside test (its points in
+// another order) answers as the clearance over every point does.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <cstring>
+#include <random>
 #include <thread>
 #include <vector>
 
+#include "model/anatomy/phantoms.h"
 #include "model/instrument/geometry_filter.h"
 
 namespace endoguide {
@@ -42,6 +46,50 @@ TEST(ModelInstrumentGeometryFilter, UnitCircleFromManyThreads) {
     });
   for (std::thread& t : threads) t.join();
   for (int k = 0; k < 4; ++k) EXPECT_EQ(bad[k], 0);
+}
+
+// Flat ends all over the lung phantom, near and through its walls, of the
+// GIF-100's size and smaller: endZoneInside is endZoneClearance(early) >= 0
+// and the clearance over every point >= 0, every time.
+TEST(ModelInstrumentGeometryFilter, EndZoneInsideIsTheClearanceOverEveryPoint) {
+  AirwayOptions o;
+  o.sdfSpacing = 1.5;
+  o.buildSurface = false;
+  const Airway lung = lungPhantom(o);
+  GeometryFilter g;
+  g.sdf = &lung.sdf;
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> u(-1, 1), unit(0, 1);
+  int in = 0, out = 0;
+  for (int q = 0; q < 3000; ++q) {
+    const Branch& b = lung.centerline.branches[rng() % lung.centerline.branches.size()];
+    const std::size_t at = rng() % b.points.size();
+    const double lumen = b.radii[at];
+    // Half of them well inside (small, near the centerline, along the
+    // branch), the rest anywhere around the wall.
+    const bool tame = q % 2 == 0;
+    const double radius = tame         ? lumen * (0.15 + 0.4 * unit(rng))
+                          : q % 3 == 0 ? 5.5
+                                       : 0.5 + 5 * unit(rng);
+    const double length = tame ? lumen * (0.2 + unit(rng)) : q % 4 == 1 ? 35 : 1 + 20 * unit(rng);
+    const Eigen::Vector3d base =
+        b.points[at] + (tame ? 0.3 : 1.0) * lumen * Eigen::Vector3d(u(rng), u(rng), u(rng));
+    Eigen::Matrix3d R =
+        Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized().toRotationMatrix();
+    if (tame) {
+      const Eigen::Vector3d z =
+          (b.direction() + 0.3 * Eigen::Vector3d(u(rng), u(rng), u(rng))).normalized();
+      R = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), z).toRotationMatrix() *
+          Eigen::AngleAxisd(M_PI * u(rng), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    }
+    const double z0 = std::max(0.0, length - radius);
+    const bool inside = g.endZoneInside(base, R, z0, length, radius);
+    EXPECT_EQ(inside, g.endZoneClearance(base, R, z0, length, radius, nullptr, true) >= 0) << q;
+    EXPECT_EQ(inside, g.endZoneClearance(base, R, z0, length, radius, nullptr, false) >= 0) << q;
+    (inside ? in : out) += 1;
+  }
+  EXPECT_GT(in, 600) << out;
+  EXPECT_GT(out, 600) << in;
 }
 
 }  // namespace
