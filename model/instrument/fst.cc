@@ -27,6 +27,11 @@ void FstSearch::run(const FstProblem& problem, const ChainFrame& start) {
   // Grows only; the recursion below never allocates.
   if (int(frames_.size()) < count_ + 1) frames_.resize(count_ + 1);
   if (int(path_.size()) < count_) path_.resize(count_);
+  if (int(chainTop_.size()) < count_ + 1) {
+    chainTop_.resize(count_ + 1);
+    chainRotation_.resize(count_ + 1);
+  }
+  chainFrom_ = -1;
   bestEnergy_.resize(selectivity_);
   order_.resize(selectivity_);
   bestPath_.resize(std::size_t(selectivity_) * count_);
@@ -71,12 +76,36 @@ void FstSearch::offer(double energy) {
   order_[i] = slot;
 }
 
-bool FstSearch::straightFails(int r) const {
+namespace {
+
+template <class M>
+bool sameBits(const M& a, const M& b) {
+  return std::memcmp(a.data(), b.data(), sizeof(typename M::Scalar) * a.size()) == 0;
+}
+
+}  // namespace
+
+bool FstSearch::onStraightChain(int r, const Eigen::Matrix3d& rotation,
+                                const Eigen::Vector3d& top) const {
+  return chainFrom_ >= 0 && r >= chainFrom_ && r < chainEnd_ && sameBits(top, chainTop_[r]) &&
+         sameBits(rotation, chainRotation_[r]);
+}
+
+bool FstSearch::straightFails(int r) {
+  // From a frame of the kept chain the walk would repeat the chain's from
+  // there on: the same links, the same filters, the same first failure (a
+  // failure at link chainEnd_ > r, tube or lumen, is checked there again).
+  if (onStraightChain(r, frames_[r].rotation, frames_[r].top)) return chainFails_;
   const FstProblem& pr = *problem_;
   const LinkLayout& L = *pr.layout;
   Eigen::Matrix3d rotation = frames_[r].rotation, next;
   Eigen::Vector3d top = frames_[r].top;
+  chainFrom_ = r;
+  chainFails_ = true;
   for (int q = r; q < count_; ++q) {
+    chainEnd_ = q;  // until link q passes
+    chainRotation_[q] = rotation;
+    chainTop_[q] = top;
     const int link = pr.first + q;
     if (q > r && pr.tube && !pr.tube->contains(top)) return true;
     const JointTable& t = *pr.joints->table[L.table[link]];
@@ -90,7 +119,11 @@ bool FstSearch::straightFails(int r) const {
     top = top + length * z;
     rotation = next;
   }
-  return pr.tubeAtLastTop && pr.tube && !pr.tube->contains(top);
+  chainEnd_ = count_;
+  chainRotation_[count_] = rotation;
+  chainTop_[count_] = top;
+  chainFails_ = pr.tubeAtLastTop && pr.tube && !pr.tube->contains(top);
+  return chainFails_;
 }
 
 bool FstSearch::recurse(int r) {
@@ -125,8 +158,12 @@ bool FstSearch::recurse(int r) {
     g.torsion = f.torsion;
     g.energy = bent + pr.beta * torsionSquared(z0, z, c != 0, g.torsion);
     if (closed(g.energy)) continue;  // energy filter (Alg. 1.6)
-    if (!(tip ? pr.geometry.insideFlatEnd(f.top, g.rotation, length, radius)
-              : pr.geometry.inside(f.top, z, length, radius)))
+    // The straight link from a frame of the kept chain, with the chain's
+    // rotation bit for bit, passed there: the same test, not run again.
+    const bool known = c == 0 && onStraightChain(r, f.rotation, f.top) &&
+                       sameBits(g.rotation, chainRotation_[r + 1]);
+    if (!known && !(tip ? pr.geometry.insideFlatEnd(f.top, g.rotation, length, radius)
+                        : pr.geometry.inside(f.top, z, length, radius)))
       continue;  // geometry filter (Alg. 1.8)
     g.top = f.top + length * z;
     path_[r] = c;

@@ -86,7 +86,12 @@ class FstSearch {
   void offer(double energy);
   // Does the all-straight continuation of frames_[r] fail a filter? Replays
   // recurse()'s arithmetic for choice 0, so it decides as recurse() would.
-  bool straightFails(int r) const;
+  // The chain it walks is kept: its answer depends only on the frame it
+  // starts from, so a later call from a frame of that chain (bit for bit)
+  // is answered from it (going straight, recurse() asks again one link on).
+  bool straightFails(int r);
+  // Is link r's frame (top, rotation before it) on the kept chain, bit for bit?
+  bool onStraightChain(int r, const Eigen::Matrix3d& rotation, const Eigen::Vector3d& top) const;
   // A branch whose energy reaches the p-th best leaf's cannot produce a
   // better leaf (energies only grow): closed. Until p leaves are known the
   // iteration's limit applies.
@@ -108,6 +113,15 @@ class FstSearch {
   std::vector<double> bestEnergy_;     // (p)
   std::vector<JointChoice> bestPath_;  // (p count)
   std::vector<int> order_;             // (p) slots sorted by energy
+  // The straight chain of the last straightFails() that walked it: from link
+  // chainFrom_ (-1: none yet this run), the frame before link q is
+  // (chainRotation_[q], chainTop_[q]); links [chainFrom_, chainEnd_) passed
+  // the geometry filter (and the tube at their bases); chainFails_ is the
+  // answer for any link in (chainFrom_, chainEnd_) whose frame is the chain's.
+  int chainFrom_ = -1, chainEnd_ = 0;
+  bool chainFails_ = false;
+  std::vector<Eigen::Matrix3d> chainRotation_;  // (count + 1)
+  std::vector<Eigen::Vector3d> chainTop_;       // (count + 1)
 };
 
 }  // namespace endoguide

@@ -2,6 +2,9 @@
 // its energy plus the least bend its completion still needs gives the same
 // shapes, bit for bit, as the unpruned search (exact FST and ~FST, p = 1 and
 // p > 1, the M-path with Experiment 1.4's parameters), with no more calls.
+// The continuous insertion of bench_instrument: the same shapes at every
+// depth with and without the bound, and the calls it made before the search
+// kept its straight chain (FstSearch::straightFails).
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -70,6 +73,40 @@ TEST(BendBound, ApproxFstGif100InTheLungPhantom) {
   mp.k = 2;
   mp.p = 20;
   expectSame(lung, spec, mp, 300, defaultStartPose(lung), &tube, "GIF-100, 300 mm, p = 20");
+}
+
+TEST(BendBound, ContinuousInsertionGif100InTheLungPhantom) {
+  const Airway lung = lungPhantom(coarse(1.5));
+  const EndoscopeSpec spec = readEndoscopeSpec(std::string(ENDOGUIDE_SOURCE_DIR) +
+                                               "/assets/endoscopes/olympus-gif-100.json");
+  const BoundingTube tube(routeToBranch(lung.centerline, lung.centerline.indexOfId(736)), 3.0);
+  ModelParams mp;
+  mp.nPrime = 6;
+  mp.k = 2;
+  const StartPose s = defaultStartPose(lung);
+  const InsertionResult on = simulateInsertion(lung, spec, mp, 140, 380, 1, s, &tube);
+  mp.bendBound = false;
+  const InsertionResult off = simulateInsertion(lung, spec, mp, 140, 380, 1, s, &tube);
+  ASSERT_EQ(on.steps.size(), off.steps.size());
+  EXPECT_EQ(on.lastReachableMm, off.lastReachableMm);
+  for (std::size_t d = 0; d < on.steps.size(); ++d) {
+    const std::vector<InstrumentShape>& a = on.steps[d].result.shapes;
+    const std::vector<InstrumentShape>& b = off.steps[d].result.shapes;
+    ASSERT_EQ(a.size(), b.size()) << "step " << d;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i].energy, b[i].energy) << "step " << d;
+      EXPECT_EQ(a[i].minClearance, b[i].minClearance) << "step " << d;
+      ASSERT_EQ(a[i].links(), b[i].links()) << "step " << d;
+      for (int l = 0; l < a[i].links(); ++l)
+        EXPECT_EQ(a[i].worldFromLink[l].matrix(), b[i].worldFromLink[l].matrix()) << "step " << d;
+    }
+  }
+  EXPECT_LE(on.recursiveCalls, off.recursiveCalls);
+  // As at 6fa6263 (bench_instrument's counters), before the kept chain.
+  EXPECT_EQ(on.recursiveCalls, 34421);
+  EXPECT_EQ(on.lastReachableMm, 368);
+  EXPECT_EQ(on.steps.size(), 230u);  // 229 shapes, then stuck at 369 mm
+  EXPECT_TRUE(on.stuck);
 }
 
 // The cross-tree ceiling (segmentStep in fst_approx.cc): at p = 1 the finer
