@@ -140,7 +140,8 @@ struct In {
       bad(std::string(what) + ": list sizes");
     std::vector<std::vector<int>> v(count);
     for (std::size_t i = 0; i < count; ++i) {
-      if (first[i + 1] < first[i]) bad(std::string(what) + ": list sizes");
+      if (first[i + 1] < first[i] || first[i + 1] > all.size)
+        bad(std::string(what) + ": list sizes");
       for (std::uint32_t j = first[i]; j < first[i + 1]; ++j) {
         if (all[j] < 0 || all[j] >= bound) bad(std::string(what) + ": out of range");
         v[i].push_back(all[j]);
@@ -245,7 +246,7 @@ AirwayCells readCells(In& in, std::size_t vertices, std::size_t triangles, int c
   if (int(first.size()) != cells + 1 || first[0] != 0 || first[cells] != int(c.chunks.size()))
     bad("cells: first chunks");
   for (int b = 0; b < cells; ++b) {
-    if (first[b + 1] < first[b]) bad("cells: first chunks");
+    if (first[b + 1] < first[b] || first[b + 1] > int(c.chunks.size())) bad("cells: first chunks");
     for (int k = first[b]; k < first[b + 1]; ++k)
       if (c.chunks[k].cell != b) bad("cells: a chunk in another cell's range");
   }

@@ -255,6 +255,8 @@ TEST(RenderSetupCache, EveryIndexAndRangeIsChecked) {
   expectRejected([](Small& s) { s.cells.chunks[0].cell = -1; }, "chunk cell");
   expectRejected([](Small& s) { s.cells.chunks[0].cell = 1; }, "another cell's range");
   expectRejected([](Small& s) { s.cells.cellFirstChunk.back() -= 1; }, "first chunks");
+  expectRejected([](Small& s) { s.cells.cellFirstChunk[1] = 1 << 20; }, "first chunks");
+  expectRejected([](Small& s) { s.cells.cellFirstChunk[2] = -1; }, "first chunks");
   expectRejected([](Small& s) { s.cells.portals[0].child = 1 << 20; }, "portal cell");
   expectRejected([](Small& s) { s.cells.cellPortals[2].push_back(1 << 20); }, "cell portals");
   expectRejected([](Small& s) { s.contours.pop_back(); }, "contours");
