@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -223,6 +224,41 @@ TEST(RenderSetupCache, DamagedFilesAreNeverUsed) {
   for (std::size_t n = 0; n < good.size(); n += 1 + n / 3)
     EXPECT_NE(s.decodeError(good.substr(0, n)), "") << n << " bytes";
   EXPECT_NE(s.decodeError(good + std::string(8, '\0')), "");
+}
+
+// The file with its checksums made to hold again after random bytes of the body changed (what
+// only a crafted file can be): decoded or refused, never read out of bounds (valgrind, ASan),
+// and what decodes keeps every index in range.
+TEST(RenderSetupCache, CraftedBodiesAreDecodedOrRefusedWithinBounds) {
+  const Small s;
+  const std::string good = s.file();
+  std::size_t at = 8 + 4;
+  std::uint64_t keySize;
+  std::memcpy(&keySize, good.data() + at, 8);
+  at += 8 + keySize + 8;  // the key, the fingerprint
+  const std::size_t sizeAt = at, bodyAt = (at + 24 + 7) / 8 * 8;
+  std::mt19937 rng(5);
+  int refused = 0;
+  for (int i = 0; i < 300; ++i) {
+    std::string bad = good;
+    for (int n = 0; n < 1 + i % 4; ++n) {
+      const std::size_t k = std::uniform_int_distribution<std::size_t>(bodyAt, bad.size() - 1)(rng);
+      bad[k] = char(std::uniform_int_distribution<int>(0, 255)(rng));
+    }
+    const std::uint64_t sums[2] = {xxh64(std::string_view(bad).substr(0, sizeAt + 8)),
+                                   xxh64(std::string_view(bad).substr(bodyAt))};
+    std::memcpy(&bad[sizeAt + 8], sums, 16);
+    try {
+      const auto got = decodeRenderSetup(bad, s.a, "k", nullptr);
+      const std::size_t nv = s.a.surface.vertices.size();
+      for (const std::uint32_t v : got->cells.indices) ASSERT_LT(v, nv);
+      for (const AirwayChunk& c : got->cells.chunks)
+        ASSERT_LE(std::size_t(c.firstIndex) + c.indexCount, got->cells.indices.size());
+    } catch (const std::runtime_error&) {
+      ++refused;
+    }
+  }
+  EXPECT_GT(refused, 0);
 }
 
 // A file of another key, or for an airway changed since (its key kept), is not used.
