@@ -116,11 +116,15 @@ bool CollisionTip::insideAlong(const Eigen::Vector3d& dir) const {
   const Eigen::Vector3d tip =
       worldFromSleeve1_ * (c + (g_.sleeve2BaseFromCenter + g_.sleeve2Length) * dir);
   const double spacing = std::max(0.5, std::min(2.0, sdf_.spacing));
-  for (const auto& [a, b] : {std::pair{top1, base2}, std::pair{base2, tip}}) {
-    const int n = int(std::ceil((b - a).norm() / spacing));
-    for (int i = 0; i <= n; ++i)
-      if (sdf_.value(a + (b - a) * (double(i) / std::max(n, 1))) > -margin_) return false;
-  }
+  // Every point must be inside: the order does not change the answer, only
+  // how soon a point outside is found. Sleeve 2 first, from its tip (the
+  // point that swings farthest), then the bending part from base 2 back.
+  const int n2 = int(std::ceil((tip - base2).norm() / spacing));
+  for (int i = n2; i >= 0; --i)
+    if (sdf_.value(base2 + (tip - base2) * (double(i) / std::max(n2, 1))) > -margin_) return false;
+  const int n1 = int(std::ceil((base2 - top1).norm() / spacing));
+  for (int i = n1; i >= 0; --i)
+    if (sdf_.value(top1 + (base2 - top1) * (double(i) / std::max(n1, 1))) > -margin_) return false;
   return true;
 }
 
@@ -145,7 +149,9 @@ bool CollisionTip::swingFree(const Eigen::Vector3d& to) const {
   // Every swing starts at the passive direction (a turn by 0 leaves it as it is): checked once.
   if (passiveInside_ < 0) passiveInside_ = insideAlong(from) ? 1 : 0;
   if (!passiveInside_) return false;
-  for (int i = 1; i <= n; ++i)
+  // Every step must be inside (the order does not change the answer): the
+  // target's direction first, the one farthest from the passive, then back.
+  for (int i = n; i >= 1; --i)
     if (!insideAlong(Eigen::AngleAxisd(angle * i / n, axis) * from)) return false;
   return true;
 }

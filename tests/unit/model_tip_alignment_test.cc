@@ -2,8 +2,10 @@
 // axial outlet, and the collision model f_coll in a tube.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <utility>
 
 #include "model/anatomy/phantoms.h"
 #include "model/instrument/endoscope_spec.h"
@@ -252,6 +254,56 @@ TEST(ModelTipAlignment, SwingsOfOneTipEqualFreshTipsSwings) {
   }
   EXPECT_GT(free, 0);
   EXPECT_GT(blocked, 0);
+}
+
+// f_coll's swing in the order the text gives it (issue 17: swingFree now
+// looks at the target's end first): every step from the passive direction,
+// every point of the bending part and of sleeve 2, as the code had it, gives
+// the same answer for random swings, with and without a wall margin.
+bool swingFreeInOrder(const TipGeometry& g, const SdfGrid& sdf, const Eigen::Isometry3d& f,
+                      double margin, const Eigen::Vector3d& passive, const Eigen::Vector3d& to) {
+  auto insideAlong = [&](const Eigen::Vector3d& d) {
+    const Eigen::Vector3d c(0, 0, g.centerFromSleeve1);
+    const Eigen::Vector3d top1 = f * Eigen::Vector3d(0, 0, g.sleeve1Length);
+    const Eigen::Vector3d base2 = f * (c + g.sleeve2BaseFromCenter * d);
+    const Eigen::Vector3d tip = f * (c + (g.sleeve2BaseFromCenter + g.sleeve2Length) * d);
+    const double spacing = std::max(0.5, std::min(2.0, sdf.spacing));
+    for (const auto& [a, b] : {std::pair{top1, base2}, std::pair{base2, tip}}) {
+      const int n = int(std::ceil((b - a).norm() / spacing));
+      for (int i = 0; i <= n; ++i)
+        if (sdf.value(a + (b - a) * (double(i) / std::max(n, 1))) > -margin) return false;
+    }
+    return true;
+  };
+  const Eigen::Vector3d from = passive.normalized(), u = to.normalized();
+  const double angle = std::acos(std::clamp(from.dot(u), -1.0, 1.0));
+  Eigen::Vector3d axis = from.cross(u);
+  if (axis.norm() < 1e-12) axis = from.unitOrthogonal();
+  axis.normalize();
+  const int n = std::max(1, int(std::ceil(angle / kDeg)));
+  if (!insideAlong(from)) return false;
+  for (int i = 1; i <= n; ++i)
+    if (!insideAlong(Eigen::AngleAxisd(angle * i / n, axis) * from)) return false;
+  return true;
+}
+
+TEST(ModelTipAlignment, SwingFreeIsEveryStepInOrder) {
+  const TubeTip t = tubeTip(TubeParameters{}.length);
+  std::mt19937_64 rng(23);
+  int free = 0, blocked = 0;
+  for (double margin : {0.0, 1.5})
+    for (double passiveBeta : {0.0, 8.0, 12.0}) {
+      CollisionTip tip(t.g, t.airway.sdf, t.f, margin, dir(-40, passiveBeta));
+      for (int i = 0; i < 200; ++i) {
+        const Eigen::Vector3d d = dir(uniform(rng, -180, 180), uniform(rng, 0, 25));
+        const bool want =
+            swingFreeInOrder(t.g, t.airway.sdf, t.f, margin, dir(-40, passiveBeta), d);
+        EXPECT_EQ(tip.swingFree(d), want) << margin << " " << passiveBeta << " " << i;
+        (want ? free : blocked) += 1;
+      }
+    }
+  EXPECT_GT(free, 100);
+  EXPECT_GT(blocked, 100);
 }
 
 }  // namespace
