@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "model/geometry/sdf_grid.h"
@@ -27,6 +28,71 @@ struct CosSin {
   double c, s;
 };
 const std::vector<CosSin>& unitCircle(int n);
+
+// -sdf at points, for a smallest one: the corners of the cells met are kept
+// (a table by the cell's low bits), and a point whose cell's largest corner
+// keeps -sdf above the running minimum `best` is not interpolated. The
+// trilinear value lies between the cell's smallest and largest corner (the
+// float lerps a + f (b - a), f in [0, 1], overshoot them by < 18 u max|c|,
+// u = 2^-24; the margin is 1e-5 max|c|). An interpolated point gives the
+// same bits as SdfGrid::value: the same cell test, corners and arithmetic.
+class SdfCellMin {
+ public:
+  explicit SdfCellMin(const SdfGrid& g) : g_(g), inv_(1.0 / g.spacing) {
+    for (Slot& s : slot_) s.key = -1;
+  }
+  // -sdf->value(p), or a number > best when -sdf(p) > best surely.
+  double clearance(const Eigen::Vector3d& p, double best) {
+    const double gx = (p.x() - g_.origin.x()) * inv_, gy = (p.y() - g_.origin.y()) * inv_,
+                 gz = (p.z() - g_.origin.z()) * inv_;
+    if (!(gx >= 0 && gy >= 0 && gz >= 0 && gx < g_.dims.x() - 1 && gy < g_.dims.y() - 1 &&
+          gz < g_.dims.z() - 1))
+      return -double(g_.band);
+    const int i = int(gx), j = int(gy), k = int(gz);
+    const std::int64_t key = i + std::int64_t(g_.dims.x()) * (j + std::int64_t(g_.dims.y()) * k);
+    Slot& s = slot_[(i & 7) | (j & 7) << 3 | (k & 7) << 6];
+    if (s.key != key) load(s, i, j, k, key);
+    if (s.low > best) return s.low;
+    const float fx = float(gx - i), fy = float(gy - j), fz = float(gz - k);
+    const float* c = s.c;
+    const float c00 = c[0] + fx * (c[1] - c[0]);
+    const float c10 = c[2] + fx * (c[3] - c[2]);
+    const float c01 = c[4] + fx * (c[5] - c[4]);
+    const float c11 = c[6] + fx * (c[7] - c[6]);
+    const float c0 = c00 + fy * (c10 - c00), c1 = c01 + fy * (c11 - c01);
+    return -double(c0 + fz * (c1 - c0));
+  }
+
+ private:
+  struct Slot {
+    std::int64_t key;  // the cell's voxel number (-1: none)
+    double low;        // -(largest corner + margin): -sdf of the cell's points is above it
+    float c[8];        // corner (a, b, c) at c[a + 2 b + 4 c], as SdfGrid::value has them
+  };
+  void load(Slot& s, int i, int j, int k, std::int64_t key) {
+    constexpr int m = SdfGrid::kBrickMask, b = SdfGrid::kBrickBits;
+    const int li = i & m, lj = j & m, lk = k & m;
+    if (li != m && lj != m && lk != m) {  // one brick (x fastest, then y, z): one lookup
+      const float* q =
+          g_.brickValues(g_.brickNumber(i >> b, j >> b, k >> b)) + (li | lj << b | lk << (2 * b));
+      constexpr int sy = SdfGrid::kBrick, sz = sy * sy;
+      s.c[0] = q[0], s.c[1] = q[1], s.c[2] = q[sy], s.c[3] = q[sy + 1];
+      s.c[4] = q[sz], s.c[5] = q[sz + 1], s.c[6] = q[sz + sy], s.c[7] = q[sz + sy + 1];
+    } else {
+      for (int n = 0; n < 8; ++n) s.c[n] = g_.at(i + (n & 1), j + (n >> 1 & 1), k + (n >> 2));
+    }
+    float hi = -INFINITY, mag = 0;
+    for (int n = 0; n < 8; ++n) {
+      hi = std::max(hi, s.c[n]);
+      mag = std::max(mag, std::abs(s.c[n]));
+    }
+    s.low = -(double(hi) + 1e-5 * double(mag));
+    s.key = key;
+  }
+  const SdfGrid& g_;
+  const double inv_;
+  Slot slot_[512];
+};
 
 struct GeometryFilter {
   static constexpr double kLipschitz = 2.0;  // > sqrt(3), the trilinear bound for a 1-Lipschitz SDF
@@ -75,7 +141,9 @@ struct GeometryFilter {
   bool endZoneInside(const Eigen::Vector3d& base, const Eigen::Matrix3d& R, double z0,
                      double length, double radius) const {
     const Eigen::Vector3d x = R.col(0), y = R.col(1), z = R.col(2);
-    auto out = [&](const Eigen::Vector3d& p) { return -double(sdf->value(p)) < 0; };
+    // A point that `cells` skips (best 0) has -sdf > 0: not outside.
+    SdfCellMin cells(*sdf);
+    auto out = [&](const Eigen::Vector3d& p) { return cells.clearance(p, 0) < 0; };
     const Eigen::Vector3d face = base + length * z;
     const int rings = std::max(1, int(std::ceil(radius / kPointMm)));
     // Ring k's points (k = rings: the face rim), a = 0 .. n - 1, in the given order of a.
@@ -118,8 +186,11 @@ struct GeometryFilter {
                           double length, double radius, Eigen::Vector3d* at, bool early,
                           bool faceOnly = false) const {
     double best = INFINITY;
+    // A point skipped by `cells` has -sdf > best: it would change neither
+    // best nor `at`, and is not outside while best >= 0.
+    SdfCellMin cells(*sdf);
     auto visit = [&](const Eigen::Vector3d& p) {
-      const double m = -double(sdf->value(p));
+      const double m = cells.clearance(p, best);
       if (m < best) {
         best = m;
         if (at) *at = p;

@@ -92,5 +92,43 @@ TEST(ModelInstrumentGeometryFilter, EndZoneInsideIsTheClearanceOverEveryPoint) {
   EXPECT_GT(out, 600) << in;
 }
 
+// SdfCellMin: an interpolated point is SdfGrid::value bit for bit, and a
+// skipped one (a bound > best) has -value > best, at points clustered in
+// cells (0.3 mm apart) and spread, inside, across and beyond the grid.
+TEST(ModelInstrumentGeometryFilter, CellMinIsTheValueOrABoundAboveBest) {
+  AirwayOptions o;
+  o.sdfSpacing = 1.5;
+  o.buildSurface = false;
+  const Airway lung = lungPhantom(o);
+  const SdfGrid& sdf = lung.sdf;
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> u(-1, 1), unit(0, 1);
+  const Eigen::Vector3d lo = sdf.origin, hi = sdf.maxCorner();
+  int skipped = 0, exact = 0;
+  for (int q = 0; q < 400; ++q) {
+    SdfCellMin cells(sdf);
+    const Branch& b = lung.centerline.branches[rng() % lung.centerline.branches.size()];
+    Eigen::Vector3d p = q % 10 == 0 ? Eigen::Vector3d(lo + (hi - lo).cwiseProduct(Eigen::Vector3d(
+                                                               unit(rng), unit(rng), unit(rng))))
+                                    : b.points[rng() % b.points.size()];
+    if (q % 25 == 0) p = hi + Eigen::Vector3d(u(rng), u(rng), u(rng));  // across the far faces
+    double best = q % 3 == 0 ? INFINITY : 4 * u(rng);
+    for (int s = 0; s < 300; ++s) {
+      p += (s % 50 == 0 ? 3.0 : 0.3) * Eigen::Vector3d(u(rng), u(rng), u(rng));
+      const double m = -double(sdf.value(p)), c = cells.clearance(p, best);
+      if (std::memcmp(&m, &c, sizeof m) == 0) {
+        ++exact;
+      } else {
+        ++skipped;
+        EXPECT_GT(c, best) << q << " " << s;
+        EXPECT_GT(m, best) << q << " " << s;
+      }
+      if (q % 2 == 0) best = std::min(best, m);
+    }
+  }
+  EXPECT_GT(skipped, 10000) << exact;
+  EXPECT_GT(exact, 10000) << skipped;
+}
+
 }  // namespace
 }  // namespace endoguide
