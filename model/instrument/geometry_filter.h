@@ -38,20 +38,27 @@ const std::vector<CosSin>& unitCircle(int n);
 // same bits as SdfGrid::value: the same cell test, corners and arithmetic.
 class SdfCellMin {
  public:
-  explicit SdfCellMin(const SdfGrid& g) : g_(g), inv_(1.0 / g.spacing) {
-    for (Slot& s : slot_) s.key = -1;
+  explicit SdfCellMin(const SdfGrid& g)
+      : g_(g),
+        inv_(1.0 / g.spacing),
+        nx_(g.dims.x()),
+        ny_(g.dims.y()),
+        hx_(g.dims.x() - 1),
+        hy_(g.dims.y() - 1),
+        hz_(g.dims.z() - 1) {
+    std::fill(key_, key_ + 512, std::int64_t(-1));
   }
   // -sdf->value(p), or a number > best when -sdf(p) > best surely.
   double clearance(const Eigen::Vector3d& p, double best) {
     const double gx = (p.x() - g_.origin.x()) * inv_, gy = (p.y() - g_.origin.y()) * inv_,
                  gz = (p.z() - g_.origin.z()) * inv_;
-    if (!(gx >= 0 && gy >= 0 && gz >= 0 && gx < g_.dims.x() - 1 && gy < g_.dims.y() - 1 &&
-          gz < g_.dims.z() - 1))
+    if (!(gx >= 0 && gy >= 0 && gz >= 0 && gx < hx_ && gy < hy_ && gz < hz_))
       return -double(g_.band);
     const int i = int(gx), j = int(gy), k = int(gz);
-    const std::int64_t key = i + std::int64_t(g_.dims.x()) * (j + std::int64_t(g_.dims.y()) * k);
-    Slot& s = slot_[(i & 7) | (j & 7) << 3 | (k & 7) << 6];
-    if (s.key != key) load(s, i, j, k, key);
+    const std::int64_t key = i + nx_ * (j + ny_ * k);
+    const int n = (i & 7) | (j & 7) << 3 | (k & 7) << 6;
+    Slot& s = slot_[n];
+    if (key_[n] != key) load(s, i, j, k), key_[n] = key;
     if (s.low > best) return s.low;
     const float fx = float(gx - i), fy = float(gy - j), fz = float(gz - k);
     const float* c = s.c;
@@ -65,11 +72,10 @@ class SdfCellMin {
 
  private:
   struct Slot {
-    std::int64_t key;  // the cell's voxel number (-1: none)
-    double low;        // -(largest corner + margin): -sdf of the cell's points is above it
-    float c[8];        // corner (a, b, c) at c[a + 2 b + 4 c], as SdfGrid::value has them
+    double low;  // -(largest corner + margin): -sdf of the cell's points is above it
+    float c[8];  // corner (a, b, c) at c[a + 2 b + 4 c], as SdfGrid::value has them
   };
-  void load(Slot& s, int i, int j, int k, std::int64_t key) {
+  void load(Slot& s, int i, int j, int k) {
     constexpr int m = SdfGrid::kBrickMask, b = SdfGrid::kBrickBits;
     const int li = i & m, lj = j & m, lk = k & m;
     if (li != m && lj != m && lk != m) {  // one brick (x fastest, then y, z): one lookup
@@ -87,10 +93,12 @@ class SdfCellMin {
       mag = std::max(mag, std::abs(s.c[n]));
     }
     s.low = -(double(hi) + 1e-5 * double(mag));
-    s.key = key;
   }
   const SdfGrid& g_;
   const double inv_;
+  const std::int64_t nx_, ny_;
+  const double hx_, hy_, hz_;  // dims - 1: value()'s cell test
+  std::int64_t key_[512];      // the slot's cell, its voxel number (-1: none)
   Slot slot_[512];
 };
 
