@@ -115,13 +115,14 @@ void fxaaBgraToBgr(const cv::Mat& bgra, cv::Mat& bgr) {
   // idle: half its time off the frame. Each output pixel depends on the input only: the same
   // bytes either way.
   const int half = h / 2;
+  // Declared before `top`: the thread reads it until `top` joins it.
+  std::vector<std::uint8_t> edges(2 * std::size_t(w));
   struct Joined {  // joined however this function is left
     std::thread thread;
     ~Joined() {
       if (thread.joinable()) thread.join();
     }
   } top;
-  std::vector<std::uint8_t> edges(2 * std::size_t(w));
   if (workerCount(0) >= 2 && std::int64_t(w) * h >= 256 * 256) {
     try {
       top.thread = std::thread([&] { filterRows(bgra, padded, bgr, half, h, &edges[w]); });
