@@ -355,10 +355,28 @@ TriangleMesh readWithAssimp(const std::string& path) {
   Assimp::Importer importer;
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
                               aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const aiScene* scene =
-      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                                  aiProcess_PreTransformVertices | aiProcess_SortByPType |
-                                  aiProcess_ValidateDataStructure);
+  // Loaded without post-processing first: a loader may flag a mesh's primitive types wrongly
+  // (a crafted PLY), and assimp's triangulation then aborts the process on an assertion
+  // (fuzz_mesh). The types are recomputed from the faces, then the same steps run.
+  const aiScene* scene = importer.ReadFile(path, 0);
+  if (scene) {
+    for (unsigned s = 0; s < scene->mNumMeshes; ++s) {
+      aiMesh* mesh = scene->mMeshes[s];
+      if (!mesh || !mesh->mFaces) continue;
+      unsigned types = 0;
+      for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+        const unsigned n = mesh->mFaces[f].mNumIndices;
+        if (n == 1) types |= aiPrimitiveType_POINT;
+        if (n == 2) types |= aiPrimitiveType_LINE;
+        if (n == 3) types |= aiPrimitiveType_TRIANGLE;
+        if (n > 3) types |= aiPrimitiveType_POLYGON;
+      }
+      mesh->mPrimitiveTypes = types;
+    }
+    scene = importer.ApplyPostProcessing(aiProcess_ValidateDataStructure | aiProcess_Triangulate |
+                                         aiProcess_JoinIdenticalVertices |
+                                         aiProcess_PreTransformVertices | aiProcess_SortByPType);
+  }
   if (!scene)
     throw inputError(path, 0, std::string("cannot read mesh: ") + importer.GetErrorString());
   TriangleMesh m;
