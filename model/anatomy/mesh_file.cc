@@ -357,8 +357,9 @@ TriangleMesh readWithAssimp(const std::string& path) {
                               aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   // Loaded without post-processing first: a loader may flag a mesh's primitive types wrongly
   // (a crafted PLY), and assimp's triangulation then aborts the process on an assertion
-  // (fuzz_mesh). The types are recomputed from the faces, then the same steps run.
-  const aiScene* scene = importer.ReadFile(path, 0);
+  // (fuzz_mesh). Validated on loading (before assimp's own preprocessing reads the faces),
+  // the types recomputed from the faces, then the same steps.
+  const aiScene* scene = importer.ReadFile(path, aiProcess_ValidateDataStructure);
   if (scene) {
     for (unsigned s = 0; s < scene->mNumMeshes; ++s) {
       aiMesh* mesh = scene->mMeshes[s];
