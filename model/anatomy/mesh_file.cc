@@ -355,7 +355,7 @@ TriangleMesh readWithAssimp(const std::string& path) {
   Assimp::Importer importer;
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
                               aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  // Loaded without post-processing first: a loader may flag a mesh's primitive types wrongly
+  // Read with validation only, first: a loader may flag a mesh's primitive types wrongly
   // (a crafted PLY), and assimp's triangulation then aborts the process on an assertion
   // (fuzz_mesh). Validated on loading (before assimp's own preprocessing reads the faces),
   // the types recomputed from the faces, then the same steps.
