@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <type_traits>
 
+#include "model/base/byte_stream.h"
+
 namespace endoguide {
 
 namespace {
@@ -14,10 +16,6 @@ thread_local RenderCacheEvent lastEvent;
 
 constexpr char kMagic[8] = {'E', 'G', 'R', 'E', 'N', 'D', 'E', 'R'};
 constexpr std::uint64_t kMaxKeyBytes = 1 << 20;
-
-[[noreturn]] void bad(const std::string& what) {
-  throw std::runtime_error(what);
-}
 
 // Fixed-layout records of the cells' structures (no padding, no Eigen types).
 struct ChunkRecord {
@@ -49,20 +47,11 @@ PortalRecord record(const Portal& p) {
 }
 
 // The body: each array a count (u64), zeros to 8 bytes, its values, zeros to 8 bytes.
-struct Out {
-  std::string s;
+struct Out : ByteWriter {
   template <class T>
-  void pod(const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    s.append(reinterpret_cast<const char*>(&v), sizeof v);
-  }
-  void align() { s.append((8 - s.size() % 8) % 8, '\0'); }
-  template <class T>
-  void array(const T* data, std::size_t n) {  // plain values (Eigen's fixed vectors are too)
-    static_assert(std::is_standard_layout_v<T>);
+  void array(const T* data, std::size_t n) {
     align();
-    pod(std::uint64_t(n));
-    if (n > 0) s.append(reinterpret_cast<const char*>(data), n * sizeof(T));
+    ByteWriter::array(data, n);
     align();
   }
   template <class T>
@@ -100,34 +89,13 @@ struct Span {
   }
 };
 
-struct In {
-  std::string_view s;
-  std::size_t pos = 0;
-  void need(std::uint64_t n) const {
-    if (n > s.size() - pos) bad("truncated");
-  }
-  template <class T>
-  T pod() {
-    need(sizeof(T));
-    T v;
-    std::memcpy(&v, s.data() + pos, sizeof v);
-    pos += sizeof v;
-    return v;
-  }
-  void align() {
-    const std::size_t pad = (8 - pos % 8) % 8;
-    need(pad);
-    for (std::size_t i = 0; i < pad; ++i)
-      if (s[pos + i] != '\0') bad("bad padding");
-    pos += pad;
-  }
+struct In : ByteReader {
   template <class T>
   Span<T> array() {
     align();
-    const auto n = pod<std::uint64_t>();
-    if (n > (s.size() - pos) / sizeof(T)) bad("truncated (array)");
-    Span<T> v{reinterpret_cast<const T*>(s.data() + pos), std::size_t(n)};
-    if (reinterpret_cast<std::uintptr_t>(v.data) % alignof(T) != 0) bad("misaligned array");
+    const std::size_t n = count<T>();
+    Span<T> v{reinterpret_cast<const T*>(s.data() + pos), n};
+    if (reinterpret_cast<std::uintptr_t>(v.data) % alignof(T) != 0) badBytes("misaligned array");
     pos += n * sizeof(T);
     align();
     return v;
@@ -137,13 +105,13 @@ struct In {
     const Span<std::uint32_t> first = array<std::uint32_t>();
     const Span<std::int32_t> all = array<std::int32_t>();
     if (first.size != count + 1 || first[0] != 0 || first[count] != all.size)
-      bad(std::string(what) + ": list sizes");
+      badBytes(std::string(what) + ": list sizes");
     std::vector<std::vector<int>> v(count);
     for (std::size_t i = 0; i < count; ++i) {
       if (first[i + 1] < first[i] || first[i + 1] > all.size)
-        bad(std::string(what) + ": list sizes");
+        badBytes(std::string(what) + ": list sizes");
       for (std::uint32_t j = first[i]; j < first[i + 1]; ++j) {
-        if (all[j] < 0 || all[j] >= bound) bad(std::string(what) + ": out of range");
+        if (all[j] < 0 || all[j] >= bound) badBytes(std::string(what) + ": out of range");
         v[i].push_back(all[j]);
       }
     }
@@ -163,11 +131,11 @@ std::vector<AirwayChunk> readChunks(In& in, std::size_t indexCount, int cells, c
   std::vector<AirwayChunk> chunks(r.size);
   for (std::size_t k = 0; k < r.size; ++k) {
     const ChunkRecord& c = r[k];
-    if (c.cell < 0 || c.cell >= cells) bad(std::string(what) + ": chunk cell out of range");
+    if (c.cell < 0 || c.cell >= cells) badBytes(std::string(what) + ": chunk cell out of range");
     if (c.firstIndex % 3 != 0 || c.indexCount % 3 != 0 ||
         std::uint64_t(c.firstIndex) + c.indexCount > indexCount)
-      bad(std::string(what) + ": chunk range out of range");
-    if (!finite(c.lo, 3) || !finite(c.hi, 3)) bad(std::string(what) + ": chunk bounds");
+      badBytes(std::string(what) + ": chunk range out of range");
+    if (!finite(c.lo, 3) || !finite(c.hi, 3)) badBytes(std::string(what) + ": chunk bounds");
     chunks[k].cell = c.cell;
     chunks[k].firstIndex = c.firstIndex;
     chunks[k].indexCount = c.indexCount;
@@ -180,17 +148,17 @@ std::vector<AirwayChunk> readChunks(In& in, std::size_t indexCount, int cells, c
 // Indices each below `vertices`, a whole number of triangles.
 std::vector<std::uint32_t> readIndices(In& in, std::size_t vertices, const char* what) {
   const Span<std::uint32_t> r = in.array<std::uint32_t>();
-  if (r.size % 3 != 0) bad(std::string(what) + ": not whole triangles");
+  if (r.size % 3 != 0) badBytes(std::string(what) + ": not whole triangles");
   std::uint32_t most = 0;
   for (const std::uint32_t i : r) most = std::max(most, i);
-  if (r.size > 0 && most >= vertices) bad(std::string(what) + ": vertex index out of range");
+  if (r.size > 0 && most >= vertices) badBytes(std::string(what) + ": vertex index out of range");
   return r.copy();
 }
 
 // Interleaved vertices, in place if `keeper` holds the bytes alive, else copied.
 VertexFloats readVertices(In& in, bool inPlace) {
   const Span<float> r = in.array<float>();
-  if (r.size % kVertexFloats != 0) bad("vertex array: not whole vertices");
+  if (r.size % kVertexFloats != 0) badBytes("vertex array: not whole vertices");
   VertexFloats v;
   if (inPlace) {
     v.data = r.data;
@@ -239,21 +207,22 @@ void writeCells(Out& out, const AirwayCells& c) {
 AirwayCells readCells(In& in, std::size_t vertices, std::size_t triangles, int cells) {
   AirwayCells c;
   c.indices = readIndices(in, vertices, "cells");
-  if (c.indices.size() != 3 * triangles) bad("cells: not the mesh's triangles");
+  if (c.indices.size() != 3 * triangles) badBytes("cells: not the mesh's triangles");
   c.chunks = readChunks(in, c.indices.size(), cells, "cells");
   c.cellFirstChunk = in.array<std::int32_t>().copy();
   const std::vector<int>& first = c.cellFirstChunk;
   if (int(first.size()) != cells + 1 || first[0] != 0 || first[cells] != int(c.chunks.size()))
-    bad("cells: first chunks");
+    badBytes("cells: first chunks");
   for (int b = 0; b < cells; ++b) {
-    if (first[b + 1] < first[b] || first[b + 1] > int(c.chunks.size())) bad("cells: first chunks");
+    if (first[b + 1] < first[b] || first[b + 1] > int(c.chunks.size()))
+      badBytes("cells: first chunks");
     for (int k = first[b]; k < first[b + 1]; ++k)
-      if (c.chunks[k].cell != b) bad("cells: a chunk in another cell's range");
+      if (c.chunks[k].cell != b) badBytes("cells: a chunk in another cell's range");
   }
   const Span<PortalRecord> portals = in.array<PortalRecord>();
   for (const PortalRecord& r : portals) {
     if (r.parent < 0 || r.parent >= cells || r.child < 0 || r.child >= cells)
-      bad("portal cell out of range");
+      badBytes("portal cell out of range");
     Portal p;
     p.parent = r.parent, p.child = r.child, p.radius = r.radius;
     p.center = Eigen::Vector3d(r.center[0], r.center[1], r.center[2]);
@@ -262,7 +231,7 @@ AirwayCells readCells(In& in, std::size_t vertices, std::size_t triangles, int c
                                      Eigen::Vector3f(r.hi[0], r.hi[1], r.hi[2]));
     if (!p.center.allFinite() || !p.normal.allFinite() || !std::isfinite(p.radius) ||
         !finite(r.lo, 3) || !finite(r.hi, 3))
-      bad("portal not finite");
+      badBytes("portal not finite");
     c.portals.push_back(p);
   }
   c.cellPortals = in.lists(std::size_t(cells), int(c.portals.size()), "cell portals");
@@ -337,45 +306,46 @@ std::string encodeRenderSetup(const Airway& airway, const std::string& key,
 std::unique_ptr<RenderSetup> decodeRenderSetup(std::string_view bytes, const Airway& airway,
                                                const std::string& key,
                                                std::shared_ptr<const void> keeper) {
-  In head{bytes};
-  if (bytes.size() < 8 || std::memcmp(bytes.data(), kMagic, 8) != 0) bad("not a render file");
+  In head{{bytes}};
+  if (bytes.size() < 8 || std::memcmp(bytes.data(), kMagic, 8) != 0) badBytes("not a render file");
   head.pos = 8;
-  if (head.pod<std::uint32_t>() != kRenderCacheFormat) bad("another format");
+  if (head.pod<std::uint32_t>() != kRenderCacheFormat) badBytes("another format");
   const auto keySize = head.pod<std::uint64_t>();
-  if (keySize > kMaxKeyBytes) bad("key too long");
+  if (keySize > kMaxKeyBytes) badBytes("key too long");
   head.need(keySize);
-  if (bytes.substr(head.pos, keySize) != key) bad("another key (a foreign file)");
+  if (bytes.substr(head.pos, keySize) != key) badBytes("another key (a foreign file)");
   head.pos += keySize;
   const auto print = head.pod<std::uint64_t>();
   const auto bodySize = head.pod<std::uint64_t>();
   const std::size_t headerEnd = head.pos;
-  if (head.pod<std::uint64_t>() != xxh64(bytes.substr(0, headerEnd))) bad("header checksum");
+  if (head.pod<std::uint64_t>() != xxh64(bytes.substr(0, headerEnd))) badBytes("header checksum");
   const auto sum = head.pod<std::uint64_t>();
   head.align();
-  if (bytes.size() - head.pos != bodySize) bad("file length does not match");
+  if (bytes.size() - head.pos != bodySize) badBytes("file length does not match");
   const std::string_view bodyBytes = bytes.substr(head.pos);
-  if (xxh64(bodyBytes) != sum) bad("checksum mismatch");
-  if (print != fingerprint(airway)) bad("another airway (the fingerprint)");
+  if (xxh64(bodyBytes) != sum) badBytes("checksum mismatch");
+  if (print != fingerprint(airway)) badBytes("another airway (the fingerprint)");
 
   const TriangleMesh& mesh = airway.surface;
   const int cells = int(airway.centerline.branches.size());
-  In in{bodyBytes};
+  In in{{bodyBytes}};
   auto setup = std::make_unique<RenderSetup>();
   setup->cells = readCells(in, mesh.vertices.size(), mesh.triangles.size(), cells);
   const Span<Eigen::Vector3f> contours = in.array<Eigen::Vector3f>();
-  if (contours.size % 2 != 0) bad("contours: not whole lines");
+  if (contours.size % 2 != 0) badBytes("contours: not whole lines");
   setup->contours = contours.copy();
   auto levels = std::make_unique<RenderAirway::Levels>();
   const bool inPlace = keeper != nullptr;
   levels->fine = readVertices(in, inPlace);
-  if (levels->fine.vertices != mesh.vertices.size()) bad("vertex array: not the mesh's vertices");
+  if (levels->fine.vertices != mesh.vertices.size())
+    badBytes("vertex array: not the mesh's vertices");
   const auto lod = in.pod<std::uint32_t>();
   levels->lodSpacingMm = in.pod<float>();
-  if (lod > 1) bad("bad level flag");
+  if (lod > 1) badBytes("bad level flag");
   levels->lod = lod == 1;
   if (levels->lod) {
     if (!(levels->lodSpacingMm > 0) || !std::isfinite(levels->lodSpacingMm))
-      bad("coarse spacing not > 0");
+      badBytes("coarse spacing not > 0");
     // The indices first, checked against the vertex count that follows.
     const std::size_t at = in.pos;
     in.array<std::uint32_t>();
@@ -387,17 +357,17 @@ std::unique_ptr<RenderSetup> decodeRenderSetup(std::string_view bytes, const Air
     AirwayCells& c = levels->coarseCells;
     c.indices = readIndices(in, coarseVertices, "coarse cells");
     c.chunks = readChunks(in, c.indices.size(), cells, "coarse cells");
-    if (c.chunks.size() != n) bad("coarse cells: not the fine chunks");
+    if (c.chunks.size() != n) badBytes("coarse cells: not the fine chunks");
     for (std::size_t k = 0; k < n; ++k)
-      if (c.chunks[k].cell != setup->cells.chunks[k].cell) bad("coarse cells: another cell");
+      if (c.chunks[k].cell != setup->cells.chunks[k].cell) badBytes("coarse cells: another cell");
     c.cellFirstChunk = setup->cells.cellFirstChunk;
     levels->touching = in.lists(n, int(n), "touching");
     levels->coarse = readVertices(in, inPlace);
   } else if (levels->lodSpacingMm != 0) {
-    bad("coarse spacing without a coarse level");
+    badBytes("coarse spacing without a coarse level");
   }
   in.align();
-  if (in.pos != in.s.size()) bad("trailing bytes");
+  if (in.pos != in.s.size()) badBytes("trailing bytes");
   levels->keeper = std::move(keeper);
   setup->levels = std::move(levels);
   return setup;

@@ -20,6 +20,7 @@
 #include "endoguide/version.h"
 #include "model/anatomy/phantoms.h"
 #include "model/base/atomic_file.h"
+#include "model/base/byte_stream.h"
 #include "model/base/error.h"
 #include "model/base/resource_limits.h"
 
@@ -65,83 +66,17 @@ inline std::uint64_t merge64(std::uint64_t acc, std::uint64_t v) {
 }
 
 // --- the payload ------------------------------------------------------------
-struct Out {
-  std::string s;
-  template <class T>
-  void pod(const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    s.append(reinterpret_cast<const char*>(&v), sizeof v);
-  }
+// 3-vectors as three doubles.
+struct Out : ByteWriter {
   void v3(const Eigen::Vector3d& v) {
     for (int i = 0; i < 3; ++i) pod(v[i]);
   }
-  void str(const std::string& t) {
-    pod(std::uint64_t(t.size()));
-    s.append(t);
-  }
-  template <class T>
-  void array(const std::vector<T>& v) {  // plain values (Eigen's fixed vectors are too)
-    pod(std::uint64_t(v.size()));
-    s.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
-  }
-  void varint(std::uint64_t v) {
-    while (v >= 0x80) {
-      s.push_back(char(v | 0x80));
-      v >>= 7;
-    }
-    s.push_back(char(v));
-  }
 };
-
-[[noreturn]] void bad(const std::string& what) {
-  throw std::runtime_error(what);
-}
-
-struct In {
-  std::string_view s;
-  std::size_t pos = 0;
-  void need(std::uint64_t n) const {
-    if (n > s.size() - pos) bad("payload truncated");
-  }
-  template <class T>
-  T pod() {
-    need(sizeof(T));
-    T v;
-    std::memcpy(&v, s.data() + pos, sizeof v);
-    pos += sizeof v;
-    return v;
-  }
+struct In : ByteReader {
   Eigen::Vector3d v3() {
     Eigen::Vector3d v;
     for (int i = 0; i < 3; ++i) v[i] = pod<double>();
     return v;
-  }
-  std::string str() {
-    const auto n = pod<std::uint64_t>();
-    need(n);
-    std::string t(s.substr(pos, n));
-    pos += n;
-    return t;
-  }
-  template <class T>
-  std::vector<T> array() {
-    const auto n = pod<std::uint64_t>();
-    if (n > (s.size() - pos) / sizeof(T)) bad("payload truncated (array)");
-    std::vector<T> v(n);
-    // An empty vector's data() may be null, and memcpy's source must not be (UBSan).
-    if (n > 0) std::memcpy(static_cast<void*>(v.data()), s.data() + pos, n * sizeof(T));
-    pos += n * sizeof(T);
-    return v;
-  }
-  std::uint64_t varint() {
-    std::uint64_t v = 0;
-    for (int shift = 0; shift < 64; shift += 7) {
-      need(1);
-      const auto b = static_cast<unsigned char>(s[pos++]);
-      v |= std::uint64_t(b & 0x7f) << shift;
-      if (!(b & 0x80)) return v;
-    }
-    bad("bad run length");
   }
 };
 
@@ -188,20 +123,21 @@ SdfBricks readSdf(In& in, std::uint64_t n, std::uint64_t literalCount) {
   r.spacing = in.pod<double>();
   for (int i = 0; i < 3; ++i) r.dims[i] = in.pod<std::int32_t>();
   if (r.dims.minCoeff() < 0 || n != std::uint64_t(r.dims.cast<std::int64_t>().prod()))
-    bad("SDF dims and value count disagree");
-  if (!(r.spacing > 0) || !std::isfinite(r.spacing)) bad("SDF spacing not > 0");
+    badBytes("SDF dims and value count disagree");
+  if (!(r.spacing > 0) || !std::isfinite(r.spacing)) badBytes("SDF spacing not > 0");
   const auto count = in.pod<std::uint64_t>();
   const Eigen::Vector3i bdims = (r.dims.array() + SdfGrid::kBrickMask) / SdfGrid::kBrick;
-  if (count != std::uint64_t(bdims.cast<std::int64_t>().prod())) bad("SDF brick count disagrees");
+  if (count != std::uint64_t(bdims.cast<std::int64_t>().prod()))
+    badBytes("SDF brick count disagrees");
   in.need(count);
   r.kinds.assign(in.s.substr(in.pos, count));
   in.pos += count;
   std::uint64_t values = 0;
   for (const char k : r.kinds) {
-    if (std::uint8_t(k) > kValues) bad("bad SDF brick kind");
+    if (std::uint8_t(k) > kValues) badBytes("bad SDF brick kind");
     values += std::uint8_t(k) == kValues;
   }
-  if (values * kBrickFloats != literalCount) bad("SDF literal count does not match");
+  if (values * kBrickFloats != literalCount) badBytes("SDF literal count does not match");
   return r;
 }
 
@@ -244,7 +180,7 @@ void writeGraph(Out& out, const CenterlineGraph& g) {
 CenterlineGraph readGraph(In& in) {
   CenterlineGraph g;
   const auto n = in.pod<std::uint64_t>();
-  if (n > in.s.size() - in.pos) bad("payload truncated (branches)");
+  if (n > in.s.size() - in.pos) badBytes("payload truncated (branches)");
   g.branches.resize(n);
   for (Branch& b : g.branches) {
     b.id = in.pod<std::int32_t>();
@@ -255,10 +191,10 @@ CenterlineGraph readGraph(In& in) {
     b.segment = in.pod<std::int32_t>();
     b.points = in.array<Eigen::Vector3d>();
     b.radii = in.array<double>();
-    if (b.radii.size() != b.points.size()) bad("branch points and radii disagree");
-    if (b.parent < -1 || b.parent >= std::int64_t(n)) bad("branch parent out of range");
+    if (b.radii.size() != b.points.size()) badBytes("branch points and radii disagree");
+    if (b.parent < -1 || b.parent >= std::int64_t(n)) badBytes("branch parent out of range");
     for (int c : b.children)
-      if (c < 0 || c >= std::int64_t(n)) bad("branch child out of range");
+      if (c < 0 || c >= std::int64_t(n)) badBytes("branch child out of range");
   }
   return g;
 }
@@ -282,7 +218,7 @@ Landmarks readLandmarks(In& in) {
   l.carinaRidge = in.v3();
   l.trachea = in.pod<std::int32_t>();
   const auto has = in.pod<std::uint8_t>();
-  if (has > 1) bad("bad landmark flag");
+  if (has > 1) badBytes("bad landmark flag");
   l.hasCarina = has == 1;
   for (int i = 0; i < 2; ++i) l.mainBronchi[i] = in.pod<std::int32_t>();
   for (int i = 0; i < 2; ++i) l.mainBronchusDirection[i] = in.v3();
@@ -301,10 +237,10 @@ TriangleMesh readMesh(In& in) {
   m.normals = in.array<Eigen::Vector3f>();
   m.triangles = in.array<Eigen::Vector3i>();
   if (!m.normals.empty() && m.normals.size() != m.vertices.size())
-    bad("mesh normals and vertices disagree");
+    badBytes("mesh normals and vertices disagree");
   const int nv = int(m.vertices.size());
   for (const auto& t : m.triangles)
-    if (t.minCoeff() < 0 || t.maxCoeff() >= nv) bad("mesh triangle index out of range");
+    if (t.minCoeff() < 0 || t.maxCoeff() >= nv) badBytes("mesh triangle index out of range");
   return m;
 }
 
@@ -696,14 +632,14 @@ namespace {
 // mapping it holds alive, which the SDF's value bricks then read in place.
 Airway decode(std::string_view bytes, const std::string& fullKey,
               std::shared_ptr<const void> keeper) {
-  In head{bytes};
-  if (bytes.size() < 8 || std::memcmp(bytes.data(), kMagic, 8) != 0) bad("not an Airway file");
+  In head{{bytes}};
+  if (bytes.size() < 8 || std::memcmp(bytes.data(), kMagic, 8) != 0) badBytes("not an Airway file");
   head.pos = 8;
-  if (head.pod<std::uint32_t>() != kAnatomyCacheFormat) bad("another format");
+  if (head.pod<std::uint32_t>() != kAnatomyCacheFormat) badBytes("another format");
   const auto keySize = head.pod<std::uint64_t>();
-  if (keySize > kMaxKeyBytes) bad("key too long");
+  if (keySize > kMaxKeyBytes) badBytes("key too long");
   head.pos -= 8;
-  if (head.str() != fullKey) bad("another key (a foreign file)");
+  if (head.str() != fullKey) badBytes("another key (a foreign file)");
   const auto n = head.pod<std::uint64_t>();
   const auto band = head.pod<float>();
   const auto budgetBytes = head.pod<double>();
@@ -711,16 +647,16 @@ Airway decode(std::string_view bytes, const std::string& fullKey,
   const auto zSize = head.pod<std::uint64_t>();
   const auto literalCount = head.pod<std::uint64_t>();
   const std::size_t headerEnd = head.pos;
-  if (head.pod<std::uint64_t>() != xxh64(bytes.substr(0, headerEnd))) bad("header checksum");
+  if (head.pod<std::uint64_t>() != xxh64(bytes.substr(0, headerEnd))) badBytes("header checksum");
   const auto sum = head.pod<std::uint64_t>();
   // Sizes are now the writer's: bounded before anything is allocated.
   if (n > std::uint64_t(kMaxSdfVoxels) || !std::isfinite(band) || rawSize > kMaxPayloadBytes ||
       zSize > bytes.size() || literalCount / kBrickFloats > n || !(budgetBytes >= 0) ||
       !std::isfinite(budgetBytes))
-    bad("sizes out of range");
+    badBytes("sizes out of range");
   const std::uint64_t pad = paddingBytes(head.pos + zSize);
   if (bytes.size() - head.pos != zSize + pad + 4 * literalCount)
-    bad("file length does not match (truncated or extended)");
+    badBytes("file length does not match (truncated or extended)");
   const std::string_view z = bytes.substr(head.pos, zSize + pad);
   const std::string_view lit = bytes.substr(head.pos + zSize + pad);
 
@@ -732,11 +668,12 @@ Airway decode(std::string_view bytes, const std::string& fullKey,
   std::string failed;
   const auto parse = [&] {
     try {
-      if (ZSTD_getFrameContentSize(z.data(), zSize) != rawSize) bad("payload size does not match");
+      if (ZSTD_getFrameContentSize(z.data(), zSize) != rawSize)
+        badBytes("payload size does not match");
       std::string raw(rawSize, '\0');
       const std::size_t got = ZSTD_decompress(raw.data(), raw.size(), z.data(), zSize);
-      if (ZSTD_isError(got) || got != rawSize) bad("payload does not decompress");
-      In in{raw};
+      if (ZSTD_isError(got) || got != rawSize) badBytes("payload does not decompress");
+      In in{{raw}};
       a.source = in.str();
       const SdfBricks sdf = readSdf(in, n, literalCount);
       a.centerline = readGraph(in);
@@ -744,13 +681,13 @@ Airway decode(std::string_view bytes, const std::string& fullKey,
       a.surface = readMesh(in);
       a.proximal = readProximal(in);
       a.proximalNote = in.str();
-      if (in.pos != raw.size()) bad("payload has trailing bytes");
+      if (in.pos != raw.size()) badBytes("payload has trailing bytes");
       // The build refuses a grid beyond the memory budget (chooseSpacing): a
       // file is used only where the build would have passed (its estimate,
       // or every brick if it made none), else it builds (and fails as it
       // would have without the cache).
       const double need = budgetBytes > 0 ? budgetBytes : sdfBytesBound(sdf.dims.cast<double>());
-      if (need > double(memoryBudget())) bad("grid above the memory budget");
+      if (need > double(memoryBudget())) badBytes("grid above the memory budget");
       a.sdfBudgetBytes = budgetBytes;
       a.sdf = makeGridAt(sdf.origin, sdf.spacing, sdf.dims, band);
       applyBricks(sdf.kinds, a.sdf, lit.data(), lit.size(), std::move(keeper));
@@ -763,8 +700,8 @@ Airway decode(std::string_view bytes, const std::string& fullKey,
       z, lit.size(),
       [&](std::size_t c, std::string&) { return lit.substr(c * kChunkBytes, kChunkBytes); }, 2,
       parse);
-  if (!failed.empty()) bad(failed);
-  if (summed != sum) bad("checksum mismatch");
+  if (!failed.empty()) badBytes(failed);
+  if (summed != sum) badBytes("checksum mismatch");
   // The header and the payload are read: their pages (the bricks start on a
   // page of their own) leave this process's RSS (real tree: 13.5 MB).
   if (mapped) {
