@@ -11,25 +11,12 @@
 #include "model/scenario/anatomy_cache.h"
 #include "model/scenario/scenario.h"
 #include "tests/bench/peak_rss.h"
+#include "tests/bench/temporary_anatomy_cache.h"
 
 namespace endoguide {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct Cache {
-  fs::path dir = fs::temp_directory_path() / ("endoguide-bench-cache-" + std::to_string(getpid()));
-  Cache() {
-    AnatomyCacheSettings s;
-    s.enabled = true;
-    s.dir = dir;
-    setAnatomyCache(s);
-  }
-  ~Cache() {
-    setAnatomyCache({});
-    fs::remove_all(dir);
-  }
-};
 
 AirwayOptions realTreeOptions(double spacing) {
   AirwayOptions o;
@@ -40,7 +27,7 @@ AirwayOptions realTreeOptions(double spacing) {
 // Cold: the cache is empty each time (build + encode + write).
 void BM_RealTreeCold(benchmark::State& state) {
   const double spacing = double(state.range(0)) / 100;
-  Cache cache;
+  TemporaryAnatomyCache cache("bench-cache");
   double fileMb = 0;
   for (auto _ : state) {
     fs::remove_all(cache.dir);
@@ -61,7 +48,7 @@ BENCHMARK(BM_RealTreeCold)
 // checking, decompressing, decoding).
 void BM_RealTreeWarm(benchmark::State& state) {
   const double spacing = double(state.range(0)) / 100;
-  Cache cache;
+  TemporaryAnatomyCache cache("bench-cache");
   loadAnatomyFile(builtinTreePath(), realTreeOptions(spacing));
   const fs::path file = lastAnatomyCacheEvent().file;
   std::size_t values = 0, shared = 0;

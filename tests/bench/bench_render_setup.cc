@@ -11,9 +11,6 @@
 // instructions, millions, where perf events are allowed) is the whole work,
 // the same under any load.
 #include <benchmark/benchmark.h>
-#include <linux/perf_event.h>
-#include <sys/syscall.h>
-#include <unistd.h>
 
 #include <ctime>
 #include <filesystem>
@@ -25,58 +22,20 @@
 #include "render/gl_context.h"
 #include "render/render_cache.h"
 #include "render/scene.h"
+#include "tests/bench/instruction_counter.h"
 #include "tests/bench/peak_rss.h"
+#include "tests/bench/temporary_anatomy_cache.h"
 
 namespace endoguide {
 namespace {
 
 namespace fs = std::filesystem;
 
-class InstructionCounter {  // this thread's user-space instructions; -1 if not allowed
- public:
-  InstructionCounter() {
-    perf_event_attr a{};
-    a.size = sizeof a;
-    a.type = PERF_TYPE_HARDWARE;
-    a.config = PERF_COUNT_HW_INSTRUCTIONS;
-    a.exclude_kernel = 1;
-    a.exclude_hv = 1;
-    fd_ = int(syscall(SYS_perf_event_open, &a, 0, -1, -1, 0));
-  }
-  ~InstructionCounter() {
-    if (fd_ >= 0) close(fd_);
-  }
-  InstructionCounter(const InstructionCounter&) = delete;
-  InstructionCounter& operator=(const InstructionCounter&) = delete;
-  long long read() const {
-    long long n = -1;
-    if (fd_ < 0 || ::read(fd_, &n, sizeof n) != sizeof n) return -1;
-    return n;
-  }
-
- private:
-  int fd_ = -1;
-};
-
-struct Cache {
-  fs::path dir =
-      fs::temp_directory_path() / ("endoguide-bench-render-cache-" + std::to_string(getpid()));
-  Cache() {
-    fs::remove_all(dir);
-    AnatomyCacheSettings s;
-    s.enabled = true;
-    s.dir = dir;
-    setAnatomyCache(s);
-  }
-  ~Cache() {
-    setAnatomyCache({});
-    fs::remove_all(dir);
-  }
-  void removeRenderFiles() const {
-    for (const auto& e : fs::directory_iterator(dir))
-      if (e.path().extension() == ".render") fs::remove(e.path());
-  }
-};
+// The render files of `dir`'s cache removed (the anatomy's stay).
+void removeRenderFiles(const fs::path& dir) {
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".render") fs::remove(e.path());
+}
 
 std::string scenarioPath(int anatomy) {
   return std::string(ENDOGUIDE_SOURCE_DIR) +
@@ -90,7 +49,7 @@ void BM_RenderSetup(benchmark::State& state) {
   const int anatomy = int(state.range(0));
   const bool warm = state.range(1) != 0;
   setDefaultThreads(int(state.range(2)));
-  const Cache cache;
+  const TemporaryAnatomyCache cache("bench-render-cache");
   const Airway airway = loadScenarioAnatomy(readScenario(scenarioPath(anatomy)));
   if (airway.cacheKey.empty()) state.SkipWithError("the anatomy has no cache key");
   GlContext::shared();
@@ -106,7 +65,7 @@ void BM_RenderSetup(benchmark::State& state) {
   for (auto _ : state) {
     state.PauseTiming();  // the last one's GL objects go, the cold one's file too
     ra.reset();
-    if (!warm) cache.removeRenderFiles();
+    if (!warm) removeRenderFiles(cache.dir);
     state.ResumeTiming();
     const std::clock_t cpu0 = std::clock();
     ra.emplace(airway);
