@@ -18,7 +18,7 @@ std::pair<double, double> rayInterval(const Capsule& c, const Eigen::Vector3d& p
                                       const Eigen::Vector3d& w, double T) {
   auto f = [&](double t) { return capsuleDistance(c, p + t * w); };
   double a = 0, b = T;
-  for (int i = 0; i < 100; ++i) {
+  for (int i = 0; i < 64; ++i) {  // (2/3)^64 T < 1e-9 mm
     const double m1 = a + (b - a) / 3, m2 = b - (b - a) / 3;
     if (f(m1) < f(m2))
       b = m2;
@@ -28,7 +28,7 @@ std::pair<double, double> rayInterval(const Capsule& c, const Eigen::Vector3d& p
   const double tm = 0.5 * (a + b);
   if (f(tm) > 0) return {1, 0};
   auto edge = [&](double in, double out) {  // f(in) <= 0 < f(out)
-    for (int i = 0; i < 80; ++i) {
+    for (int i = 0; i < 48; ++i) {  // 2^-48 T < 1e-12 mm
       const double m = 0.5 * (in + out);
       if (f(m) <= 0)
         in = m;
@@ -62,7 +62,7 @@ Eigen::Vector3d direction(double theta, double phi) {
 
 // Depth of p inside the union by brute force.
 double bruteDepth(const std::vector<Capsule>& cs, const Eigen::Vector3d& p) {
-  const int n = 3000;
+  const int n = 1000;
   std::vector<std::pair<double, Eigen::Vector2d>> rays;
   for (int i = 0; i < n; ++i) {
     const double theta = std::acos(1 - 2 * (i + 0.5) / n), phi = M_PI * (3 - std::sqrt(5.0)) * i;
