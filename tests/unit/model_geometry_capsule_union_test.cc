@@ -28,7 +28,7 @@ std::pair<double, double> rayInterval(const Capsule& c, const Eigen::Vector3d& p
   const double tm = 0.5 * (a + b);
   if (f(tm) > 0) return {1, 0};
   auto edge = [&](double in, double out) {  // f(in) <= 0 < f(out)
-    for (int i = 0; i < 48; ++i) {  // 2^-48 T < 1e-12 mm
+    for (int i = 0; i < 48; ++i) {          // 2^-48 T < 1e-12 mm
       const double m = 0.5 * (in + out);
       if (f(m) <= 0)
         in = m;
