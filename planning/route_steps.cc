@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "model/anatomy/branch_direction.h"
+#include "model/geometry/rotation_between.h"
 
 namespace endoguide {
 
@@ -87,7 +88,7 @@ std::vector<RouteStep> routeSteps(const CenterlineGraph& g, const AirwayLabels& 
     if (bif <= at) continue;  // behind the start
     for (; at < cam; ++at) {  // parallel transport of the image's up to the camera
       const Eigen::Vector3d next = segmentDirection(route, at + 1);
-      up = Eigen::Quaterniond::FromTwoVectors(dir, next) * up;
+      up = rotationBetween(dir, next) * up;
       dir = next;
     }
     RouteStep s;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "model/geometry/rotation_between.h"
+
 namespace endoguide {
 
 namespace {
@@ -156,7 +158,7 @@ std::vector<Camera> routeCameras(const Route& route, int count, const Eigen::Vec
     Eigen::Vector3d z = (q - p).norm() > 1e-6 ? (q - p).normalized() : t;
     if (!cameras.empty()) {  // parallel transport of up: rotate by the change in direction
       const Eigen::Vector3d z0 = cameras.back().forward();
-      up = Eigen::Quaterniond::FromTwoVectors(z0, z) * cameras.back().up();
+      up = rotationBetween(z0, z) * cameras.back().up();
     }
     Camera c = lookAt(p, p + z, up, fovDeg);
     c.nearMm = 0.3;

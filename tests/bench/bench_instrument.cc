@@ -18,6 +18,7 @@
 #include "model/anatomy/phantoms.h"
 #include "model/base/error.h"
 #include "model/base/parallel_tasks.h"
+#include "model/geometry/rotation_between.h"
 #include "model/instrument/bounding_tube.h"
 #include "model/instrument/geometry_filter.h"
 #include "model/instrument/instrument_model.h"
@@ -209,7 +210,7 @@ void BM_Gif100TipTurnInto735(benchmark::State& state) {
   for (auto _ : state) {
     parallelTasks(n, 0, [&](int i, int) {
       const Eigen::Matrix3d R =
-          Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), dirs[i]).toRotationMatrix();
+          rotationBetween(Eigen::Vector3d::UnitZ(), dirs[i]).toRotationMatrix();
       for (const Eigen::Vector3d& b : bases)
         if (filter.insideFlatEnd(b, R, length, radius)) {
           feasible[i] = 1;

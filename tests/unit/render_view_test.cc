@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "model/base/error.h"
+#include "model/geometry/rotation_between.h"
 #include "render/carina_view.h"
 #include "render/distortion.h"
 #include "render/renderer.h"
@@ -152,8 +153,7 @@ TEST(RenderView, CachedAirwayFramesEqualFullFrames) {
   s.airway = &ra;
   InstrumentShape shape;
   Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
-  f.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), a.landmarks.tracheaAxis)
-                   .matrix();
+  f.linear() = rotationBetween(Eigen::Vector3d::UnitZ(), a.landmarks.tracheaAxis).matrix();
   f.translation() = a.landmarks.entry;
   shape.worldFromLink = {f};
   shape.length = {80};
