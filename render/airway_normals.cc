@@ -9,11 +9,13 @@
 namespace endoguide {
 
 std::vector<Eigen::Vector3f> sdfVertexNormals(const TriangleMesh& mesh, const SdfGrid& sdf,
-                                              const std::vector<Eigen::Vector3f>& fallback) {
+                                              const std::vector<Eigen::Vector3f>& fallback,
+                                              double reachVoxels) {
   CHECK(fallback.size() == mesh.vertices.size());
   std::vector<Eigen::Vector3f> out = fallback;
   if (sdf.empty()) return out;
-  const double h = 0.5 * sdf.spacing;
+  CHECK(reachVoxels > 0);
+  const double h = reachVoxels * sdf.spacing;
   const float cos60 = 0.5f;
   // Blocks of vertices on the model's worker pool: each normal depends on its vertex only, so
   // the result does not depend on the thread count.

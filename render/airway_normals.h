@@ -16,11 +16,18 @@
 namespace endoguide {
 
 // Unit normals out of the lumen, one per vertex of `mesh`: the SDF's central
-// differences where the SDF has a gradient at the vertex and it is within 60
-// deg of `fallback`'s normal (`fallback`: the mesh's own, of the same size);
-// `fallback`'s elsewhere (outside the grid, beyond the band, across a wall
-// thinner than a voxel).
+// differences (at `reachVoxels` SDF voxels either side of the vertex) where the
+// SDF has a gradient at the vertex and it is within 60 deg of `fallback`'s
+// normal (`fallback`: the mesh's own, of the same size); `fallback`'s
+// elsewhere (outside the grid, beyond the band, across a wall thinner than a
+// voxel).
+// The coarse level's vertices (render/airway_lod.h: every second voxel) take
+// the fine SDF's differences over a coarse voxel either side (reachVoxels 2):
+// at half a fine voxel, the normals of the wide branches' coarse walls near
+// the camera erred by a few degrees in patches a few millimetres across, and
+// the sharp highlight's edge ran in a zigzag along the coarse triangles.
 std::vector<Eigen::Vector3f> sdfVertexNormals(const TriangleMesh& mesh, const SdfGrid& sdf,
-                                              const std::vector<Eigen::Vector3f>& fallback);
+                                              const std::vector<Eigen::Vector3f>& fallback,
+                                              double reachVoxels = 0.5);
 
 }  // namespace endoguide

@@ -37,7 +37,7 @@
 
 namespace endoguide {
 
-inline constexpr std::uint32_t kRenderCacheFormat = 1;
+inline constexpr std::uint32_t kRenderCacheFormat = 2;
 inline constexpr int kVertexFloats = 10;  // a vertex: position, normal, ring coordinates
 
 // An interleaved vertex array (kVertexFloats a vertex): owned, or in a mapping.

@@ -61,10 +61,11 @@ namespace {
 // Meshes above this many triangles get a coarse level of detail.
 constexpr std::size_t kLodMinTriangles = 300000;
 
-// Positions, normals (the SDF's where it has them: render/airway_normals) and ring coordinates
-// interleaved, kVertexFloats a vertex.
+// Positions, normals (the SDF's where it has them, its differences `reachVoxels` voxels either
+// side: render/airway_normals) and ring coordinates interleaved, kVertexFloats a vertex.
 std::vector<float> interleavedVertices(const TriangleMesh& mesh, const AirwayCells& cells,
-                                       const CenterlineGraph& graph, const SdfGrid& sdf) {
+                                       const CenterlineGraph& graph, const SdfGrid& sdf,
+                                       double reachVoxels) {
   TriangleMesh withNormals;
   const TriangleMesh* m = &mesh;
   if (mesh.normals.size() != mesh.vertices.size()) {
@@ -73,7 +74,7 @@ std::vector<float> interleavedVertices(const TriangleMesh& mesh, const AirwayCel
     m = &withNormals;
   }
   const std::vector<Eigen::Vector4f> rings = cartilageRingCoordinates(*m, cells, graph);
-  const std::vector<Eigen::Vector3f> normals = sdfVertexNormals(*m, sdf, m->normals);
+  const std::vector<Eigen::Vector3f> normals = sdfVertexNormals(*m, sdf, m->normals, reachVoxels);
   std::vector<float> interleaved(kVertexFloats * m->vertices.size());
   for (std::size_t i = 0; i < m->vertices.size(); ++i) {
     float* v = &interleaved[kVertexFloats * i];
@@ -154,14 +155,16 @@ SdfGrid everySecondVoxel(const SdfGrid& sdf) {
 std::unique_ptr<RenderAirway::Levels> buildLevels(const Airway& airway, const AirwayCells& cells) {
   auto levels = std::make_unique<RenderAirway::Levels>();
   const SdfGrid& sdf = airway.sdf;
-  levels->fine.own(interleavedVertices(airway.surface, cells, airway.centerline, sdf));
+  levels->fine.own(interleavedVertices(airway.surface, cells, airway.centerline, sdf, 0.5));
   if (airway.surface.triangles.size() >= kLodMinTriangles && !sdf.empty() &&
       (sdf.dims.array() >= 8).all()) {
     const TriangleMesh coarse = surfaceFromSdf(everySecondVoxel(sdf));
     if (!coarse.triangles.empty()) {
       levels->coarseCells = partitionLike(cells, airway.surface, coarse, airway.centerline);
       levels->touching = touchingChunks(cells, 0.5f);
-      levels->coarse.own(interleavedVertices(coarse, levels->coarseCells, airway.centerline, sdf));
+      // One coarse voxel either side (render/airway_normals.h: the highlight's zigzag).
+      levels->coarse.own(
+          interleavedVertices(coarse, levels->coarseCells, airway.centerline, sdf, 2.0));
       levels->lod = true;
       levels->lodSpacingMm = float(2 * sdf.spacing);
     }

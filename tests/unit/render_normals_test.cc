@@ -4,6 +4,7 @@
 // facets in the real tree's ~1 mm bronchi, issue 13).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "model/anatomy/airway.h"
@@ -101,6 +102,62 @@ TEST(RenderNormals, RealTreeSmallBronchiFollowTheirCapsules) {
               meshSum / count, sdfSum / count);
   EXPECT_LT(sdfSum / count, 5.0);
   EXPECT_GT(meshSum / count, 10.0);  // the old normals fail the bound above
+}
+
+// The coarse level's vertices (a surface of every second voxel, render/airway_lod.h) take the
+// fine SDF's differences over a coarse voxel either side. Along a straight tube both reaches
+// follow the wall; where a branch bends (two capsules of its centerline meet at a crease: the
+// real tree's wide branches bend at every centerline point), half a fine voxel turns the
+// normal across the crease within a voxel or two, and the sharp highlight's edge kinked there
+// (the zigzag on the wide branches' coarse walls near the camera). Over a coarse voxel the turn
+// spreads over a few millimetres.
+TEST(RenderNormals, CoarseWallTurnsGentlyAtABend) {
+  for (const double radius : {4.0, 7.0}) {
+    CenterlineGraph g;
+    Branch b;
+    const Eigen::Vector3d d0 = Eigen::Vector3d(1, 2, -3).normalized(),
+                          d1 = (d0 + 0.4 * d0.unitOrthogonal()).normalized();  // ~22 deg
+    b.points = {Eigen::Vector3d::Zero(), 50 * d0, 50 * d0 + 50 * d1};
+    b.radii = {radius, radius, radius};
+    g.branches.push_back(b);
+    g.linkChildren();
+    AirwayOptions o;
+    o.sdfSpacing = 0.5;
+    const Airway fine = airwayFromCenterline(g, "bent tube", o);
+    o.sdfSpacing = 1.0;
+    const Airway coarse = airwayFromCenterline(g, "bent tube, coarse", o);
+    const TriangleMesh& m = coarse.surface;
+    const std::vector<Eigen::Vector3f> half = sdfVertexNormals(m, fine.sdf, m.normals),
+                                       wide = sdfVertexNormals(m, fine.sdf, m.normals, 2.0);
+    // The first segment, away from the bend and the end: both follow the wall.
+    int count = 0;
+    EXPECT_LT(meanError(m, wide, Eigen::Vector3d::Zero(), 50 * d0, radius, &count), 0.5);
+    ASSERT_GT(count, 50);
+    EXPECT_LT(meanError(m, half, Eigen::Vector3d::Zero(), 50 * d0, radius, &count), 0.5);
+    // At the bend: the steepest turn of the normal along the branch (over the mesh's edges
+    // within 25 deg of the axis there and within 2 radii of the joint; 0 on a straight tube).
+    const Eigen::Vector3d joint = 50 * d0, axis = (d0 + d1).normalized();
+    auto steepest = [&](const std::vector<Eigen::Vector3f>& n) {
+      double most = 0;
+      for (const Eigen::Vector3i& t : m.triangles)
+        for (int a = 0; a < 3; ++a) {
+          const Eigen::Vector3d p = m.vertices[t[a]].cast<double>(),
+                                q = m.vertices[t[(a + 1) % 3]].cast<double>();
+          if ((p - joint).norm() > 2 * radius || std::abs((q - p).normalized().dot(axis)) < 0.9)
+            continue;
+          most = std::max(most, degrees(n[t[a]].cast<double>(), n[t[(a + 1) % 3]].cast<double>()) /
+                                    (p - q).norm());
+        }
+      return most;
+    };
+    const double halfRate = steepest(half), wideRate = steepest(wide);
+    std::printf(
+        "radius %.0f mm, coarse wall at a 22 deg bend: steepest turn along it %.1f deg/mm at half "
+        "a fine voxel, %.1f at a coarse voxel\n",
+        radius, halfRate, wideRate);
+    EXPECT_LT(wideRate, 0.8 * halfRate);
+    for (const Eigen::Vector3f& v : wide) EXPECT_NEAR(v.norm(), 1.0f, 1e-5f);
+  }
 }
 
 TEST(RenderNormals, TheSameForAnyThreadCount) {
