@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <sstream>
 
 #include "model/base/error.h"
@@ -446,13 +447,41 @@ struct Drawing {
   std::vector<std::pair<std::string, double>> timingsMs;  // the worker's stages
 };
 
+// The protocol's pictures, drawn on the render worker as soon as the planner knows what they
+// show (the route's after the biopsy depth, the overview after the workspace, the needles' after
+// the needles), beside the planner's next stages. A job reads only the copies held here, the
+// inputs and the drawing (both outlive every job), so it may still run after planTarget threw.
+struct PendingViews {
+  std::optional<Lesion> lesion;
+  AirwayLabels labels;
+  std::vector<ProtocolView> route, needles;
+  std::optional<ProtocolView> overview;
+};
+
+// Posts `draw(views)` on the worker, timed as `name` among the worker's stages; skipped if the
+// renderer or the airway's drawing copy could not be made (worker.wait() reports why).
+template <class Draw>
+void postViews(RenderWorker& worker, Drawing& drawing, const std::shared_ptr<PendingViews>& views,
+               const char* name, Draw draw) {
+  worker.post([&drawing, views, name, draw] {
+    if (!drawing.renderer || !drawing.airway) return;
+    const auto t0 = Clock::now();
+    draw(*views);
+    drawing.timingsMs.emplace_back(
+        name, std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+  });
+}
+
 // Stages 2-6 for one target, after the registration: `reg` as far as the planner needs it (the
-// registration's pictures are drawn on `worker` into `drawing`).
+// registration's pictures are drawn on `worker` into `drawing`, and so are this target's).
 template <class Stage>
 void planTarget(const Inputs& in, const BreathingAnatomies* anatomies,
                 const CarinaRegistration& reg, const TipGeometry& tip, Drawing& drawing,
                 RenderWorker& worker, const PlanOptions& options, const Stage& stage, Protocol& p) {
   Stopwatch watch(p);
+  const auto views = std::make_shared<PendingViews>();
+  views->lesion = targetLesion(p.targetPoints);
+  views->labels = p.labels;
   stage(2, "insertion to the biopsy site");
   InstrumentScenario along = in.instrument;
   along.tube = insertToSite(in, p);
@@ -460,6 +489,13 @@ void planTarget(const Inputs& in, const BreathingAnatomies* anatomies,
       in.airway.centerline, p.labels, along.tube->route(),
       tipCamera(reg.rotationSiteShape, tipFovDeg(in.render, p.spec), 0).rolled(p.rollZeroDeg));
   watch.lap("biopsy_depth");
+  if (options.render)
+    postViews(worker, drawing, views, "render_route",
+              [&in, &drawing, route = p.route](PendingViews& v) {
+                v.route = routeViews(in.airway, *drawing.airway, in.render, *drawing.renderer,
+                                     v.labels, route, v.lesion);
+              });
+  watch.lap("route_views_post");  // inline: drawing them
 
   stage(3, "workspace");
   p.breathing = in.breathing;
@@ -469,6 +505,13 @@ void planTarget(const Inputs& in, const BreathingAnatomies* anatomies,
     p.workspace = shapesAtDepth(in.airway, along, p.biopsyDepthMm).shapes;
     watch.lap("workspace");
   }
+  if (options.render && !p.workspace.empty())  // none: the scans' InfeasibleError follows
+    postViews(worker, drawing, views, "render_overview",
+              [&in, &drawing, workspace = p.workspace, depth = p.biopsyDepthMm](PendingViews& v) {
+                v.overview = overviewView(in.airway, *drawing.airway, in.render, *drawing.renderer,
+                                          v.labels, workspace, v.lesion, depth);
+              });
+  watch.lap("overview_post");  // inline: drawing it
 
   stage(4, "scans");
   scanWorkspace(in, tip, p);
@@ -486,21 +529,27 @@ void planTarget(const Inputs& in, const BreathingAnatomies* anatomies,
   watch.lap("needle_sites");
 
   stage(6, "views");
-  worker.wait();  // the renderer and the registration's pictures (or their errors)
-  watch.lap("registration_wait");
   if (options.render) {
-    const std::shared_future<void> views = worker.post([&] {
-      const auto t0 = Clock::now();
-      renderProtocolViews(in.airway, *drawing.airway, tip, in.render, *drawing.renderer,
-                          drawing.registration, p);
-      drawing.timingsMs.emplace_back(
-          "render", std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-    });
-    watch.lap("views_post");  // inline: drawing them
-    // Meanwhile scans.csv's text (the job touches p's views only, this p's scansCsvText).
+    std::vector<InstrumentShape> shapes;
+    for (const ProtocolNeedle& n : p.needles) shapes.push_back(p.workspace[n.representative]);
+    postViews(worker, drawing, views, "render_needles",
+              [&in, &drawing, tip, needles = p.needles, shapes = std::move(shapes),
+               roll = p.rollZeroDeg, fov = tipFovDeg(in.render, p.spec)](PendingViews& v) {
+                v.needles =
+                    needleViews(in.airway, *drawing.airway, tip, in.render, *drawing.renderer,
+                                v.labels, needles, shapes, roll, fov, v.lesion);
+              });
+    watch.lap("needle_views_post");  // inline: drawing them
+    // Meanwhile scans.csv's text.
     p.scansCsvText = scansCsv(p.scans);
     watch.lap("scans_csv");
-    views.get();
+  }
+  worker.wait();  // the renderer, the registration's pictures and this target's (or their errors)
+  if (options.render) {
+    p.views.push_back(carinaView(drawing.registration, p));
+    p.views.push_back(std::move(*views->overview));
+    for (ProtocolView& v : views->needles) p.views.push_back(std::move(v));
+    p.routeViews = std::move(views->route);
   }
   if (drawing.registration.image) p.rollImageDeg = drawing.registration.image->rollDeg;
   watch.lap("views_wait");
