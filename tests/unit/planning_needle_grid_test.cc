@@ -69,8 +69,10 @@ TEST(PlanningNeedleGrid, ScansCsvRoundTrips) {
   EXPECT_EQ(scansCsv(s).substr(0, 34), "alpha_deg,beta_deg,d_mm,viewpoint\n");
 }
 
-// scans.csv's rows are formatted with std::to_chars: byte for byte what "%.6f,%.6f,%.6f,%d"
-// prints, on random doubles, rounding ties, signed zeros, tiny and huge values.
+// scans.csv's rows are formatted with std::to_chars, or from the integer k for a quantized
+// value (the double nearest k / 1e6): byte for byte what "%.6f,%.6f,%.6f,%d" prints, on random
+// doubles, rounding ties, signed zeros, tiny and huge values, and quantized values of every
+// magnitude up to and beyond the integer path's bound (1e9).
 TEST(PlanningNeedleGrid, ScansCsvRowsArePrintfsBytes) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> angle(-180, 180), exponent(-12, 300);
@@ -79,6 +81,12 @@ TEST(PlanningNeedleGrid, ScansCsvRowsArePrintfsBytes) {
   for (int i = 0; i < 3000; ++i) values.push_back(angle(rng));
   for (int i = 0; i < 300; ++i) values.push_back((i % 2 ? -1 : 1) * std::pow(10.0, exponent(rng)));
   for (int i = 0; i < 300; ++i) values.push_back(quantizeMicro(angle(rng)));
+  std::uniform_real_distribution<double> magnitude(-8, 9.5);
+  for (int i = 0; i < 3000; ++i)
+    values.push_back(quantizeMicro((i % 2 ? -1 : 1) * std::pow(10.0, magnitude(rng))));
+  for (double v : {quantizeMicro(-1e-8), quantizeMicro(-4.9e-7), quantizeMicro(999999999.999999),
+                   quantizeMicro(-999999999.999999), 1e9, -1e9, quantizeMicro(1e9 + 0.5)})
+    values.push_back(v);
   Scans s;
   std::string expected = "alpha_deg,beta_deg,d_mm,viewpoint\n";
   std::vector<char> line(1100);
