@@ -344,31 +344,66 @@ CapsuleUnionStats rasterizeCapsuleUnion(const std::vector<Capsule>& capsules, Sd
   const int nz = grid.dims.z();
   std::vector<std::vector<std::int64_t>> coveredBySlab(nz);
   std::vector<long> insideBySlab(nz, 0);
+  // Per 8 x 8 square of a value brick's layer, the capsules that can own a
+  // node there first (those within 1 mm of its centre's square, plus
+  // half its diagonal): a node inside owned by one of them has the same
+  // owner as among its index cell's capsules (every capsule it is inside
+  // is among both, in the same order; the rest are farther), so only a
+  // node none of them holds is looked up as before.
+  constexpr int kBits = SdfGrid::kBrickBits, kMask = SdfGrid::kBrickMask;
+  const double halfSquare = std::sqrt(2.0) * 0.5 * kMask * grid.spacing;
   parallelTasks(nz, threads, [&](int k, int) {
-    std::vector<int> ids;
-    for (int j = 0; j < grid.dims.y(); ++j)
-      for (int i = 0; i < grid.dims.x(); ++i) {
+    std::vector<int> ids, mine;
+    const Eigen::Vector3i nb = grid.brickDims();
+    for (int bj = 0; bj < nb.y(); ++bj)
+      for (int bi = 0; bi < nb.x(); ++bi) {
         // A tile (+-band everywhere) has no node strictly inside the band.
-        if ((i & SdfGrid::kBrickMask) == 0 &&
-            grid.brickKind(grid.brickNumber(i >> SdfGrid::kBrickBits, j >> SdfGrid::kBrickBits,
-                                            k >> SdfGrid::kBrickBits)) != SdfGrid::Brick::kValues) {
-          i += SdfGrid::kBrickMask;
-          continue;
-        }
-        const float v = grid.at(i, j, k);
-        if (!(v < 0 && v > -grid.band)) continue;
-        ++insideBySlab[k];
-        const Eigen::Vector3d p = grid.voxelCenter(i, j, k);
-        index.near(p, 0, ids);
-        int owner = -1;
-        double deepest = INFINITY;
-        for (int id : ids) {
-          const double d = capsuleDistance(capsules[id], p);
-          if (d < deepest) deepest = d, owner = id;
-        }
-        if (owner >= 0 && index.covered(nearestWallPoint(capsules[owner], p), owner))
-          coveredBySlab[k].push_back(grid.index(i, j, k));
+        const std::size_t b = grid.brickNumber(bi, bj, k >> kBits);
+        if (grid.brickKind(b) != SdfGrid::Brick::kValues) continue;
+        const float* layer = grid.brickValues(b) + ((k & kMask) << (2 * kBits));
+        const int i0 = bi << kBits, j0 = bj << kBits;
+        const int ni = std::min(SdfGrid::kBrick, grid.dims.x() - i0),
+                  nj = std::min(SdfGrid::kBrick, grid.dims.y() - j0);
+        bool any = false;
+        for (int lj = 0; lj < nj; ++lj)
+          for (int li = 0; li < ni; ++li) {
+            const float v = layer[(lj << kBits) | li];
+            any |= v < 0 && v > -grid.band;
+          }
+        if (!any) continue;
+        const Eigen::Vector3d centre =
+            grid.voxelCenter(i0, j0, k) + 0.5 * kMask * grid.spacing * Eigen::Vector3d(1, 1, 0);
+        index.near(centre, halfSquare + 1, ids);
+        mine.clear();
+        for (int id : ids)
+          if (capsuleDistance(capsules[id], centre) < halfSquare + 1) mine.push_back(id);
+        for (int lj = 0; lj < nj; ++lj)
+          for (int li = 0; li < ni; ++li) {
+            const float v = layer[(lj << kBits) | li];
+            if (!(v < 0 && v > -grid.band)) continue;
+            ++insideBySlab[k];
+            const int i = i0 + li, j = j0 + lj;
+            const Eigen::Vector3d p = grid.voxelCenter(i, j, k);
+            int owner = -1;
+            double deepest = INFINITY;
+            for (int id : mine) {
+              const double d = capsuleDistance(capsules[id], p);
+              if (d < deepest) deepest = d, owner = id;
+            }
+            if (!(deepest < 0)) {  // as before: among the index cell's capsules
+              index.near(p, 0, ids);
+              owner = -1, deepest = INFINITY;
+              for (int id : ids) {
+                const double d = capsuleDistance(capsules[id], p);
+                if (d < deepest) deepest = d, owner = id;
+              }
+            }
+            if (owner >= 0 && index.covered(nearestWallPoint(capsules[owner], p), owner))
+              coveredBySlab[k].push_back(grid.index(i, j, k));
+          }
       }
+    // In node order (as a pass over the layer's rows would find them).
+    std::sort(coveredBySlab[k].begin(), coveredBySlab[k].end());
   });
   std::vector<std::int64_t> covered;
   for (int k = 0; k < nz; ++k) {

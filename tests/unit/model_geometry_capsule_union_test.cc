@@ -6,8 +6,11 @@
 // depend on the thread count.
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <random>
 
+#include "model/anatomy/branch_table.h"
+#include "model/anatomy/phantoms.h"
 #include "model/geometry/capsule_union_sdf.h"
 
 namespace endoguide {
@@ -155,6 +158,88 @@ TEST(CapsuleUnionSdf, SameForAnyThreadCount) {
   rasterizeCapsuleUnion(c.capsules, a, 1);
   rasterizeCapsuleUnion(c.capsules, b, 2);
   EXPECT_TRUE(sameValues(a, b));
+}
+
+// The capsule minimum as a loop over every voxel of each capsule's box
+// (no row intervals, no skipped runs), with the rasterizer's arithmetic:
+// along a row, |ap|^2 and ap . ab change by the same fixed steps from the
+// box's edge, so its values are the rasterizer's bit for bit.
+std::vector<float> perVoxelMinimum(const std::vector<Capsule>& capsules, const SdfGrid& grid) {
+  std::vector<float> v(std::size_t(grid.voxels()), grid.band);
+  const double h = grid.spacing, reach = grid.band + h;
+  for (const Capsule& c : capsules) {
+    const Eigen::Vector3d lo = c.a.cwiseMin(c.b) - Eigen::Vector3d::Constant(c.radius + reach);
+    const Eigen::Vector3d hi = c.a.cwiseMax(c.b) + Eigen::Vector3d::Constant(c.radius + reach);
+    const Eigen::Vector3i ilo =
+        ((lo - grid.origin) / grid.spacing).array().floor().cast<int>().max(0);
+    const Eigen::Vector3i ihi =
+        ((hi - grid.origin) / grid.spacing).array().ceil().cast<int>().min(grid.dims.array() - 1);
+    const Eigen::Vector3d ab = c.b - c.a;
+    const double len2 = std::max(ab.squaredNorm(), 1e-300), inv = 1 / len2;
+    const double far = c.radius + grid.band, far2 = far * far;
+    for (int k = ilo.z(); k <= ihi.z(); ++k)
+      for (int j = ilo.y(); j <= ihi.y(); ++j) {
+        const Eigen::Vector3d ap = grid.voxelCenter(ilo.x(), j, k) - c.a;
+        double dot = ap.dot(ab), n2 = ap.squaredNorm(), x = ap.x();
+        for (int i = ilo.x(); i <= ihi.x(); ++i) {
+          const double t = std::clamp(dot * inv, 0.0, 1.0);
+          const double d2 = n2 - t * (2 * dot - t * len2);
+          if (d2 < far2) {
+            const float d = std::max(float(std::sqrt(std::max(d2, 0.0)) - c.radius), -grid.band);
+            float& out = v[std::size_t(grid.index(i, j, k))];
+            out = std::min(out, d);
+          }
+          dot += h * ab.x();
+          n2 += h * (2 * x + h);
+          x += h;
+        }
+      }
+  }
+  return v;
+}
+
+std::vector<Capsule> realTreeCapsules(Eigen::Vector3d& lo, Eigen::Vector3d& hi) {
+  const CenterlineGraph tree = readBranchTable(builtinTreePath());
+  std::vector<Capsule> capsules;  // as airwayFromCenterline makes them
+  lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
+  for (const Branch& b : tree.branches)
+    for (std::size_t i = 0; i + 1 < b.points.size(); ++i) {
+      const double r = std::max(b.radii[i], b.radii[i + 1]);
+      capsules.push_back({b.points[i], b.points[i + 1], r});
+      for (const Eigen::Vector3d& p : {b.points[i], b.points[i + 1]})
+        lo = lo.cwiseMin(p - Eigen::Vector3d::Constant(r)),
+        hi = hi.cwiseMax(p + Eigen::Vector3d::Constant(r));
+    }
+  return capsules;
+}
+
+// The rasterizer (row intervals, runs it skips, bricks, slabs on threads)
+// gives the per-voxel loop's values bit for bit: on the real tree at 1 mm
+// and on a few random knots of capsules (another spacing, one and two threads).
+TEST(CapsuleMinimum, RealTreeIsThePerVoxelLoopsBitForBit) {
+  Eigen::Vector3d lo, hi;
+  const std::vector<Capsule> capsules = realTreeCapsules(lo, hi);
+  ASSERT_GT(capsules.size(), 1000u);
+  for (double h : {1.0}) {
+    SdfGrid grid = makeGrid(lo, hi, h, 8.0f);
+    rasterizeCapsules(capsules, grid, 2);
+    const std::vector<float> want = perVoxelMinimum(capsules, grid), got = denseValues(grid);
+    ASSERT_EQ(want.size(), got.size());
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < want.size(); ++i) differ += std::memcmp(&want[i], &got[i], 4) != 0;
+    EXPECT_EQ(differ, 0u) << "spacing " << h;
+  }
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-10, 10), r(0.2, 4);
+  for (int trial = 0; trial < 6; ++trial) {
+    std::vector<Capsule> knot;
+    for (int i = 0; i < 12; ++i)
+      knot.push_back({{u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng)}, r(rng)});
+    SdfGrid grid = makeGrid({-14, -14, -14}, {14, 14, 14}, 0.37, 3.0f);
+    rasterizeCapsules(knot, grid, 1 + trial % 2);
+    const std::vector<float> want = perVoxelMinimum(knot, grid), got = denseValues(grid);
+    EXPECT_EQ(0, std::memcmp(want.data(), got.data(), 4 * want.size())) << "knot " << trial;
+  }
 }
 
 }  // namespace
