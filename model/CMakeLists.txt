@@ -23,8 +23,6 @@ find_package(ZLIB REQUIRED)  # ct_header_limits: the header of a .nii.gz
 target_link_libraries(endoguide_ct PRIVATE ${VTK_LIBRARIES} gdcmMSFF ZLIB::ZLIB)
 target_include_directories(endoguide_ct PRIVATE ${GDCM_INCLUDE_DIRS})
 target_link_libraries(endoguide_instrument PRIVATE ${VTK_LIBRARIES})    # instrument_vtp
-find_package(zstd REQUIRED)  # Debian libzstd-dev: the anatomy cache's files (scenario/anatomy_cache)
-target_link_libraries(endoguide_scenario PRIVATE zstd::libzstd_shared)
 
 add_library(endoguide_model INTERFACE)
 target_link_libraries(endoguide_model INTERFACE endoguide_scenario)

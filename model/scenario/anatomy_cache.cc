@@ -4,7 +4,6 @@
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include <zstd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -507,7 +506,7 @@ fs::path anatomyCacheFile(const fs::path& dir, const std::string& key) {
 
 // The file: a header (magic, format, key, the grid's voxel count, band and
 // budget bytes, the sections' sizes) with its own XXH64, then the payload
-// (zstd: source, SDF lattice and brick kinds, centerline, landmarks,
+// (as it is: source, SDF lattice and brick kinds, centerline, landmarks,
 // surface, proximal extension and its note), zeros up to a multiple of
 // kLiteralAlign bytes, then the SDF's value bricks as they are; the sections'
 // checksum is the XXH64 of the XXH64s of (payload + zeros) and of each
@@ -585,14 +584,9 @@ EncodedAirway encodeParts(const Airway& a, const std::string& fullKey) {
   writeProximal(payload, a.proximal);
   payload.str(a.proximalNote);  // not buildMs: a timing (a hit sets it to the load's)
 
-  std::string z(ZSTD_compressBound(payload.s.size()), '\0');
-  ZSTD_CCtx* cctx = ZSTD_createCCtx();
-  ZSTD_CCtx_setParameter(cctx, ZSTD_c_compressionLevel, 3);
-  const std::size_t zn =
-      ZSTD_compress2(cctx, z.data(), z.size(), payload.s.data(), payload.s.size());
-  ZSTD_freeCCtx(cctx);
-  if (ZSTD_isError(zn)) throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(zn));
-  z.resize(zn);
+  // Stored as it is: zstd made it 25 -> 13.6 MB for the real tree, but its
+  // decompression was most of a warm load (it held the load's critical path).
+  std::string z = std::move(payload.s);
 
   Out file;
   file.s.append(kMagic, 8);
@@ -601,7 +595,6 @@ EncodedAirway encodeParts(const Airway& a, const std::string& fullKey) {
   file.pod(std::uint64_t(a.sdf.voxels()));
   file.pod(a.sdf.band);
   file.pod(a.sdfBudgetBytes);
-  file.pod(std::uint64_t(payload.s.size()));
   file.pod(std::uint64_t(z.size()));
   file.pod(std::uint64_t(e.bricks.size() * kBrickFloats));
   file.pod(xxh64(file.s));  // the header
@@ -643,37 +636,32 @@ Airway decode(std::string_view bytes, const std::string& fullKey,
   const auto n = head.pod<std::uint64_t>();
   const auto band = head.pod<float>();
   const auto budgetBytes = head.pod<double>();
-  const auto rawSize = head.pod<std::uint64_t>();
-  const auto zSize = head.pod<std::uint64_t>();
+  const auto payloadBytes = head.pod<std::uint64_t>();
   const auto literalCount = head.pod<std::uint64_t>();
   const std::size_t headerEnd = head.pos;
   if (head.pod<std::uint64_t>() != xxh64(bytes.substr(0, headerEnd))) badBytes("header checksum");
   const auto sum = head.pod<std::uint64_t>();
   // Sizes are now the writer's: bounded before anything is allocated.
-  if (n > std::uint64_t(kMaxSdfVoxels) || !std::isfinite(band) || rawSize > kMaxPayloadBytes ||
-      zSize > bytes.size() || literalCount / kBrickFloats > n || !(budgetBytes >= 0) ||
+  if (n > std::uint64_t(kMaxSdfVoxels) || !std::isfinite(band) || payloadBytes > kMaxPayloadBytes ||
+      payloadBytes > bytes.size() || literalCount / kBrickFloats > n || !(budgetBytes >= 0) ||
       !std::isfinite(budgetBytes))
     badBytes("sizes out of range");
-  const std::uint64_t pad = paddingBytes(head.pos + zSize);
-  if (bytes.size() - head.pos != zSize + pad + 4 * literalCount)
+  const std::uint64_t pad = paddingBytes(head.pos + payloadBytes);
+  if (bytes.size() - head.pos != payloadBytes + pad + 4 * literalCount)
     badBytes("file length does not match (truncated or extended)");
-  const std::string_view z = bytes.substr(head.pos, zSize + pad);
-  const std::string_view lit = bytes.substr(head.pos + zSize + pad);
+  const std::string_view z = bytes.substr(head.pos, payloadBytes + pad);
+  const std::string_view lit = bytes.substr(head.pos + payloadBytes + pad);
 
   // The checksum runs on two threads (this one joins in when the rest is
-  // done); the decompression, the parsing and the bricks run first beside
-  // it. Every read of the payload is bounded, and a mismatch discards it
-  // all before anything is returned.
+  // done); the parsing and the bricks run first beside it. Every read of the payload is bounded,
+  // and a mismatch discards it all before anything is returned.
   Airway a;
   std::string failed;
   const auto parse = [&] {
     try {
-      if (ZSTD_getFrameContentSize(z.data(), zSize) != rawSize)
-        badBytes("payload size does not match");
-      std::string raw(rawSize, '\0');
-      const std::size_t got = ZSTD_decompress(raw.data(), raw.size(), z.data(), zSize);
-      if (ZSTD_isError(got) || got != rawSize) badBytes("payload does not decompress");
-      In in{{raw}};
+      for (const char c : z.substr(payloadBytes))
+        if (c != 0) badBytes("padding is not zeros");
+      In in{{z.substr(0, payloadBytes)}};
       a.source = in.str();
       const SdfBricks sdf = readSdf(in, n, literalCount);
       a.centerline = readGraph(in);
@@ -681,7 +669,7 @@ Airway decode(std::string_view bytes, const std::string& fullKey,
       a.surface = readMesh(in);
       a.proximal = readProximal(in);
       a.proximalNote = in.str();
-      if (in.pos != raw.size()) badBytes("payload has trailing bytes");
+      if (in.pos != payloadBytes) badBytes("payload has trailing bytes");
       // The build refuses a grid beyond the memory budget (chooseSpacing): a
       // file is used only where the build would have passed (its estimate,
       // or every brick if it made none), else it builds (and fails as it

@@ -17,9 +17,10 @@
 //
 // File: a header (magic "EGAIRWAY", format, the whole key, the grid's
 // voxel count, band and the build's memory estimate, section sizes) with its
-// XXH64; then the payload (zstd: every field of the Airway but the SDF's
-// values, and the SDF's lattice with one kind byte per 8^3 brick: a +band
-// tile, a -band tile or values), zeros up to a 4 KiB boundary; then the value
+// XXH64; then the payload (as it is, not compressed: every field of the
+// Airway but the SDF's values, and the SDF's lattice with one kind byte per
+// 8^3 brick: a +band tile, a -band tile or values), zeros up to a 4 KiB
+// boundary (checked to be zeros); then the value
 // bricks as they are (512 floats each; distances do not compress). The
 // sections' checksum: XXH64 of the XXH64s of the payload and of each 4 MiB
 // of bricks (two threads check it). A file that is short, long, foreign
@@ -49,7 +50,8 @@
 namespace endoguide {
 
 inline constexpr std::int64_t kDefaultAnatomyCacheBytes = std::int64_t(2) << 30;  // 2 GiB
-inline constexpr std::uint32_t kAnatomyCacheFormat = 3;  // 2: the SDF as bricks; 3: read in place
+// 2: the SDF as bricks; 3: read in place; 4: the payload not compressed
+inline constexpr std::uint32_t kAnatomyCacheFormat = 4;
 
 struct AnatomyCacheSettings {
   bool enabled = false;                               // the library default; the app turns it on

@@ -126,9 +126,10 @@ TEST(AnatomyCache, FileRoundTripKeepsEveryField) {
   EXPECT_EQ(a.proximalNote, b.proximalNote);
   EXPECT_EQ(a.source, b.source);
   // Mostly +-band: the file is far smaller than the dense grid (at 1.5 mm the
-  // 8 mm band fills a quarter of the bricks), and about the bricks' values.
+  // 8 mm band fills a quarter of the bricks), and about the bricks' values
+  // plus the payload (not compressed: ~9.5 MiB here, mostly the surface).
   EXPECT_LT(file.size(), std::size_t(a.sdf.voxels()) * 4 / 2);
-  EXPECT_LT(file.size(), a.sdf.valueBricks() * SdfGrid::kBrickVoxels * 4 + (8u << 20));
+  EXPECT_LT(file.size(), a.sdf.valueBricks() * SdfGrid::kBrickVoxels * 4 + (12u << 20));
 }
 
 TEST(AnatomyCache, SdfBricksRoundTripAnyValuesBitForBit) {
