@@ -5,6 +5,7 @@
 
 #include <random>
 
+#include "model/geometry/rotation_between.h"
 #include "planning/protocol_views.h"
 #include "render/render_settings.h"
 #include "render/renderer.h"
@@ -25,7 +26,7 @@ InstrumentShape shapeAlong(const std::vector<Eigen::Vector3d>& points, double ji
     const Eigen::Vector3d d = next - at;
     if (d.norm() < 1) continue;
     Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
-    f.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), d).toRotationMatrix();
+    f.linear() = rotationBetween(Eigen::Vector3d::UnitZ(), d).toRotationMatrix();
     f.translation() = at;
     s.worldFromLink.push_back(f);
     s.length.push_back(d.norm());
