@@ -3,8 +3,6 @@
 // 9.1 in its own process under Xvfb in the same run, and a 240-step
 // insertion movie (simulation, rendering, encoding).
 #include <benchmark/benchmark.h>
-#include <linux/perf_event.h>
-#include <sys/syscall.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -29,6 +27,7 @@
 #include "render/fxaa.h"
 #include "render/insertion_movie.h"
 #include "render/renderer.h"
+#include "tests/bench/instruction_counter.h"
 
 namespace endoguide {
 namespace {
@@ -98,37 +97,8 @@ BENCHMARK(BM_TipView512RealTree)
 // calling thread and that is the whole render work, whatever the load;
 // minstr, its instructions per frame in millions (where perf events are
 // allowed), is the same under any load.
-// This thread's user-space instruction count (perf_event_open), -1 where the
-// kernel does not allow it, with the threads it starts after the counter
-// (inherit: the FXAA's second half, render/fxaa.h): with LP_NUM_THREADS=0 the
-// whole render work, and unlike time the same under any load.
-class InstructionCounter {
- public:
-  InstructionCounter() {
-    perf_event_attr a{};
-    a.size = sizeof a;
-    a.type = PERF_TYPE_HARDWARE;
-    a.config = PERF_COUNT_HW_INSTRUCTIONS;
-    a.exclude_kernel = 1;
-    a.exclude_hv = 1;
-    a.inherit = 1;
-    fd_ = int(syscall(SYS_perf_event_open, &a, 0, -1, -1, 0));
-  }
-  ~InstructionCounter() {
-    if (fd_ >= 0) close(fd_);
-  }
-  InstructionCounter(const InstructionCounter&) = delete;
-  InstructionCounter& operator=(const InstructionCounter&) = delete;
-  long long read() const {
-    long long n = -1;
-    if (fd_ < 0 || ::read(fd_, &n, sizeof n) != sizeof n) return -1;
-    return n;
-  }
-
- private:
-  int fd_ = -1;
-};
-
+// The instruction counter inherits threads (tests/bench/instruction_counter.h): with
+// LP_NUM_THREADS=0 the whole render work (FXAA's second half included).
 void BM_TipViewLookRealTree(benchmark::State& state) {
   RealTree& t = tree();
   const int w = int(state.range(0)), h = int(state.range(1));
@@ -173,7 +143,7 @@ void BM_TipViewLookRealTree(benchmark::State& state) {
     state.counters["ref_mean_diff"] = sumDiff / (3 * pixels);
   }
   long tris = 0;
-  const InstructionCounter instructions;
+  const InstructionCounter instructions(/*withThreads=*/true);
   const long long instr0 = instructions.read();
   const std::clock_t cpu0 = std::clock();
   for (auto _ : state)
@@ -229,7 +199,7 @@ void BM_FxaaRealTree(benchmark::State& state) {
     changed += cv::countNonZero(d);
   }
   cv::Mat out;
-  const InstructionCounter instructions;
+  const InstructionCounter instructions(/*withThreads=*/true);
   const long long instr0 = instructions.read();
   for (auto _ : state)
     for (const cv::Mat& f : frames) {
