@@ -189,11 +189,14 @@ struct GeometryFilter {
   // Smallest -sdf over points of the end zone [z0, l]: rims every <= kPointMm
   // along z, the face disc (z = l) in rings; with `faceOnly` just the face.
   // `at` (if given) receives the point of smallest clearance. With `early`
-  // it returns at the first point outside (a negative value).
+  // it returns at the first point outside (a negative value). `bound`: a
+  // clearance known elsewhere (the rest of a shape): the result is
+  // min(bound, the end zone's), and `at` is set only at a point below it, so
+  // a point whose cell stays above it is not interpolated.
   double endZoneClearance(const Eigen::Vector3d& base, const Eigen::Matrix3d& R, double z0,
                           double length, double radius, Eigen::Vector3d* at, bool early,
-                          bool faceOnly = false) const {
-    double best = INFINITY;
+                          bool faceOnly = false, double bound = INFINITY) const {
+    double best = bound;
     // A point skipped by `cells` has -sdf > best: it would change neither
     // best nor `at`, and is not outside while best >= 0.
     SdfCellMin cells(*sdf);

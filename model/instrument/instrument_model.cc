@@ -136,9 +136,10 @@ InstrumentShape shapeOf(const Prepared& pr, const std::vector<JointChoice>& path
     const double body = tip ? std::max(0.0, L.length[i] - L.radius[i]) : L.length[i];
     double clearance =
         body > 0 ? geo.clearance(f.top, g.rotation.col(2), body, L.radius[i]) : INFINITY;
+    // The end zone's clearance matters only below the rest of the shape's.
     if (tip)
-      clearance = std::min(clearance, geo.endZoneClearance(f.top, g.rotation, body, L.length[i],
-                                                           L.radius[i], nullptr, false));
+      clearance = geo.endZoneClearance(f.top, g.rotation, body, L.length[i], L.radius[i], nullptr,
+                                       false, false, std::min(shape.minClearance, clearance));
     shape.minClearance = std::min(shape.minClearance, clearance);
     f = g;
   }

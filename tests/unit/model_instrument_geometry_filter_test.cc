@@ -50,7 +50,8 @@ TEST(ModelInstrumentGeometryFilter, UnitCircleFromManyThreads) {
 
 // Flat ends all over the lung phantom, near and through its walls, of the
 // GIF-100's size and smaller: endZoneInside is endZoneClearance(early) >= 0
-// and the clearance over every point >= 0, every time.
+// and the clearance over every point >= 0, every time; the clearance with a
+// bound is min(bound, the clearance without), found at the same point.
 TEST(ModelInstrumentGeometryFilter, EndZoneInsideIsTheClearanceOverEveryPoint) {
   AirwayOptions o;
   o.sdfSpacing = 1.5;
@@ -85,7 +86,19 @@ TEST(ModelInstrumentGeometryFilter, EndZoneInsideIsTheClearanceOverEveryPoint) {
     const double z0 = std::max(0.0, length - radius);
     const bool inside = g.endZoneInside(base, R, z0, length, radius);
     EXPECT_EQ(inside, g.endZoneClearance(base, R, z0, length, radius, nullptr, true) >= 0) << q;
-    EXPECT_EQ(inside, g.endZoneClearance(base, R, z0, length, radius, nullptr, false) >= 0) << q;
+    Eigen::Vector3d where(NAN, NAN, NAN);
+    const double full = g.endZoneClearance(base, R, z0, length, radius, &where, false);
+    EXPECT_EQ(inside, full >= 0) << q;
+    // With a bound: min(bound, full) bit for bit, the same point when below it.
+    for (double bound : {full - 0.5, full, std::nextafter(full, INFINITY), full + 0.5, -1.0, 2.0,
+                         double(INFINITY)}) {
+      Eigen::Vector3d atBound(NAN, NAN, NAN);
+      const double c =
+          g.endZoneClearance(base, R, z0, length, radius, &atBound, false, false, bound);
+      EXPECT_TRUE(sameBits(c, std::min(bound, full))) << q << " " << bound;
+      if (full < bound) EXPECT_EQ(std::memcmp(where.data(), atBound.data(), sizeof where), 0) << q;
+      if (!(full < bound)) EXPECT_TRUE(std::isnan(atBound.x())) << q;
+    }
     (inside ? in : out) += 1;
   }
   EXPECT_GT(in, 600) << out;
