@@ -10,6 +10,7 @@
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <map>
 #include <mutex>
@@ -72,6 +73,27 @@ BENCHMARK(BM_ApproxFst_Gif100_LungPhantom)
     ->Repetitions(5)
     ->ReportAggregatesOnly(true);
 
+// FNV-1a (32 bits: exact as a counter) over the bits of every step's depth,
+// calls and shapes (energies, min clearance, link frames): equal hashes,
+// bit for bit the same insertion (before and after a change).
+std::uint32_t resultHash(const InsertionResult& r) {
+  std::uint32_t h = 2166136261u;
+  auto add = [&](const void* p, std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i)
+      h = (h ^ static_cast<const unsigned char*>(p)[i]) * 16777619u;
+  };
+  for (const InsertionStep& s : r.steps) {
+    add(&s.depthMm, sizeof s.depthMm);
+    add(&s.result.recursiveCalls, sizeof s.result.recursiveCalls);
+    for (const InstrumentShape& shape : s.result.shapes) {
+      add(&shape.energy, sizeof shape.energy);
+      add(&shape.minClearance, sizeof shape.minClearance);
+      for (const Eigen::Isometry3d& f : shape.worldFromLink) add(f.data(), sizeof(double) * 16);
+    }
+  }
+  return h;
+}
+
 void BM_ContinuousInsertion_Gif100_140_380(benchmark::State& state) {
   const LungCase& c = lung();
   ModelParams p = c.params;
@@ -84,6 +106,7 @@ void BM_ContinuousInsertion_Gif100_140_380(benchmark::State& state) {
   state.counters["shapes"] = double(r.steps.size() - (r.stuck ? 1 : 0));
   state.counters["last_reachable_mm"] = r.lastReachableMm;
   state.counters["calls"] = double(r.recursiveCalls);
+  state.counters["result_hash"] = double(resultHash(r));
 }
 BENCHMARK(BM_ContinuousInsertion_Gif100_140_380)
     ->Arg(1)
