@@ -1,7 +1,9 @@
 #include "model/instrument/fst.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cstring>
+#include <memory>
 
 namespace endoguide {
 
@@ -85,6 +87,81 @@ bool sameBits(const M& a, const M& b) {
 
 }  // namespace
 
+std::uint64_t newFilterMemoId() {
+  static std::atomic<std::uint64_t> last{0};
+  return ++last;
+}
+
+namespace {
+
+// Remembered geometry filter answers of one thread: direct-mapped slots keyed
+// by the filter's inputs, bit for bit, and the memo id (a slot of another id
+// is empty). A depth of the continuous insertion asks ~300 distinct links, a
+// quarter of its filter calls again (the v trees' straight links, the hint's
+// seed search, a rerun without the hint).
+class FilterMemo {
+ public:
+  // The slot for a key of N doubles: its answer if remembered (`known`), else where to store it.
+  template <int N>
+  struct Slot {
+    std::uint64_t id = 0;
+    double key[N];
+    bool inside = false;
+  };
+  template <int N>
+  static Slot<N>& find(Slot<N>* slots, std::uint64_t id, const double (&key)[N], bool& known) {
+    std::uint64_t h = id, b;
+    for (int i = 0; i < N; ++i) {
+      std::memcpy(&b, &key[i], sizeof b);
+      h = (h ^ b) * 0x9E3779B97F4A7C15ull;
+    }
+    Slot<N>& s = slots[(h >> 40) & (kSlots - 1)];
+    known = s.id == id && std::memcmp(s.key, key, sizeof key) == 0;
+    return s;
+  }
+  static constexpr int kSlots = 1024;
+  Slot<8> shaft[kSlots];  // base, axis, length, radius
+  Slot<14> tip[kSlots];   // base, frame (the flat face needs x and y), length, radius
+};
+
+FilterMemo& threadMemo() {
+  thread_local std::unique_ptr<FilterMemo> memo = std::make_unique<FilterMemo>();
+  return *memo;
+}
+
+template <int N, class Test>
+bool remembered(FilterMemo::Slot<N>* slots, std::uint64_t id, const double (&key)[N],
+                const Test& test) {
+  bool known;
+  FilterMemo::Slot<N>& s = FilterMemo::find(slots, id, key, known);
+  if (known) return s.inside;
+  s.inside = test();
+  s.id = id;
+  std::memcpy(s.key, key, sizeof key);
+  return s.inside;
+}
+
+}  // namespace
+
+bool FstSearch::fits(int link, const Eigen::Vector3d& top, const Eigen::Matrix3d& rotation) const {
+  const FstProblem& pr = *problem_;
+  const LinkLayout& L = *pr.layout;
+  const double length = L.length[link], radius = L.radius[link];
+  if (link + 1 == L.links()) {  // the distal link ends in a flat face (Def. 1.4.7)
+    auto test = [&] { return pr.geometry.insideFlatEnd(top, rotation, length, radius); };
+    if (pr.memo == 0) return test();
+    const double* R = rotation.data();
+    const double key[14] = {top[0], top[1], top[2], R[0], R[1], R[2],   R[3],
+                            R[4],   R[5],   R[6],   R[7], R[8], length, radius};
+    return remembered(threadMemo().tip, pr.memo, key, test);
+  }
+  const Eigen::Vector3d z = rotation.col(2);
+  auto test = [&] { return pr.geometry.inside(top, z, length, radius); };
+  if (pr.memo == 0) return test();
+  const double key[8] = {top[0], top[1], top[2], z[0], z[1], z[2], length, radius};
+  return remembered(threadMemo().shaft, pr.memo, key, test);
+}
+
 bool FstSearch::onStraightChain(int r, const Eigen::Matrix3d& rotation,
                                 const Eigen::Vector3d& top) const {
   return chainFrom_ >= 0 && r >= chainFrom_ && r < chainEnd_ && sameBits(top, chainTop_[r]) &&
@@ -111,12 +188,8 @@ bool FstSearch::straightFails(int r) {
     const JointTable& t = *pr.joints->table[L.table[link]];
     next.noalias() = rotation * t.rotation[0];
     const Eigen::Vector3d z = next.col(2);
-    const double length = L.length[link], radius = L.radius[link];
-    const bool tip = link + 1 == L.links();
-    if (!(tip ? pr.geometry.insideFlatEnd(top, next, length, radius)
-              : pr.geometry.inside(top, z, length, radius)))
-      return true;
-    top = top + length * z;
+    if (!fits(link, top, next)) return true;
+    top = top + L.length[link] * z;
     rotation = next;
   }
   chainEnd_ = count_;
@@ -144,10 +217,9 @@ bool FstSearch::recurse(int r) {
   const int tableIndex = L.table[link];
   const JointTable& t = *pr.joints->table[tableIndex];
   const std::vector<JointChoice>& choices = pr.joints->choices[tableIndex];
-  const double length = L.length[link], radius = L.radius[link];
+  const double length = L.length[link];
   const Eigen::Vector3d z0 = f.rotation.col(2);
   const bool last = r + 1 == count_;
-  const bool tip = link + 1 == L.links();  // the distal link ends in a flat face (Def. 1.4.7)
   bool attached = false;
   for (const JointChoice c : choices) {
     const double bent = f.energy + pr.alpha * t.kappa2[c];
@@ -162,9 +234,7 @@ bool FstSearch::recurse(int r) {
     // rotation bit for bit, passed there: the same test, not run again.
     const bool known = c == 0 && onStraightChain(r, f.rotation, f.top) &&
                        sameBits(g.rotation, chainRotation_[r + 1]);
-    if (!known && !(tip ? pr.geometry.insideFlatEnd(f.top, g.rotation, length, radius)
-                        : pr.geometry.inside(f.top, z, length, radius)))
-      continue;  // geometry filter (Alg. 1.8)
+    if (!known && !fits(link, f.top, g.rotation)) continue;  // geometry filter (Alg. 1.8)
     g.top = f.top + length * z;
     path_[r] = c;
     if (last) {

@@ -7,6 +7,7 @@
 // (the workspace), kept as joint choices. Frames live in arrays indexed by
 // depth, so the recursion allocates nothing.
 #include <Eigen/Core>
+#include <cstdint>
 #include <vector>
 
 #include "model/instrument/bounding_tube.h"
@@ -58,7 +59,15 @@ struct FstProblem {
   // at the ceiling is still found (an earlier tree wins a tie). Exact for
   // the driver's result: see segmentStep in fst_approx.cc.
   double ceiling = INFINITY;
+  // Geometry filter answers are remembered per thread under this id (0:
+  // none): one id per `geometry` (SDF and spacing; links and depths may
+  // change, keys hold each link's inputs), never reused. A remembered answer
+  // is the one the filter gives for the same bits of base, axes, length, radius.
+  std::uint64_t memo = 0;
 };
+
+// A fresh FstProblem::memo id (thread-safe, never 0, never repeated).
+std::uint64_t newFilterMemoId();
 
 // Attaches link `link` of the layout to `from` through joint choice c, with
 // no filter (replaying a path).
@@ -83,6 +92,9 @@ class FstSearch {
 
  private:
   bool recurse(int r);
+  // The geometry filter for link `link` from `top` with frame `rotation`
+  // (its axis z = rotation.col(2)), remembered under problem_->memo.
+  bool fits(int link, const Eigen::Vector3d& top, const Eigen::Matrix3d& rotation) const;
   void offer(double energy);
   // Does the all-straight continuation of frames_[r] fail a filter? Replays
   // recurse()'s arithmetic for choice 0, so it decides as recurse() would.

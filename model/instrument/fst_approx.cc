@@ -43,6 +43,7 @@ FstProblem problemFor(const FstSetup& setup, const FstJoints& joints, int first,
   pr.selectivity = selectivity;
   pr.budget = budget;
   pr.bendBound = setup.bendBound;
+  pr.memo = setup.memo;
   return pr;
 }
 

@@ -11,6 +11,7 @@
 // best partial instruments (ranked by their best tentacle's total energy),
 // the closure keeps pLast; p = 1 is Alg. 1.2 exactly, p = 1 with pLast = 7
 // the "p for the last segment only" of Section 1.5.2.
+#include <cstdint>
 #include <vector>
 
 #include "model/instrument/fst.h"
@@ -36,7 +37,8 @@ struct FstSetup {
   const BoundingTube* tube = nullptr;
   double alpha = 1, beta = 1;
   int threads = 0;
-  bool bendBound = true;  // FstProblem::bendBound; at p = 1 also FstProblem::hint from the tail
+  bool bendBound = true;   // FstProblem::bendBound; at p = 1 also FstProblem::hint from the tail
+  std::uint64_t memo = 0;  // FstProblem::memo (0: none): one id per geometry (SDF and spacing)
 };
 
 // Segments of a previous, shorter insertion that lie in the fixed shaft

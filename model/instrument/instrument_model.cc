@@ -88,11 +88,17 @@ void prepare(const Airway& airway, const EndoscopeSpec& spec, const ModelParams&
   }
   double minRadius = INFINITY;
   for (double r : out.layout.radius) minRadius = std::min(minRadius, r);
+  const double spacing = p.sampleSpacingMm > 0
+                             ? p.sampleSpacingMm
+                             : defaultSampleSpacing(minRadius, airway.sdf.spacing);
+  // The geometry filter's memo keys hold each link's own inputs (base, axes,
+  // length, radius): one id serves every depth with the same SDF and spacing.
+  if (!tablesReady || out.setup.geometry.sdf != &airway.sdf ||
+      !(out.setup.geometry.spacing == spacing))
+    out.setup.memo = newFilterMemoId();
   out.setup.layout = &out.layout;
   out.setup.geometry.sdf = &airway.sdf;
-  out.setup.geometry.spacing = p.sampleSpacingMm > 0
-                                   ? p.sampleSpacingMm
-                                   : defaultSampleSpacing(minRadius, airway.sdf.spacing);
+  out.setup.geometry.spacing = spacing;
   out.setup.tube = tube;
   out.setup.alpha = spec.alpha;
   out.setup.beta = spec.beta;
