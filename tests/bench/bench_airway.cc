@@ -3,11 +3,13 @@
 // query (<= 20 ns median; issue 17: bricks within ~1.5x of the dense grid).
 #include <benchmark/benchmark.h>
 
+#include <ctime>
 #include <random>
 
 #include "model/anatomy/airway.h"
 #include "model/anatomy/branch_table.h"
 #include "model/anatomy/phantoms.h"
+#include "tests/bench/instruction_counter.h"
 #include "tests/bench/peak_rss.h"
 
 namespace endoguide {
@@ -15,12 +17,17 @@ namespace {
 
 // Arguments: surface (0/1), spacing in 1/100 mm. peak_rss_MB is the
 // process's: run one spacing per process (--benchmark_filter) to read it.
+// ginstr: instructions a build in billions, its threads' included (the same
+// under any load, where perf events are allowed); cpu_s: CPU seconds a build.
 void BM_RealTreeAirway(benchmark::State& state) {
   const CenterlineGraph tree = readBranchTable(builtinTreePath());
   AirwayOptions options;
   options.sdfSpacing = double(state.range(1)) / 100;
   options.buildSurface = state.range(0) != 0;
   std::size_t triangles = 0, bytes = 0, voxels = 0;
+  const InstructionCounter instructions(/*withThreads=*/true);
+  const long long instr0 = instructions.read();
+  const std::clock_t cpu0 = std::clock();
   for (auto _ : state) {
     Airway airway = airwayFromCenterline(tree, "tree", options);
     triangles = airway.surface.triangles.size();
@@ -28,6 +35,9 @@ void BM_RealTreeAirway(benchmark::State& state) {
     voxels = std::size_t(airway.sdf.voxels());
     benchmark::DoNotOptimize(airway.sdf.at(0, 0, 0));
   }
+  const double n = double(state.iterations());
+  state.counters["cpu_s"] = double(std::clock() - cpu0) / CLOCKS_PER_SEC / n;
+  if (instr0 >= 0) state.counters["ginstr"] = double(instructions.read() - instr0) / n / 1e9;
   state.counters["triangles"] = double(triangles);
   state.counters["sdf_MB"] = double(bytes) / 1e6;
   state.counters["dense_MB"] = double(voxels) * 4 / 1e6;
