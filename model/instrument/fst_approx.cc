@@ -184,6 +184,15 @@ int subInstrumentCount(int n, int nPrime, int k, int closure) {
   return (n - c + k - 1) / k + 1;
 }
 
+int cacheableSegments(const LinkLayout& L, int nPrime, int k, int closure) {
+  const int n = L.links(), m = subInstrumentCount(n, nPrime, k, closure);
+  // h k + min(n', n - h k) = min(h k + n', n) grows with h: the cacheable
+  // segments are a prefix.
+  int h = 0;
+  while (h < m - 1 && h * k + std::min(nPrime, n - h * k) <= L.fixedLinks) ++h;
+  return h;
+}
+
 FstOutcome runExactFst(const FstSetup& setup, const ChainFrame& start, int selectivity,
                        long budget) {
   FstOutcome out;
@@ -211,7 +220,8 @@ FstOutcome runApproxFst(const FstSetup& setup, const ChainFrame& start, int nPri
   beam[0].frame = start;
   // Reuse the cached segments whose tentacles lie in the fixed shaft prefix.
   auto tentacle = [&](int h) { return std::min(nPrime, n - h * k); };
-  auto cacheable = [&](int h) { return h < m - 1 && h * k + tentacle(h) <= L.fixedLinks; };
+  const int cacheableCount = cacheableSegments(L, nPrime, k, closure);
+  auto cacheable = [&](int h) { return h < cacheableCount; };
   int h = 0;
   if (cache) {
     while (h < int(cache->beams.size()) && cacheable(h)) ++h;

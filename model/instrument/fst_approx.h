@@ -72,4 +72,11 @@ FstOutcome runApproxFst(const FstSetup& setup, const ChainFrame& start, int nPri
 // Sub-instrument count m (Eq. 1.9 with the closure's length c; c = n' by default), at least 1.
 int subInstrumentCount(int n, int nPrime, int k, int closure = 0);
 
+// How many segments of ~FST at layout L an ApproxCache keeps: segments
+// [0, count) are not the closure and their tentacles lie in the fixed shaft
+// prefix (a deeper layout's count is at least this one's). runApproxFst
+// reuses min(count, cached) segments and, unless stuck before, leaves the
+// cache holding `count` (it changes the cache only if cached != count).
+int cacheableSegments(const LinkLayout& L, int nPrime, int k, int closure = 0);
+
 }  // namespace endoguide

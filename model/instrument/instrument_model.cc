@@ -2,9 +2,14 @@
 
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <exception>
+#include <memory>
+#include <mutex>
 #include <sstream>
 
 #include "model/base/error.h"
+#include "model/base/parallel_tasks.h"
 #include "model/instrument/fst_approx.h"
 
 namespace endoguide {
@@ -77,11 +82,13 @@ void checkStart(const Airway& airway, const StartPose& start) {
     throw InputError("field 'start.position_mm': the start lies outside the lumen");
 }
 
+// `layout` (if given): layoutForDepth(spec, depth), moved from.
 void prepare(const Airway& airway, const EndoscopeSpec& spec, const ModelParams& p, double depth,
-             const StartPose& start, const BoundingTube* tube, Prepared& out, bool tablesReady) {
+             const StartPose& start, const BoundingTube* tube, Prepared& out, bool tablesReady,
+             LinkLayout* layout = nullptr) {
   checkModelParams(p, spec);
   checkStart(airway, start);
-  out.layout = layoutForDepth(spec, depth, "depth_mm");
+  out.layout = layout ? std::move(*layout) : layoutForDepth(spec, depth, "depth_mm");
   if (!tablesReady) {
     makeTables(spec, p, out);
     makeJoints(out, p, out.setup);
@@ -215,27 +222,117 @@ InsertionResult simulateInsertion(const Airway& airway, const EndoscopeSpec& spe
   // Check both ends before any work.
   layoutForDepth(spec, fromMm, "from_mm");
   layoutForDepth(spec, fromMm + (steps - 1) * stepMm, "to_mm");
-  InsertionResult out;
-  Prepared pr;
-  ApproxCache cache;
+  auto depthOf = [&](int i) { return fromMm + i * stepMm; };
+  // A depth's result depends only on the cache it starts from, and runApproxFst
+  // changes the cache only at a depth whose cacheable segment count differs
+  // from the cached one (cacheableSegments): such a depth `extends` it. Depth i
+  // starts from the cache after the last extending depth before it (needs[i],
+  // -1: the empty cache), as in a loop over the depths in order; depths
+  // between two extending ones are independent, so up to `threads` workers take
+  // depths in order, each waiting only for the extending depth it needs (taken
+  // before it, so running). The steps are kept in order up to the first stuck
+  // or failed depth: the same results, calls and errors on any thread count.
+  std::vector<LinkLayout> layouts(steps);  // each moved into its depth's Prepared
+  std::vector<int> needs(steps, -1);
+  std::vector<char> extends(steps, 0);
+  int cached = 0, lastExtending = -1;
   for (int i = 0; i < steps; ++i) {
-    const double depth = fromMm + i * stepMm;
-    const auto s0 = Clock::now();
-    prepare(airway, spec, params, depth, start, tube, pr, i > 0);
-    InsertionStep step;
-    step.depthMm = depth;
-    step.result = simulatePrepared(pr, params, &cache);
-    step.result.elapsedMs = msSince(s0);
-    out.recursiveCalls += step.result.recursiveCalls;
-    const bool stuck = step.result.stuck;
-    out.steps.push_back(std::move(step));
-    if (progress) progress(i, steps);
+    layouts[i] = layoutForDepth(spec, depthOf(i), "depth_mm");
+    if (params.method == ModelMethod::Exact) continue;
+    needs[i] = lastExtending;
+    const int count = cacheableSegments(layouts[i], params.nPrime, params.k, params.closureLinks);
+    if (count != cached) extends[i] = 1, lastExtending = i, cached = count;
+  }
+  std::vector<InsertionStep> done(steps);
+  std::vector<std::exception_ptr> failed(steps);
+  std::vector<char> finished(steps, 0);
+  std::vector<std::shared_ptr<const ApproxCache>> caches(steps);  // after extending depth i
+  std::exception_ptr progressError;  // what a progress call threw: the loop's error
+  std::mutex mutex;
+  std::condition_variable changed;
+  int next = 0, stop = steps, reported = 0;  // no depth >= stop is taken
+  const int workers = std::max(1, std::min(workerCount(params.threads), steps));
+  auto worker = [&](int, int) {
+    Prepared pr;
+    bool tablesReady = false;
+    // This worker's cache: the one after extending depth `mine` (-1: empty,
+    // -2: unknown), used in place while the next depth needs that one.
+    ApproxCache cache;
+    int mine = -1;
+    for (;;) {
+      int i;
+      std::shared_ptr<const ApproxCache> from;
+      {
+        std::unique_lock<std::mutex> lock(mutex);
+        if (next >= stop) return;
+        i = next++;
+        const int need = needs[i];
+        if (need != mine) {
+          changed.wait(lock, [&] { return i >= stop || need < 0 || caches[need]; });
+          if (i >= stop) return;
+          from = need >= 0 ? caches[need] : std::make_shared<const ApproxCache>();
+          mine = need;
+        }
+      }
+      InsertionStep step;
+      std::exception_ptr error;
+      std::shared_ptr<const ApproxCache> after;  // for other workers' depths (one worker: none)
+      try {
+        const auto s0 = Clock::now();
+        if (from) cache = *from;
+        prepare(airway, spec, params, depthOf(i), start, tube, pr, tablesReady, &layouts[i]);
+        tablesReady = true;
+        step.depthMm = depthOf(i);
+        step.result = simulatePrepared(pr, params, &cache);
+        step.result.elapsedMs = msSince(s0);
+        if (extends[i] && !step.result.stuck && workers > 1)
+          after = std::make_shared<const ApproxCache>(cache);
+      } catch (...) {
+        error = std::current_exception();
+      }
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        const bool last = error || step.result.stuck;
+        done[i] = std::move(step);
+        failed[i] = error;
+        finished[i] = 1;
+        if (last) {
+          stop = std::min(stop, i + 1);
+          mine = -2;  // perhaps changed part way
+        } else if (extends[i]) {
+          mine = i;
+          caches[i] = std::move(after);
+        }
+        // Progress in step order, for the steps kept. A progress call that
+        // throws ends the insertion there, as in the loop: no later depth is
+        // taken, and it is what simulateInsertion throws.
+        while (progress && !progressError && reported < stop && finished[reported] &&
+               !failed[reported]) {
+          try {
+            progress(reported++, steps);
+          } catch (...) {
+            progressError = std::current_exception();
+            stop = reported;
+          }
+        }
+      }
+      changed.notify_all();
+    }
+  };
+  parallelTasks(workers, params.threads, worker);
+  if (progressError) std::rethrow_exception(progressError);
+  InsertionResult out;
+  for (int i = 0; i < stop; ++i) {
+    if (failed[i]) std::rethrow_exception(failed[i]);
+    out.recursiveCalls += done[i].result.recursiveCalls;
+    const bool stuck = done[i].result.stuck;
+    out.steps.push_back(std::move(done[i]));
     if (stuck) {
       out.stuck = true;
-      out.stuckAtMm = depth;
+      out.stuckAtMm = depthOf(i);
       break;
     }
-    out.lastReachableMm = depth;
+    out.lastReachableMm = depthOf(i);
   }
   out.totalMs = msSince(t0);
   return out;
