@@ -16,13 +16,14 @@ namespace endoguide {
 
 namespace {
 
-// Luma of a BGR(A) tap (0..255 a channel) in 0..1.
+// Luma of a BGR(A) tap (0..255 a channel; RGB(A) if kBlue is 2) in 0..1.
+template <int kBlue>
 float luma(const float* bgr) {
-  return (0.114f * bgr[0] + 0.587f * bgr[1] + 0.299f * bgr[2]) / 255;
+  return (0.114f * bgr[kBlue] + 0.587f * bgr[1] + 0.299f * bgr[2 - kBlue]) / 255;
 }
 
 // Adds the bilinear tap at pixel position (x, y) (pixel centres at integers; x, y within 16 of
-// the picture), edges clamped, to `sum`: BGRA in 1/65536 of a level (8-bit weights, as
+// the picture), edges clamped, to `sum`: the 4 channels in 1/65536 of a level (8-bit weights, as
 // llvmpipe's filtering of 8-bit textures).
 void addTap(const cv::Mat& bgra, float x, float y, int* sum) {
   const int w = bgra.cols, h = bgra.rows;
@@ -39,8 +40,10 @@ void addTap(const cv::Mat& bgra, float x, float y, int* sum) {
   }
 }
 
-// Rows [y0, y1) of `bgr` (a copy of `bgra`'s colour) filtered, `padded` the luma with its border,
-// `edge` room for a row's flags. Allocates nothing (cannot throw on the second thread).
+// Rows [y0, y1) of `bgr` (a copy of `bgra`'s colour; `bgra` RGBA if kBlue is 2) filtered,
+// `padded` the luma with its border, `edge` room for a row's flags. Allocates nothing (cannot
+// throw on the second thread).
+template <int kBlue>
 void filterRows(const cv::Mat& bgra, const cv::Mat& padded, cv::Mat& bgr, int y0, int y1,
                 std::uint8_t* edge) {
   const int w = bgra.cols;
@@ -91,24 +94,28 @@ void filterRows(const cv::Mat& bgra, const cv::Mat& padded, cv::Mat& bgr, int y0
         a[c] = float(inner[c]) * (0.5f / 65536);
         b[c] = float(inner[c] + outer[c]) * (0.25f / 65536);
       }
-      const float lb = luma(b);
+      const float lb = luma<kBlue>(b);
       const float* pick = lb < lo || lb > hi ? a : b;
-      for (int c = 0; c < 3; ++c)
-        out[3 * x + c] = std::uint8_t(std::clamp(pick[c], 0.0f, 255.0f) + 0.5f);
+      for (int c = 0; c < 3; ++c)  // BGR out
+        out[3 * x + c] =
+            std::uint8_t(std::clamp(pick[c == 1 ? 1 : c ^ kBlue], 0.0f, 255.0f) + 0.5f);
     }
   }
 }
 
 }  // namespace
 
-void fxaaBgraToBgr(const cv::Mat& bgra, cv::Mat& bgr) {
+namespace {
+
+template <int kBlue>
+void fxaaToBgr(const cv::Mat& bgra, cv::Mat& bgr) {
   CHECK(bgra.type() == CV_8UC4);
-  cv::cvtColor(bgra, bgr, cv::COLOR_BGRA2BGR);
+  cv::cvtColor(bgra, bgr, kBlue ? cv::COLOR_RGBA2BGR : cv::COLOR_BGRA2BGR);
   const int w = bgra.cols, h = bgra.rows;
   if (w == 0 || h == 0) return;
   // 8-bit luma (0.299 R + 0.587 G + 0.114 B), one pixel of clamped border round it.
   cv::Mat gray, padded;
-  cv::cvtColor(bgra, gray, cv::COLOR_BGRA2GRAY);
+  cv::cvtColor(bgra, gray, kBlue ? cv::COLOR_RGBA2GRAY : cv::COLOR_BGRA2GRAY);
   cv::copyMakeBorder(gray, padded, 1, 1, 1, 1, cv::BORDER_REPLICATE);
   // The top half on a second thread where the process may use two (--threads), for pictures
   // of 256 x 256 and more (the thread costs ~0.05 ms). The filter runs while llvmpipe's threads
@@ -125,11 +132,21 @@ void fxaaBgraToBgr(const cv::Mat& bgra, cv::Mat& bgr) {
   } top;
   if (workerCount(0) >= 2 && std::int64_t(w) * h >= 256 * 256) {
     try {
-      top.thread = std::thread([&] { filterRows(bgra, padded, bgr, half, h, &edges[w]); });
+      top.thread = std::thread([&] { filterRows<kBlue>(bgra, padded, bgr, half, h, &edges[w]); });
     } catch (const std::system_error&) {  // no thread to be had: all rows here
     }
   }
-  filterRows(bgra, padded, bgr, 0, top.thread.joinable() ? half : h, edges.data());
+  filterRows<kBlue>(bgra, padded, bgr, 0, top.thread.joinable() ? half : h, edges.data());
+}
+
+}  // namespace
+
+void fxaaBgraToBgr(const cv::Mat& bgra, cv::Mat& bgr) {
+  fxaaToBgr<0>(bgra, bgr);
+}
+
+void fxaaRgbaToBgr(const cv::Mat& rgba, cv::Mat& bgr) {
+  fxaaToBgr<2>(rgba, bgr);
 }
 
 }  // namespace endoguide

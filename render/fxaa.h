@@ -17,5 +17,8 @@ namespace endoguide {
 // (rasterizing, the stencil); here the flat test is a few per pixel and only
 // the few edge pixels are filtered.
 void fxaaBgraToBgr(const cv::Mat& bgra, cv::Mat& bgr);
+// The same from RGBA (as llvmpipe keeps an RGBA8 renderbuffer: read back without a conversion),
+// into the same BGR bytes.
+void fxaaRgbaToBgr(const cv::Mat& rgba, cv::Mat& bgr);
 
 }  // namespace endoguide

@@ -143,7 +143,7 @@ struct Renderer::Impl {
   GLuint ringed = 0, ringless = 0;
   std::vector<GLsizei> counts;
   std::vector<const void*> offsets;
-  cv::Mat bgra;
+  cv::Mat rgba;
   std::optional<cv::Rect> window;                // pixels: draw and read back only this
   std::vector<Eigen::AlignedBox2d> windowParts;  // NDC: the airway chunks drawn must overlap one
   // renderOverCachedAirway's picture of the bare airway and what it was drawn for.
@@ -484,12 +484,14 @@ struct Renderer::Impl {
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     const cv::Rect rect = window ? *window : cv::Rect(0, 0, w, h);
     CHECK(rect.x >= 0 && rect.y >= 0 && rect.x + rect.width <= w && rect.y + rect.height <= h);
-    bgra.create(rect.height, rect.width, CV_8UC4);
-    glReadPixels(rect.x, rect.y, rect.width, rect.height, GL_BGRA, GL_UNSIGNED_BYTE, bgra.data);
+    rgba.create(rect.height, rect.width, CV_8UC4);
+    // RGBA, the renderbuffer's own order in llvmpipe: a copy (BGRA was converted pixel by pixel
+    // on this thread: ~0.3 ms, 0.85 M instructions, a 512 x 512 frame).
+    glReadPixels(rect.x, rect.y, rect.width, rect.height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data);
     if (style.fxaa)
-      fxaaBgraToBgr(bgra, out.color);  // the window's pixels only, its edges clamped
+      fxaaRgbaToBgr(rgba, out.color);  // the window's pixels only, its edges clamped
     else
-      cv::cvtColor(bgra, out.color, cv::COLOR_BGRA2BGR);
+      cv::cvtColor(rgba, out.color, cv::COLOR_RGBA2BGR);
     glDisable(GL_SCISSOR_TEST);
     if (withDepth && !window) {
       out.depth.create(h, w, CV_32F);

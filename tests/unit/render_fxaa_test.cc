@@ -1,6 +1,7 @@
 // The CPU FXAA (render/fxaa.h): against a plain float transcription of the
 // shader it replaced, flat pixels bit for bit, the same under flips and
-// transposition and on one thread or two, and what the renderer's tip views apply.
+// transposition and on one thread or two, from RGBA as from BGRA, and what the renderer's tip
+// views apply.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -167,6 +168,27 @@ TEST(RenderFxaa, SameBytesOnOneThreadAndTwo) {
   // Both halves filtered: edges changed above and below the middle row.
   EXPECT_GT(cv::norm(two.rowRange(0, 150), plain.rowRange(0, 150), cv::NORM_L1), 0);
   EXPECT_GT(cv::norm(two.rowRange(150, 300), plain.rowRange(150, 300), cv::NORM_L1), 0);
+}
+
+// The renderer reads RGBA back (llvmpipe's own order: no conversion): the same BGR bytes as from
+// the picture in BGRA, on one thread and two.
+TEST(RenderFxaa, RgbaGivesTheBytesOfBgra) {
+  for (const unsigned seed : {3u, 11u, 29u}) {
+    const cv::Mat bgra = testPicture(seed == 11 ? 320 : 97, seed == 11 ? 300 : 61, seed);
+    cv::Mat rgba, fromBgra, fromRgba;
+    cv::cvtColor(bgra, rgba, cv::COLOR_BGRA2RGBA);
+    for (const int threads : {1, 2}) {
+      setDefaultThreads(threads);
+      fxaaBgraToBgr(bgra, fromBgra);
+      fxaaRgbaToBgr(rgba, fromRgba);
+      ASSERT_EQ(fromRgba.size(), fromBgra.size());
+      EXPECT_EQ(cv::norm(fromRgba, fromBgra, cv::NORM_INF), 0) << "seed " << seed;
+    }
+    setDefaultThreads(0);
+    cv::Mat plain;
+    cv::cvtColor(bgra, plain, cv::COLOR_BGRA2BGR);
+    EXPECT_GT(cv::norm(fromRgba, plain, cv::NORM_L1), 0) << "edges filtered, seed " << seed;
+  }
 }
 
 TEST(RenderFxaa, ConstantAndLowContrastPicturesAreCopied) {
