@@ -6,6 +6,7 @@
 #include <vtkFlyingEdges3D.h>
 #include <vtkImageData.h>
 #include <vtkNew.h>
+#include <vtkObjectFactory.h>
 #include <vtkPointData.h>
 #include <vtkPolyData.h>
 
@@ -153,6 +154,10 @@ TriangleMesh surfaceFromSdf(const SdfGrid& sdf, int slabCells) {
   const std::size_t slabFloats =
       std::size_t(sdf.dims.x()) * std::size_t(sdf.dims.y()) * std::size_t(slabCells + 1);
   std::unordered_multimap<PlaneKey, int, PlaneKeyHash> below, above;
+  // VTK makes its object factory registry on the first New() of the process,
+  // not thread-safely (vtkObjectFactory::Init): two slabs' first images at
+  // once made two, one leaked (LeakSanitizer, 1 run in ~6). Made here first.
+  vtkObjectFactory::GetRegisteredFactories();
   for (int first = 0; first < slabs; first += wave) {
     const int count = std::min(wave, slabs - first);
     parallelTasks(count, 0, [&](int t, int) {
