@@ -12,23 +12,13 @@
 #include "model/anatomy/phantoms.h"
 #include "model/instrument/bounding_tube.h"
 #include "model/instrument/instrument_model.h"
+#include "tests/unit/model_instrument_fixtures.h"
 
 namespace endoguide {
 namespace {
 
-AirwayOptions coarse(double spacing) {
-  AirwayOptions o;
-  o.sdfSpacing = spacing;
-  o.buildSurface = false;
-  return o;
-}
-
-StartPose startAt(const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
-  StartPose s;
-  s.worldFromStart.linear() = R;
-  s.worldFromStart.translation() = p;
-  return s;
-}
+using testing::coarse;
+using testing::startAt;
 
 // Same shapes, bit for bit; the bound never costs calls.
 void expectSame(const Airway& a, const EndoscopeSpec& spec, ModelParams mp, double depth,

@@ -17,23 +17,13 @@
 #include "model/base/error.h"
 #include "model/instrument/bounding_tube.h"
 #include "model/instrument/instrument_model.h"
+#include "tests/unit/model_instrument_fixtures.h"
 
 namespace endoguide {
 namespace {
 
-AirwayOptions coarse(double spacing) {
-  AirwayOptions o;
-  o.sdfSpacing = spacing;
-  o.buildSurface = false;
-  return o;
-}
-
-StartPose startAt(const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
-  StartPose s;
-  s.worldFromStart.linear() = R;
-  s.worldFromStart.translation() = p;
-  return s;
-}
+using testing::coarse;
+using testing::startAt;
 
 bool sameBits(double a, double b) {
   return std::memcmp(&a, &b, sizeof a) == 0;
@@ -174,14 +164,18 @@ TEST(InsertionThreads, BudgetErrorSameOnAnyThreadCount) {
     }
   ASSERT_GT(first, 0);
   mp.maxRecursiveCalls = most - 1;
+  // The error's message and the depths reported before it.
+  const auto run = [&](std::string& error, std::vector<int>& order) {
+    try {
+      simulateInsertion(c.airway, c.spec, mp, 140, 300, 1, c.start, &c.tube,
+                        [&](int i, int) { order.push_back(i); });
+    } catch (const InfeasibleError& e) {
+      error = e.what();
+    }
+  };
   std::string error1;
   std::vector<int> order1;
-  try {
-    simulateInsertion(c.airway, c.spec, mp, 140, 300, 1, c.start, &c.tube,
-                      [&](int i, int) { order1.push_back(i); });
-  } catch (const InfeasibleError& e) {
-    error1 = e.what();
-  }
+  run(error1, order1);
   EXPECT_NE(error1.find("max_recursive_calls"), std::string::npos) << error1;
   // Every depth before the first that needs `most` calls is reported, none after it.
   EXPECT_EQ(int(order1.size()), first);
@@ -189,12 +183,7 @@ TEST(InsertionThreads, BudgetErrorSameOnAnyThreadCount) {
     mp.threads = threads;
     std::string error;
     std::vector<int> order;
-    try {
-      simulateInsertion(c.airway, c.spec, mp, 140, 300, 1, c.start, &c.tube,
-                        [&](int i, int) { order.push_back(i); });
-    } catch (const InfeasibleError& e) {
-      error = e.what();
-    }
+    run(error, order);
     EXPECT_EQ(error, error1) << "threads " << threads;
     EXPECT_EQ(order, order1) << "threads " << threads;
   }
