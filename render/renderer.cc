@@ -2,10 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <iterator>
 #include <limits>
 #include <opencv2/imgproc.hpp>
 #include <optional>
+#include <string_view>
+#include <unordered_map>
 
 #include "model/base/check.h"
 #include "model/base/error.h"
@@ -119,6 +122,37 @@ void addShape(const InstrumentShape& s, float diameterScale, const Eigen::Vector
     out.push_back(instanceOf(s.worldFromLink[i], {r, r, s.length[i]},
                              color ? *color : partColor(s.part[i]), alpha, stripe));
   }
+}
+
+// Coincident instances as one each, its alpha 1 - (1 - a)^m for m bitwise-equal copies of
+// alpha a: what m layers of one colour make blended over each other. The workspace's shapes
+// share their shaft links (the demo's 150 shapes: 973 links in view, 395 places), and fill is
+// what a translucent overlay costs on llvmpipe (the demo's overview: 174 ms for the 973, 4x
+// MSAA). Only where another translucent link overlaps between two copies (at the joints) are
+// the layers blended in another order than before.
+void mergeCoincident(std::vector<Instance>& list) {
+  auto bytes = [](const Instance& in) {
+    return std::string_view(reinterpret_cast<const char*>(&in), sizeof(Instance));
+  };
+  std::unordered_multimap<std::size_t, int> seen;  // hash of the bytes -> index in `merged`
+  std::vector<Instance> merged;
+  std::vector<int> copies;
+  for (const Instance& in : list) {
+    const std::size_t h = std::hash<std::string_view>()(bytes(in));
+    auto [it, end] = seen.equal_range(h);
+    while (it != end && std::memcmp(&merged[it->second], &in, sizeof(Instance)) != 0) ++it;
+    if (it != end) {
+      ++copies[it->second];
+      continue;
+    }
+    seen.emplace(h, int(merged.size()));
+    merged.push_back(in);
+    copies.push_back(1);
+  }
+  for (std::size_t i = 0; i < merged.size(); ++i)
+    if (copies[i] > 1)
+      merged[i].color[3] = float(1 - std::pow(1 - double(merged[i].color[3]), copies[i]));
+  list = std::move(merged);
 }
 
 }  // namespace
@@ -446,6 +480,7 @@ struct Renderer::Impl {
     if (!scene.workspace.empty()) {
       std::vector<Instance> ws;
       for (const InstrumentShape& s : scene.workspace) addShape(s, 1, nullptr, 0.15f, false, ws);
+      mergeCoincident(ws);
       setLighting(instance.id(), camera, style, viewProj);
       glUniform1f(instance.uniform("alphaScale"), 1.0f);
       glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);

@@ -115,5 +115,34 @@ TEST(PlanningViews, OverviewWithTheLinksInViewHasTheSamePixels) {
   EXPECT_GT(kept, 0);
 }
 
+// Workspace shapes that share links (as the FST's shapes share their shaft prefix) blend each
+// shared link once, at the alpha of its copies together: the picture depends on which links
+// are there and how often, not on the order the copies come in, and a copy is not dropped.
+TEST(PlanningViews, CoincidentWorkspaceLinksBlendOnceInAnyOrder) {
+  const Airway& a = test::realTree();
+  const RenderAirway ra(a);
+  Renderer r(192, 160);
+  std::mt19937 rng(5);
+  const std::vector<Eigen::Vector3d> path = pathTo(a.centerline, 40);
+  const InstrumentShape s = shapeAlong(path, 1.5, rng), t = shapeAlong(path, 1.5, rng);
+  Eigen::AlignedBox3d box;
+  for (const InstrumentShape& shape : {s, t})
+    for (int i = std::max(0, shape.links() - 4); i < shape.links(); ++i)
+      box.extend(shape.worldFromLink[i].translation());
+  box.min().array() -= 10;
+  box.max().array() += 10;
+  const Camera cam = externalCamera(a.landmarks, box, r.width(), r.height(), std::nullopt);
+  const ViewStyle style = externalStyle(RenderSettings());
+  auto draw = [&](std::vector<InstrumentShape> workspace) {
+    Scene scene;
+    scene.airway = &ra;
+    scene.workspace = std::move(workspace);
+    return r.render(scene, cam, style).color;
+  };
+  const cv::Mat interleaved = draw({s, t, s, t, s}), grouped = draw({s, s, s, t, t});
+  EXPECT_EQ(cv::norm(interleaved, grouped, cv::NORM_INF), 0);
+  EXPECT_GT(cv::norm(draw({s, t}), grouped, cv::NORM_INF), 10) << "copies dropped";
+}
+
 }  // namespace
 }  // namespace endoguide
