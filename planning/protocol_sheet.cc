@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <stdexcept>
 
 #include "model/base/atomic_file.h"
@@ -36,60 +37,37 @@ std::string fmt(const char* f, double v) {
 
 class Writer {
  public:
-  explicit Writer(cairo_t* cr, const ProtocolSheet& s) : cr_(cr), s_(s) {}
+  // One PangoContext for the whole block, made for the page's own transform: the text is never
+  // drawn under another (pango_cairo_create_layout made one a layout: 148 a demo sheet).
+  Writer(cairo_t* cr, const ProtocolSheet& s)
+      : cr_(cr), s_(s), context_(pango_cairo_create_context(cr), g_object_unref) {}
 
   // Text in a box of `width` at (x, y); returns its height.
   double text(double x, double y, double width, const std::string& markup, double size,
               Rgb color = kInk, PangoAlignment align = PANGO_ALIGN_LEFT, bool bold = false,
               bool oneLine = false) {
-    PangoLayout* layout = pango_cairo_create_layout(cr_);
-    PangoFontDescription* font = pango_font_description_from_string(kFont);
-    pango_font_description_set_absolute_size(font, size * PANGO_SCALE);
-    if (bold) pango_font_description_set_weight(font, PANGO_WEIGHT_BOLD);
-    pango_layout_set_font_description(layout, font);
-    pango_layout_set_width(layout, int(width * PANGO_SCALE));
-    pango_layout_set_wrap(layout, PANGO_WRAP_WORD_CHAR);
-    if (oneLine) pango_layout_set_ellipsize(layout, PANGO_ELLIPSIZE_END);
-    pango_layout_set_alignment(layout, align);
-    pango_layout_set_markup(layout, markup.c_str(), -1);
+    const LayoutPtr layout = layoutOf(markup, size, bold, width);
+    if (oneLine) pango_layout_set_ellipsize(layout.get(), PANGO_ELLIPSIZE_END);
+    pango_layout_set_alignment(layout.get(), align);
     int w = 0, h = 0;
-    pango_layout_get_size(layout, &w, &h);
+    pango_layout_get_size(layout.get(), &w, &h);
     setColor(color);
     cairo_move_to(cr_, x, y);
-    pango_cairo_show_layout(cr_, layout);
-    pango_font_description_free(font);
-    g_object_unref(layout);
+    pango_cairo_show_layout(cr_, layout.get());
     return double(h) / PANGO_SCALE;
   }
 
   // The height `markup` takes in a box of `width` (text() without drawing).
   double height(double width, const std::string& markup, double size) {
-    PangoLayout* layout = pango_cairo_create_layout(cr_);
-    PangoFontDescription* font = pango_font_description_from_string(kFont);
-    pango_font_description_set_absolute_size(font, size * PANGO_SCALE);
-    pango_layout_set_font_description(layout, font);
-    pango_layout_set_width(layout, int(width * PANGO_SCALE));
-    pango_layout_set_wrap(layout, PANGO_WRAP_WORD_CHAR);
-    pango_layout_set_markup(layout, markup.c_str(), -1);
     int w = 0, h = 0;
-    pango_layout_get_size(layout, &w, &h);
-    pango_font_description_free(font);
-    g_object_unref(layout);
+    pango_layout_get_size(layoutOf(markup, size, false, width).get(), &w, &h);
     return double(h) / PANGO_SCALE;
   }
 
   // The width one line of markup takes.
   double width(const std::string& markup, double size, bool bold = false) {
-    PangoLayout* layout = pango_cairo_create_layout(cr_);
-    PangoFontDescription* font = pango_font_description_from_string(kFont);
-    pango_font_description_set_absolute_size(font, size * PANGO_SCALE);
-    if (bold) pango_font_description_set_weight(font, PANGO_WEIGHT_BOLD);
-    pango_layout_set_font_description(layout, font);
-    pango_layout_set_markup(layout, markup.c_str(), -1);
     int w = 0, h = 0;
-    pango_layout_get_size(layout, &w, &h);
-    pango_font_description_free(font);
-    g_object_unref(layout);
+    pango_layout_get_size(layoutOf(markup, size, bold, 0).get(), &w, &h);
     return double(w) / PANGO_SCALE;
   }
 
@@ -315,8 +293,28 @@ class Writer {
     cairo_stroke(cr_);
   }
 
+  using LayoutPtr = std::unique_ptr<PangoLayout, void (*)(gpointer)>;
+
+  // `markup` in kFont at `size` points (bold or not), wrapped at word or character boundaries
+  // to `width` points (0: one line, unwrapped).
+  LayoutPtr layoutOf(const std::string& markup, double size, bool bold, double width) {
+    LayoutPtr layout(pango_layout_new(context_.get()), g_object_unref);
+    PangoFontDescription* font = pango_font_description_from_string(kFont);
+    pango_font_description_set_absolute_size(font, size * PANGO_SCALE);
+    if (bold) pango_font_description_set_weight(font, PANGO_WEIGHT_BOLD);
+    pango_layout_set_font_description(layout.get(), font);
+    pango_font_description_free(font);
+    if (width > 0) {
+      pango_layout_set_width(layout.get(), int(width * PANGO_SCALE));
+      pango_layout_set_wrap(layout.get(), PANGO_WRAP_WORD_CHAR);
+    }
+    pango_layout_set_markup(layout.get(), markup.c_str(), -1);
+    return layout;
+  }
+
   cairo_t* cr_;
   const ProtocolSheet& s_;
+  std::unique_ptr<PangoContext, void (*)(gpointer)> context_;
 };
 
 // Lays the sheet out on as many pages as it needs (normally one).
