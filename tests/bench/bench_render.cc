@@ -27,6 +27,7 @@
 #include "render/fxaa.h"
 #include "render/insertion_movie.h"
 #include "render/renderer.h"
+#include "render/video.h"
 #include "tests/bench/instruction_counter.h"
 
 namespace endoguide {
@@ -212,6 +213,40 @@ void BM_FxaaRealTree(benchmark::State& state) {
   state.counters["fps"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_FxaaRealTree)
+    ->Args({512, 512})
+    ->Args({1280, 720})
+    ->ArgNames({"w", "h"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The PNG writer (render/video.h: libpng, SUB filter, render/video.cc's zlib settings) over the
+// wet look's frames of the route, at 512 x 512 and 1280 x 720: an image sequence's cost a frame
+// beside its rendering, and kb the file's size.
+void BM_WritePngRealTree(benchmark::State& state) {
+  RealTree& t = tree();
+  const int w = int(state.range(0)), h = int(state.range(1));
+  Renderer r(w, h);
+  Scene s;
+  s.airway = &t.render;
+  std::vector<cv::Mat> frames;
+  for (std::size_t k = 0; k < t.path.size(); k += 8)
+    frames.push_back(r.render(s, t.path[k], tipViewStyle()).color);
+  const std::filesystem::path file = std::filesystem::temp_directory_path() /
+                                     ("endoguide-bench-png-" + std::to_string(getpid()) + ".png");
+  double bytes = 0;
+  const std::clock_t cpu0 = std::clock();
+  for (auto _ : state)
+    for (const cv::Mat& f : frames) {
+      writePng(file, f);
+      bytes += double(std::filesystem::file_size(file));
+    }
+  const double n = double(state.iterations() * frames.size());
+  std::filesystem::remove(file);
+  state.counters["cpu_ms"] = 1000.0 * double(std::clock() - cpu0) / CLOCKS_PER_SEC / n;
+  state.counters["kb"] = bytes / n / 1024;
+  state.counters["fps"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_WritePngRealTree)
     ->Args({512, 512})
     ->Args({1280, 720})
     ->ArgNames({"w", "h"})
