@@ -84,6 +84,24 @@ foreach(asset ${asset_files})
 endforeach()
 install(DIRECTORY assets/ DESTINATION share/endoguide/assets)
 
+# Libraries only a few commands need (FFmpeg, GDCM) in modules loaded on
+# first use (model/base/lazy_module.h): lib/endoguide/ beside the binary as
+# an installation has them, the build tree mirroring it. A module needs no
+# symbol of the executable (--no-undefined, where no sanitizer runtime lives
+# in the executable alone) and exports only its extern "C" factory.
+function(endoguide_module name)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "SOURCES;LIBRARIES")
+  add_library(${name} MODULE ${arg_SOURCES})
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
+  target_link_libraries(${name} PRIVATE ${arg_LIBRARIES})
+  set_target_properties(${name} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/endoguide
+                                           CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  if(NOT (ENDOGUIDE_SANITIZE OR ENDOGUIDE_TSAN OR ENDOGUIDE_FUZZ))
+    target_link_options(${name} PRIVATE -Wl,--no-undefined)
+  endif()
+  install(TARGETS ${name} LIBRARY DESTINATION lib/endoguide)
+endfunction()
+
 add_subdirectory(model)
 add_subdirectory(render)
 add_subdirectory(planning)

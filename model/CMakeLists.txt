@@ -8,7 +8,7 @@ function(endoguide_model_layer layer)
   target_link_libraries(endoguide_${layer} PUBLIC ${ARGN})
 endfunction()
 
-endoguide_model_layer(base Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
+endoguide_model_layer(base Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
 endoguide_model_layer(geometry endoguide_base)
 endoguide_model_layer(anatomy endoguide_geometry)
 endoguide_model_layer(ct endoguide_anatomy)

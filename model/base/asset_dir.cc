@@ -17,13 +17,9 @@ fs::path findAssetDir() {
     return fs::path(env);
   }
   std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (ec)
-    throw std::runtime_error("cannot locate the executable (/proc/self/exe): " + ec.message());
   std::string tried;
-  fs::path dir = exe.parent_path();
-  for (int up = 0; up < 3; ++up, dir = dir.parent_path()) {
-    const fs::path candidate = dir / "share" / "endoguide" / "assets";
+  for (const fs::path& candidate :
+       installedCandidates(fs::path("share") / "endoguide" / "assets")) {
     if (fs::is_directory(candidate, ec)) return candidate;
     tried += (tried.empty() ? "" : ", ") + candidate.string();
   }
@@ -32,6 +28,17 @@ fs::path findAssetDir() {
 }
 
 }  // namespace
+
+std::vector<fs::path> installedCandidates(const fs::path& relative) {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec)
+    throw std::runtime_error("cannot locate the executable (/proc/self/exe): " + ec.message());
+  std::vector<fs::path> candidates;
+  fs::path dir = exe.parent_path();
+  for (int up = 0; up < 3; ++up, dir = dir.parent_path()) candidates.push_back(dir / relative);
+  return candidates;
+}
 
 const fs::path& assetDir() {
   static const fs::path dir = findAssetDir();

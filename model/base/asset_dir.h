@@ -4,6 +4,7 @@
 // tree's path, so a build or an installation can move.
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace endoguide {
 
@@ -14,6 +15,12 @@ namespace endoguide {
 // tests and benchmarks in sub-folders find them too). std::runtime_error
 // naming the places tried if there is none (a broken installation, exit 1).
 const std::filesystem::path& assetDir();
+
+// Where an installation keeps `relative` (a path below <prefix>): beside the
+// executable's folder and one or two folders above it, nearest first. The
+// assets and the lazily loaded modules (model/base/lazy_module.h) are found
+// this way. std::runtime_error if /proc/self/exe cannot be read.
+std::vector<std::filesystem::path> installedCandidates(const std::filesystem::path& relative);
 
 // assetDir() / relative, as a string ("endoscopes/olympus-gif-100.json").
 std::string assetPath(const std::string& relative);
