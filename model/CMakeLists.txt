@@ -20,8 +20,13 @@ target_link_libraries(endoguide_geometry PRIVATE ${VTK_LIBRARIES})      # surfac
 target_link_libraries(endoguide_anatomy PRIVATE assimp::assimp ${VTK_LIBRARIES})  # mesh files, VTP
 find_package(GDCM REQUIRED)  # Debian libgdcm-dev: DICOM CT series, read and written
 find_package(ZLIB REQUIRED)  # ct_header_limits: the header of a .nii.gz
-target_link_libraries(endoguide_ct PRIVATE ${VTK_LIBRARIES} gdcmMSFF ZLIB::ZLIB)
-target_include_directories(endoguide_ct PRIVATE ${GDCM_INCLUDE_DIRS})
+target_link_libraries(endoguide_ct PRIVATE ${VTK_LIBRARIES} ZLIB::ZLIB)
+# GDCM only in the module libendoguide_dicom.so (ct/dicom/), loaded on the
+# first DICOM read or write: its libraries and its dictionary's static
+# initializers cost every other command ~50 ms at start.
+endoguide_module(endoguide_dicom SOURCES ct/dicom/dicom_library.cc LIBRARIES gdcmMSFF)
+target_include_directories(endoguide_dicom PRIVATE ${GDCM_INCLUDE_DIRS})
+add_dependencies(endoguide_ct endoguide_dicom)  # every binary with model/ct can load it
 target_link_libraries(endoguide_instrument PRIVATE ${VTK_LIBRARIES})    # instrument_vtp
 
 add_library(endoguide_model INTERFACE)

@@ -1,17 +1,7 @@
 #include "model/ct/ct_dicom.h"
 
-#include <gdcmAttribute.h>
-#include <gdcmDirectory.h>
-#include <gdcmImageChangeTransferSyntax.h>
-#include <gdcmImageReader.h>
-#include <gdcmImageWriter.h>
-#include <gdcmScanner.h>
-#include <gdcmSequenceOfItems.h>
-#include <gdcmTrace.h>
-#include <gdcmUIDGenerator.h>
-#include <gdcmUIDs.h>
-#include <unistd.h>
-
+// GDCM itself is in libendoguide_dicom.so, loaded with the first DICOM read
+// (model/ct/dicom/dicom_library.h): here are the decisions and the messages.
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -19,20 +9,44 @@
 #include <filesystem>
 #include <map>
 #include <sstream>
+#include <stdexcept>
+#include <unordered_map>
 
 #include "model/base/error.h"
 #include "model/base/parallel_tasks.h"
 #include "model/base/resource_limits.h"
 #include "model/ct/ct_header_limits.h"
+#include "model/ct/dicom/dicom_library.h"
 #include "model/ct/dicom_preflight.h"
 
 namespace endoguide {
 
 namespace fs = std::filesystem;
 
+DicomLibrary& dicomLibrary() {
+  using Factory = DicomLibrary* (*)();
+  static DicomLibrary* const library =
+      reinterpret_cast<Factory>(moduleSymbol(kDicomModule, kDicomFactory))();
+  return *library;
+}
+
+void throwDicomError(const ModuleError& error, const std::string& where) {
+  const std::string& about = error.where.empty() ? where : error.where;
+  if (error.kind == ModuleError::kInput) throw inputError(about, 0, error.message);
+  if (error.kind == ModuleError::kRuntime) throw std::runtime_error(error.message + ": " + about);
+}
+
 namespace {
 
-const gdcm::Tag kSopClass(0x0008, 0x0016), kImageType(0x0008, 0x0008), kStudyUid(0x0020, 0x000d),
+// A data element's tag, as GDCM's scanner is asked for it.
+struct Tag {
+  std::uint16_t group, element;
+  std::uint16_t GetGroup() const { return group; }
+  std::uint16_t GetElement() const { return element; }
+  std::uint32_t key() const { return dicomTag(group, element); }
+};
+
+const Tag kSopClass(0x0008, 0x0016), kImageType(0x0008, 0x0008), kStudyUid(0x0020, 0x000d),
     kSeriesUid(0x0020, 0x000e), kFrameUid(0x0020, 0x0052), kOrientation(0x0020, 0x0037),
     kPosition(0x0020, 0x0032), kPixelSpacing(0x0028, 0x0030), kRows(0x0028, 0x0010),
     kColumns(0x0028, 0x0011), kFrames(0x0028, 0x0008), kBitsAllocated(0x0028, 0x0100),
@@ -41,13 +55,39 @@ const gdcm::Tag kSopClass(0x0008, 0x0016), kImageType(0x0008, 0x0008), kStudyUid
     kSlope(0x0028, 0x1053);
 constexpr int kMinSlices = 8;  // a stack with fewer is not a CT volume (checkCtVolume)
 
-// GDCM reports problems on std::cerr unless told not to.
-struct QuietGdcm {
-  QuietGdcm() {
-    gdcm::Trace::WarningOff();
-    gdcm::Trace::ErrorOff();
-    gdcm::Trace::DebugOff();
+const Tag kScannedTags[] = {kSopClass,       kImageType,     kStudyUid,     kSeriesUid, kFrameUid,
+                            kOrientation,    kPosition,      kPixelSpacing, kRows,      kColumns,
+                            kFrames,         kBitsAllocated, kPatientId,    kStudyId,   kStudyDate,
+                            kSliceThickness, kContrast,      kSlope,        kIntercept};
+
+// What GDCM's scanner read of the files (DicomLibrary::scan), asked as
+// gdcm::Scanner is: GetValue is nullptr for a tag the file does not have.
+class Scanner {
+ public:
+  Scanner(const std::vector<std::string>& files, const std::string& directory) {
+    std::vector<std::uint32_t> tags;
+    for (const Tag& t : kScannedTags) {
+      column_[t.key()] = tags.size();
+      tags.push_back(t.key());
+    }
+    throwDicomError(dicomLibrary().scan(files, tags, &scan_), directory);
+    for (std::size_t i = 0; i < files.size(); ++i) row_[files[i]] = i;
   }
+  bool IsKey(const char* file) const {
+    const auto r = row_.find(file);
+    return r != row_.end() && scan_.readable[r->second];
+  }
+  const char* GetValue(const char* file, const Tag& tag) const {
+    const auto r = row_.find(file);
+    if (r == row_.end() || !scan_.readable[r->second]) return nullptr;
+    const std::optional<std::string>& v = scan_.values[r->second][column_.at(tag.key())];
+    return v ? v->c_str() : nullptr;
+  }
+
+ private:
+  DicomScan scan_;
+  std::unordered_map<std::string, std::size_t> row_;
+  std::unordered_map<std::uint32_t, std::size_t> column_;
 };
 
 std::vector<double> numbers(const char* text) {
@@ -77,7 +117,7 @@ struct DicomImage {
 };
 
 // InputError naming the file, the field, its tag and its text.
-[[noreturn]] void badField(const gdcm::Scanner& s, const std::string& f, const gdcm::Tag& tag,
+[[noreturn]] void badField(const Scanner& s, const std::string& f, const Tag& tag,
                            const char* field, const char* why) {
   char text[300];
   std::snprintf(text, sizeof text, "%s (%04x,%04x) '%s': %s", field, tag.GetGroup(),
@@ -90,7 +130,7 @@ bool allFinite(const std::vector<double>& v) {
 }
 
 // Why a file is not a slice of a CT stack ("" if it is one).
-std::string skipReason(const gdcm::Scanner& s, const std::string& f) {
+std::string skipReason(const Scanner& s, const std::string& f) {
   const char* name = f.c_str();
   const std::string sop = trimmed(s.GetValue(name, kSopClass));
   if (trimmed(s.GetValue(name, kImageType)).find("LOCALIZER") != std::string::npos)
@@ -108,8 +148,8 @@ std::string skipReason(const gdcm::Scanner& s, const std::string& f) {
 
 // A header number in [lo, hi], checked before it sizes anything; InputError
 // naming the file, the field and the value otherwise.
-int boundedField(const gdcm::Scanner& s, const std::string& f, const gdcm::Tag& tag,
-                 const char* field, double lo, double hi, double absent) {
+int boundedField(const Scanner& s, const std::string& f, const Tag& tag, const char* field,
+                 double lo, double hi, double absent) {
   const std::vector<double> v = numbers(s.GetValue(f.c_str(), tag));
   const double x = v.empty() ? absent : v[0];
   char text[200];
@@ -124,7 +164,7 @@ int boundedField(const gdcm::Scanner& s, const std::string& f, const gdcm::Tag& 
 // A slice's geometry and HU scaling as numbers that can be trusted: a NaN
 // position sorts anywhere, a zero orientation makes every slice "the same
 // position", a slope of 1e300 saturates every voxel (held-out files, session 8).
-void checkGeometry(const gdcm::Scanner& s, const std::string& f, const std::vector<double>& o,
+void checkGeometry(const Scanner& s, const std::string& f, const std::vector<double>& o,
                    const DicomImage& im) {
   const Eigen::Vector3d row(o[0], o[1], o[2]), col(o[3], o[4], o[5]);
   if (!allFinite(o) || std::abs(row.norm() - 1) > 0.01 || std::abs(col.norm() - 1) > 0.01 ||
@@ -143,7 +183,7 @@ void checkGeometry(const gdcm::Scanner& s, const std::string& f, const std::vect
     badField(s, f, kIntercept, "RescaleIntercept", "not an intercept in [-32768, 32768] HU");
 }
 
-DicomImage describe(const gdcm::Scanner& s, const std::string& f) {
+DicomImage describe(const Scanner& s, const std::string& f) {
   const char* name = f.c_str();
   DicomImage im;
   im.file = f;
@@ -160,13 +200,12 @@ DicomImage describe(const gdcm::Scanner& s, const std::string& f) {
   const auto ps = numbers(s.GetValue(name, kPixelSpacing));
   if (ps.size() == 2) im.pixel = Eigen::Vector2d(ps[1], ps[0]);  // DICOM: row spacing first
   if (im.frames > 1) {  // Enhanced CT: GDCM reads the functional groups
-    gdcm::ImageReader reader;
-    reader.SetFileName(name);
-    if (!reader.Read()) throw inputError(f, 0, "corrupt or unreadable DICOM image");
-    const gdcm::Image& image = reader.GetImage();
-    o.assign(image.GetDirectionCosines(), image.GetDirectionCosines() + 6);
-    im.pixel = Eigen::Vector2d(image.GetSpacing()[0], image.GetSpacing()[1]);
-    im.position = Eigen::Vector3d(image.GetOrigin()[0], image.GetOrigin()[1], image.GetOrigin()[2]);
+    const DicomImageData image = dicomLibrary().readImage(f, false, 0, 0, 0);
+    throwDicomError(image.error, f);
+    if (!image.read) throw inputError(f, 0, "corrupt or unreadable DICOM image");
+    o.assign(image.cosines.begin(), image.cosines.end());
+    im.pixel = Eigen::Vector2d(image.spacing[0], image.spacing[1]);
+    im.position = Eigen::Vector3d(image.origin[0], image.origin[1], image.origin[2]);
   }
   if (o.size() != 6) throw inputError(f, 0, "missing ImageOrientationPatient");
   checkGeometry(s, f, o, im);
@@ -193,74 +232,52 @@ void toHu(const char* raw, std::size_t n, double slope, double intercept, std::i
 }
 
 // The pixels of one file (all its frames) in HU; `frames` x rows x columns.
+// `image` keeps what GDCM read (origin, spacing, frame positions).
 std::vector<std::int16_t> readPixels(const std::string& file, int columns, int rows, int frames,
-                                     gdcm::ImageReader& reader) {
-  reader.SetFileName(file.c_str());
-  if (!reader.Read()) throw inputError(file, 0, "corrupt or unreadable DICOM image");
-  const gdcm::Image& image = reader.GetImage();
-  const unsigned* d = image.GetDimensions();
-  const unsigned depth = image.GetNumberOfDimensions() == 3 ? d[2] : 1;
-  if (image.GetPixelFormat().GetSamplesPerPixel() != 1)
-    throw inputError(file, 0, "not a grey-level CT image");
-  if (int(d[0]) != columns || int(d[1]) != rows || int(depth) != frames)
+                                     DicomImageData& image) {
+  image = dicomLibrary().readImage(file, true, unsigned(columns), unsigned(rows), unsigned(frames));
+  throwDicomError(image.error, file);
+  if (!image.read) throw inputError(file, 0, "corrupt or unreadable DICOM image");
+  const std::array<unsigned, 3>& d = image.dims;
+  if (image.samplesPerPixel != 1) throw inputError(file, 0, "not a grey-level CT image");
+  if (int(d[0]) != columns || int(d[1]) != rows || int(d[2]) != frames)
     throw inputError(file, 0, "image size differs from its header");
-  std::vector<char> buffer(image.GetBufferLength());
-  if (!image.GetBuffer(buffer.data())) throw inputError(file, 0, "corrupt or truncated pixel data");
-  const std::size_t n = std::size_t(d[0]) * d[1] * depth;
+  if (!image.bufferRead) throw inputError(file, 0, "corrupt or truncated pixel data");
+  const std::vector<char>& buffer = image.buffer;
+  const std::size_t n = std::size_t(d[0]) * d[1] * d[2];
   // GDCM reads a file cut short without complaint: check what arrived
   // (a deflated file is smaller than its pixels).
-  const bool deflated = reader.GetFile().GetHeader().GetDataSetTransferSyntax() ==
-                        gdcm::TransferSyntax::DeflatedExplicitVRLittleEndian;
-  const gdcm::ByteValue* raw = image.GetDataElement().GetByteValue();
-  const std::size_t expected = n * image.GetPixelFormat().GetPixelSize();
-  if (buffer.size() < expected || (raw && raw->GetLength() < expected) ||
-      (raw && !deflated && fs::file_size(file) < raw->GetLength()))
+  const bool raw = image.rawLength >= 0;
+  const std::size_t rawLength = std::size_t(std::max<std::int64_t>(image.rawLength, 0));
+  const std::size_t expected = n * std::size_t(image.pixelSize);
+  if (buffer.size() < expected || (raw && rawLength < expected) ||
+      (raw && !image.deflated && fs::file_size(file) < rawLength))
     throw inputError(file, 0, "truncated pixel data");
   std::vector<std::int16_t> out(n);
-  const double slope = image.GetSlope(), intercept = image.GetIntercept();
-  switch (image.GetPixelFormat().GetScalarType()) {
-    case gdcm::PixelFormat::INT16:
+  const double slope = image.slope, intercept = image.intercept;
+  switch (image.scalar) {
+    case DicomImageData::kInt16:
       toHu<std::int16_t>(buffer.data(), n, slope, intercept, out.data());
       break;
-    case gdcm::PixelFormat::UINT16:
+    case DicomImageData::kUint16:
       toHu<std::uint16_t>(buffer.data(), n, slope, intercept, out.data());
       break;
-    case gdcm::PixelFormat::INT8:
+    case DicomImageData::kInt8:
       toHu<std::int8_t>(buffer.data(), n, slope, intercept, out.data());
       break;
-    case gdcm::PixelFormat::UINT8:
+    case DicomImageData::kUint8:
       toHu<std::uint8_t>(buffer.data(), n, slope, intercept, out.data());
       break;
-    case gdcm::PixelFormat::INT32:
+    case DicomImageData::kInt32:
       toHu<std::int32_t>(buffer.data(), n, slope, intercept, out.data());
       break;
-    case gdcm::PixelFormat::UINT32:
+    case DicomImageData::kUint32:
       toHu<std::uint32_t>(buffer.data(), n, slope, intercept, out.data());
       break;
     default:
       throw inputError(file, 0, "unsupported DICOM pixel format");
   }
-  return out;
-}
-
-// Frame positions of an Enhanced (multi-frame) image: Per-frame Functional
-// Groups > Plane Position > ImagePositionPatient; empty if absent.
-std::vector<Eigen::Vector3d> framePositions(const gdcm::DataSet& ds) {
-  std::vector<Eigen::Vector3d> out;
-  const gdcm::Tag perFrame(0x5200, 0x9230), planePosition(0x0020, 0x9113);
-  if (!ds.FindDataElement(perFrame)) return out;
-  gdcm::SmartPointer<gdcm::SequenceOfItems> frames = ds.GetDataElement(perFrame).GetValueAsSQ();
-  if (!frames) return out;
-  for (gdcm::SequenceOfItems::SizeType i = 1; i <= frames->GetNumberOfItems(); ++i) {
-    const gdcm::DataSet& item = frames->GetItem(i).GetNestedDataSet();
-    if (!item.FindDataElement(planePosition)) return {};
-    gdcm::SmartPointer<gdcm::SequenceOfItems> plane =
-        item.GetDataElement(planePosition).GetValueAsSQ();
-    if (!plane || plane->GetNumberOfItems() < 1) return {};
-    gdcm::Attribute<0x0020, 0x0032> ipp;
-    ipp.SetFromDataSet(plane->GetItem(1).GetNestedDataSet());
-    out.emplace_back(ipp[0], ipp[1], ipp[2]);
-  }
+  image.buffer = {};
   return out;
 }
 
@@ -433,7 +450,7 @@ std::string record(const char* value) {
   return v;
 }
 
-CtMetadata metadataOf(const gdcm::Scanner& s, const std::string& file) {
+CtMetadata metadataOf(const Scanner& s, const std::string& file) {
   CtMetadata m;
   m.format = "DICOM";
   const char* f = file.c_str();
@@ -458,25 +475,18 @@ struct ChosenStack {
 };
 
 ChosenStack chooseStack(const std::string& directory) {
-  QuietGdcm quiet;
-  gdcm::Directory dir;
-  dir.Load(directory, true);  // nested directories too
-  gdcm::Scanner scanner;
-  const std::size_t files = dir.GetFilenames().size();
+  std::vector<std::string> all;
+  throwDicomError(dicomLibrary().listFiles(directory, &all), directory);
+  const std::size_t files = all.size();
   if (files > std::size_t(kMaxDicomFiles))
     throw inputError(directory, 0,
                      "number of files " + std::to_string(files) + ": above the limit of " +
                          std::to_string(kMaxDicomFiles));
-  for (const gdcm::Tag& t :
-       {kSopClass, kImageType, kStudyUid, kSeriesUid, kFrameUid, kOrientation, kPosition,
-        kPixelSpacing, kRows, kColumns, kFrames, kBitsAllocated, kPatientId, kStudyId, kStudyDate,
-        kSliceThickness, kContrast, kSlope, kIntercept})
-    scanner.AddTag(t);
   // GDCM allocates what an element's length claims: lengths are checked first.
-  gdcm::Directory::FilenamesType candidates;
-  for (const std::string& f : dir.GetFilenames())
+  std::vector<std::string> candidates;
+  for (const std::string& f : all)
     if (checkDicomFile(f)) candidates.push_back(f);
-  if (!scanner.Scan(candidates)) throw inputError(directory, 0, "cannot scan the DICOM directory");
+  const Scanner scanner(candidates, directory);
   // Files in any name; whatever is not a slice of an image stack is skipped.
   std::map<std::string, std::vector<DicomImage>> stacks;
   std::map<std::string, int> skipped;
@@ -511,9 +521,8 @@ ChosenStack chooseStack(const std::string& directory) {
     if (stacks.size() == 1 && stacks.begin()->second.size() == 1)
       throw inputError(directory, 0, "not a CT volume: a single 2D DICOM slice");
     throw inputError(directory, 0,
-                     "no CT image stack in the directory (" +
-                         std::to_string(dir.GetFilenames().size()) + " files, none " +
-                         "a stack of >= 8 axial slices" +
+                     "no CT image stack in the directory (" + std::to_string(files) +
+                         " files, none " + "a stack of >= 8 axial slices" +
                          (skipped.empty() ? "" : "; " + skippedText(skipped)) + ")");
   }
   if (volumes.size() > 1) {
@@ -539,7 +548,6 @@ CtMetadata readDicomMetadata(const std::string& directory) {
 }
 
 CtVolume readDicomSeries(const std::string& directory) {
-  QuietGdcm quiet;
   ChosenStack chosen = chooseStack(directory);
   const std::vector<DicomImage>& images = chosen.images;
   const std::map<std::string, int>& skipped = chosen.skipped;
@@ -552,16 +560,16 @@ CtVolume readDicomSeries(const std::string& directory) {
   if (!(s.pixel.minCoeff() > 0))
     throw inputError(images.front().file, 0, "missing voxel spacing (PixelSpacing)");
   for (const DicomImage& im : images) {
-    gdcm::ImageReader reader;  // one per file: a reader keeps what it read
-    std::vector<std::int16_t> pixels = readPixels(im.file, im.columns, im.rows, im.frames, reader);
+    DicomImageData image;
+    std::vector<std::int16_t> pixels = readPixels(im.file, im.columns, im.rows, im.frames, image);
     std::vector<Eigen::Vector3d> at{im.position};
     if (im.frames > 1) {
-      at = framePositions(reader.GetFile().GetDataSet());
+      at.clear();
+      for (const auto& p : image.framePositions) at.emplace_back(p[0], p[1], p[2]);
       if (int(at.size()) != im.frames) {  // no per-frame positions: GDCM's origin and spacing
-        const gdcm::Image& image = reader.GetImage();
-        const Eigen::Vector3d o(image.GetOrigin()[0], image.GetOrigin()[1], image.GetOrigin()[2]);
+        const Eigen::Vector3d o(image.origin[0], image.origin[1], image.origin[2]);
         at.clear();
-        for (int f = 0; f < im.frames; ++f) at.push_back(o + f * image.GetSpacing()[2] * s.normal);
+        for (int f = 0; f < im.frames; ++f) at.push_back(o + f * image.spacing[2] * s.normal);
       }
     }
     const std::size_t plane = std::size_t(im.columns) * im.rows;
