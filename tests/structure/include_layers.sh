@@ -52,5 +52,14 @@ find model/*/ render planning app -type f \( -name '*.h' -o -name '*.cc' \) -pri
       }
     }
     END { exit bad }' || bad=1
+# FFmpeg and GDCM load on first use (model/base/lazy_module.h): only their
+# modules' folders (render/movie/, model/ct/dicom/) may include their headers.
+dirs=(model render planning app)
+[ -d tests ] && dirs+=(tests)
+if grep -rnE '^[[:space:]]*#[[:space:]]*include[[:space:]]*[<"](gdcm[A-Za-z]*\.h|lib(avformat|avcodec|avutil|swscale)/)' \
+  "${dirs[@]}" --include='*.h' --include='*.cc' |
+  grep -vE '^(render/movie|model/ct/dicom)/'; then
+  echo "FFmpeg and GDCM headers only in render/movie/ and model/ct/dicom/ (modules loaded on first use)"; bad=1
+fi
 [ $bad -eq 0 ] && echo "include_layers: every include points down"
 exit $bad

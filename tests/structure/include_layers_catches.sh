@@ -21,5 +21,7 @@ plant model/anatomy/airway.h model/scenario/scenario.h        # up
 plant model/geometry/sdf_grid.h render/camera.h               # out of model
 plant render/camera.h planning/protocol.h                     # up
 plant planning/protocol.h app/commands.h                      # up
+plant model/ct/ct_io.cc gdcmReader.h                          # GDCM outside its module
+plant render/video.cc libavformat/avformat.h                  # FFmpeg outside its module
 bash "$here/include_layers.sh" "$src" > /dev/null
-echo "include_layers catches up and sideways includes"
+echo "include_layers catches up and sideways includes, FFmpeg and GDCM outside their modules"
