@@ -40,6 +40,7 @@ namespace {
 
 // A data element's tag, as GDCM's scanner is asked for it.
 struct Tag {
+  constexpr Tag(std::uint16_t g, std::uint16_t e) : group(g), element(e) {}
   std::uint16_t group, element;
   std::uint16_t GetGroup() const { return group; }
   std::uint16_t GetElement() const { return element; }
