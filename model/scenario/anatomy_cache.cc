@@ -18,10 +18,12 @@
 
 #include "endoguide/version.h"
 #include "model/anatomy/phantoms.h"
+#include "model/base/asset_dir.h"
 #include "model/base/atomic_file.h"
 #include "model/base/byte_stream.h"
 #include "model/base/error.h"
 #include "model/base/resource_limits.h"
+#include "model/ct/dicom/dicom_library.h"
 
 namespace endoguide {
 
@@ -334,14 +336,28 @@ bool storeFile(const fs::path& path, const std::function<void(std::ostream&)>& w
   return true;
 }
 
+// A file's size and modification time, "unknown" if it cannot be seen.
+std::string fileIdentity(const char* path) {
+  struct stat st {};
+  if (::stat(path, &st) != 0) return "unknown";
+  return std::to_string(st.st_size) + "@" + std::to_string(st.st_mtim.tv_sec) + "." +
+         std::to_string(st.st_mtim.tv_nsec);
+}
+
 std::string programIdentity() {
   // The running program's size and modification time: a rebuild (a
-  // developer's, between version numbers) changes them.
-  struct stat st {};
-  std::string exe = "unknown";
-  if (::stat("/proc/self/exe", &st) == 0)
-    exe = std::to_string(st.st_size) + "@" + std::to_string(st.st_mtim.tv_sec) + "." +
-          std::to_string(st.st_mtim.tv_nsec);
+  // developer's, between version numbers) changes them. The DICOM module
+  // (model/ct/dicom/, loaded on first use) reads CTs too: a rebuild of it
+  // alone leaves the executable as it was.
+  std::string exe = fileIdentity("/proc/self/exe");
+  try {
+    for (const fs::path& p : installedCandidates(fs::path("lib") / "endoguide" / kDicomModule))
+      if (std::error_code ec; fs::exists(p, ec)) {
+        exe += "+" + fileIdentity(p.c_str());
+        break;
+      }
+  } catch (const std::exception&) {
+  }
   std::string atlas = "none";
   try {
     atlas = contentHash(builtinTreePath());
