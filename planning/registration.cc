@@ -1,11 +1,13 @@
 #include "planning/registration.h"
 
 #include <cmath>
+#include <future>
 #include <iomanip>
 #include <sstream>
 
 #include "model/anatomy/airway_labels.h"
 #include "model/base/error.h"
+#include "model/base/parallel_tasks.h"
 #include "render/instrument_view.h"
 
 namespace endoguide {
@@ -91,9 +93,11 @@ void nameBronchi(const Airway& airway, const Camera& cam, int width, int height,
 }
 
 // The view turned to rotation zero with the reference line through the
-// ridge (undistorted views only) and the openings the picture shows.
+// ridge (undistorted views only) and the openings the picture shows; `image`, if
+// given, is r.image still being measured (its caption waits for it).
 void drawTurnedView(const Airway& airway, const Scene& scene, const Camera& cam,
-                    const RenderSettings& settings, Renderer& renderer, CarinaRegistration& r) {
+                    const RenderSettings& settings, Renderer& renderer, CarinaRegistration& r,
+                    std::future<std::optional<CarinaOpenings>>* image = nullptr) {
   Camera rolled = cam.rolled(r.rollZeroDeg);
   rolled.distortion = settings.distortion;
   const RenderedImage frame = renderer.render(scene, rolled, tipStyle(settings), true);
@@ -113,6 +117,7 @@ void drawTurnedView(const Airway& airway, const Scene& scene, const Camera& cam,
   }
   const auto ridge = projectToPixel(rolled.rolled(0), renderer.width(), renderer.height(),
                                     airway.landmarks.carinaRidge);
+  if (image) r.image = image->get();
   std::ostringstream caption;
   caption << std::fixed << std::setprecision(1) << "rotation zero " << r.rollZeroDeg << " deg";
   if (r.geometric && r.image) {  // the image's measure, unfolded as rotation zero was
@@ -167,14 +172,20 @@ void drawCarinaRegistration(const Airway& airway, const RenderAirway& renderAirw
   scene.airway = &renderAirway;
   const Camera cam = tipCamera(r.rotationSiteShape, r.fovDeg, 0);
   const RenderedImage frame = renderer.render(scene, cam, tipStyle(settings), true);
-  r.image = imageCarinaRoll(frame.depth);
-  if (!r.geometric && !r.image)
-    throw InfeasibleError("the main carina is not in view from the rotation site");
-  if (!r.geometric) {
-    r.rollZeroDeg = unfoldRollZero(airway, cam, r.rightMainBronchusIndex, r.image->rollDeg,
-                                   renderer.width(), renderer.height());
-    nameBronchi(airway, cam, renderer.width(), renderer.height(), r);
+  if (r.geometric) {
+    // Rotation zero is the geometric one, the picture's own measure only reported beside it:
+    // measured (~32 ms a 384 x 384 depth map) on a second thread while the turned view is drawn.
+    std::future<std::optional<CarinaOpenings>> image =
+        std::async(workerCount(0) > 1 ? std::launch::async : std::launch::deferred,
+                   [depth = frame.depth] { return imageCarinaRoll(depth); });
+    drawTurnedView(airway, scene, cam, settings, renderer, r, &image);
+    return;
   }
+  r.image = imageCarinaRoll(frame.depth);  // rotation zero from the picture
+  if (!r.image) throw InfeasibleError("the main carina is not in view from the rotation site");
+  r.rollZeroDeg = unfoldRollZero(airway, cam, r.rightMainBronchusIndex, r.image->rollDeg,
+                                 renderer.width(), renderer.height());
+  nameBronchi(airway, cam, renderer.width(), renderer.height(), r);
   drawTurnedView(airway, scene, cam, settings, renderer, r);
 }
 
