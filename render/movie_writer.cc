@@ -27,14 +27,6 @@ std::unique_ptr<MovieEncoder> newEncoder() {
   return encoder;
 }
 
-// The module's error as MovieWriter has always thrown it: InputError naming
-// the file, runtime_error for a missing encoder or FFmpeg's own failures.
-void check(const ModuleError& error, const fs::path& path) {
-  if (error.kind == ModuleError::kInput) throw inputError(path.string(), 0, error.message);
-  if (error.kind == ModuleError::kRuntime)
-    throw std::runtime_error(error.message + ": " + path.string());
-}
-
 }  // namespace
 
 MovieWriter::MovieWriter(const fs::path& path, cv::Size size, double fps)
@@ -49,7 +41,7 @@ MovieWriter::MovieWriter(const fs::path& path, cv::Size size, double fps)
   padded_ = {size.width + size.width % 2, size.height + size.height % 2};
   const ModuleError error = av_->open(tmp_.string(), padded_.width, padded_.height, fps);
   encoder_ = av_->encoder();
-  check(error, path_);
+  throwModuleError(error, path_.string());
 }
 
 MovieWriter::~MovieWriter() {
@@ -67,13 +59,13 @@ void MovieWriter::write(const cv::Mat& bgr) {
     cv::copyMakeBorder(bgr, padded, 0, padded_.height - size_.height, 0,
                        padded_.width - size_.width, cv::BORDER_REPLICATE);
   if (!padded.isContinuous()) padded = padded.clone();
-  check(av_->write(padded.data, int(padded.step[0])), path_);
+  throwModuleError(av_->write(padded.data, int(padded.step[0])), path_.string());
   ++frames_;
 }
 
 void MovieWriter::finish() {
   CHECK(!finished_);
-  check(av_->finish(), path_);
+  throwModuleError(av_->finish(), path_.string());
   av_.reset();
   fs::rename(tmp_, path_);
   noteRunOutput(path_);

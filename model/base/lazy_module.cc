@@ -7,6 +7,7 @@
 #include <system_error>
 
 #include "model/base/asset_dir.h"
+#include "model/base/error.h"
 
 namespace endoguide {
 
@@ -32,6 +33,12 @@ void* moduleSymbol(const std::string& file, const char* symbol) {
   }
   throw std::runtime_error("endoguide's module " + file + " is not installed (looked in " + tried +
                            "; run cmake --install)");
+}
+
+void throwModuleError(const ModuleError& error, const std::string& where) {
+  const std::string& about = error.where.empty() ? where : error.where;
+  if (error.kind == ModuleError::kInput) throw inputError(about, 0, error.message);
+  if (error.kind == ModuleError::kRuntime) throw std::runtime_error(error.message + ": " + about);
 }
 
 }  // namespace endoguide

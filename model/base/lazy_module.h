@@ -27,4 +27,9 @@ struct ModuleError {
 // broken installation, exit 1).
 void* moduleSymbol(const std::string& file, const char* symbol);
 
+// A module's error thrown as the caller always threw it: InputError naming
+// `where` (the error's own, if it has one), runtime_error for kRuntime;
+// nothing for kNone.
+void throwModuleError(const ModuleError& error, const std::string& where);
+
 }  // namespace endoguide

@@ -30,12 +30,6 @@ DicomLibrary& dicomLibrary() {
   return *library;
 }
 
-void throwDicomError(const ModuleError& error, const std::string& where) {
-  const std::string& about = error.where.empty() ? where : error.where;
-  if (error.kind == ModuleError::kInput) throw inputError(about, 0, error.message);
-  if (error.kind == ModuleError::kRuntime) throw std::runtime_error(error.message + ": " + about);
-}
-
 namespace {
 
 // A data element's tag, as GDCM's scanner is asked for it.
@@ -71,7 +65,7 @@ class Scanner {
       column_[t.key()] = tags.size();
       tags.push_back(t.key());
     }
-    throwDicomError(dicomLibrary().scan(files, tags, &scan_), directory);
+    throwModuleError(dicomLibrary().scan(files, tags, &scan_), directory);
     for (std::size_t i = 0; i < files.size(); ++i) row_[files[i]] = i;
   }
   bool IsKey(const char* file) const {
@@ -202,7 +196,7 @@ DicomImage describe(const Scanner& s, const std::string& f) {
   if (ps.size() == 2) im.pixel = Eigen::Vector2d(ps[1], ps[0]);  // DICOM: row spacing first
   if (im.frames > 1) {  // Enhanced CT: GDCM reads the functional groups
     const DicomImageData image = dicomLibrary().readImage(f, false, 0, 0, 0);
-    throwDicomError(image.error, f);
+    throwModuleError(image.error, f);
     if (!image.read) throw inputError(f, 0, "corrupt or unreadable DICOM image");
     o.assign(image.cosines.begin(), image.cosines.end());
     im.pixel = Eigen::Vector2d(image.spacing[0], image.spacing[1]);
@@ -237,7 +231,7 @@ void toHu(const char* raw, std::size_t n, double slope, double intercept, std::i
 std::vector<std::int16_t> readPixels(const std::string& file, int columns, int rows, int frames,
                                      DicomImageData& image) {
   image = dicomLibrary().readImage(file, true, unsigned(columns), unsigned(rows), unsigned(frames));
-  throwDicomError(image.error, file);
+  throwModuleError(image.error, file);
   if (!image.read) throw inputError(file, 0, "corrupt or unreadable DICOM image");
   const std::array<unsigned, 3>& d = image.dims;
   if (image.samplesPerPixel != 1) throw inputError(file, 0, "not a grey-level CT image");
@@ -477,7 +471,7 @@ struct ChosenStack {
 
 ChosenStack chooseStack(const std::string& directory) {
   std::vector<std::string> all;
-  throwDicomError(dicomLibrary().listFiles(directory, &all), directory);
+  throwModuleError(dicomLibrary().listFiles(directory, &all), directory);
   const std::size_t files = all.size();
   if (files > std::size_t(kMaxDicomFiles))
     throw inputError(directory, 0,

@@ -47,7 +47,7 @@ DicomImageOut imageOf(const CtVolume& ct, int k0, int planes) {
 
 void writeImage(const CtVolume& ct, int k0, int planes, const std::vector<DicomField>& fields,
                 DicomCodec codec, const fs::path& file) {
-  throwDicomError(
+  throwModuleError(
       dicomLibrary().writeImage(imageOf(ct, k0, planes), fields, int(codec), file.string()),
       file.string());
 }
@@ -120,7 +120,7 @@ void writeDicomLocalizer(const CtVolume& ct, const std::string& sliceFile,
   std::vector<DicomField> ds;
   for (std::uint16_t e : {std::uint16_t(0x000d), std::uint16_t(0x000e), std::uint16_t(0x0052)}) {
     std::string uid;  // the slice's study, series and frame of reference
-    throwDicomError(dicom.readText(sliceFile, 0x0020, e, &uid), sliceFile);
+    throwModuleError(dicom.readText(sliceFile, 0x0020, e, &uid), sliceFile);
     ds.push_back(field(0x0020, e, uid, "UI"));
   }
   // Coronal: rows along i, columns down the volume (superior to inferior).
@@ -151,7 +151,7 @@ void writeObject(const std::string& file, const char* sopClass, const char* moda
   std::vector<DicomField> ds{field(0x0008, 0x0016, sopClass, "UI"),
                              field(0x0008, 0x0018, dicom.newUid(), "UI")};
   if (*modality) ds.push_back(field(0x0008, 0x0060, modality, "CS"));
-  throwDicomError(dicom.writeObject(ds, file), file);
+  throwModuleError(dicom.writeObject(ds, file), file);
 }
 
 }  // namespace
@@ -165,17 +165,17 @@ void writeDicomDir(const std::string& file) {
 }
 
 void writeDicomDirOf(const std::string& root) {
-  throwDicomError(dicomLibrary().writeDicomDirOf(root), root);
+  throwModuleError(dicomLibrary().writeDicomDirOf(root), root);
 }
 
 void setDicomHeaderField(const std::string& file, std::uint16_t group, std::uint16_t element,
                          int value) {
-  throwDicomError(dicomLibrary().rewriteField(file, group, element, value, ""), file);
+  throwModuleError(dicomLibrary().rewriteField(file, group, element, value, ""), file);
 }
 
 void setDicomHeaderText(const std::string& file, std::uint16_t group, std::uint16_t element,
                         const std::string& value) {
-  throwDicomError(dicomLibrary().rewriteField(file, group, element, std::nullopt, value), file);
+  throwModuleError(dicomLibrary().rewriteField(file, group, element, std::nullopt, value), file);
 }
 
 }  // namespace endoguide

@@ -103,10 +103,8 @@ inline constexpr const char* kDicomModule = "libendoguide_dicom.so";
 inline constexpr const char* kDicomFactory = "endoguide_dicom_library";
 
 // The executable's side (model/ct/ct_dicom.cc): the module's library,
-// loaded with the first call (thread-safe); and an error of it thrown as the
-// reader and writer always threw it: InputError naming `where` (the error's
-// own if it has one), runtime_error for kRuntime.
+// loaded with the first call (thread-safe). Its errors are thrown with
+// throwModuleError (model/base/lazy_module.h).
 DicomLibrary& dicomLibrary();
-void throwDicomError(const ModuleError& error, const std::string& where);
 
 }  // namespace endoguide
